@@ -1,0 +1,22 @@
+"""drakegrasp: optimal immobilizing grasps of 2.5D parts from a top-down image, verified in Drake.
+
+Pipeline: image or analytic shape -> vision (EdgeModel) -> planning (PlanResult)
+-> execution -> verification. The core (``vision``, ``planning``, ``shapes``,
+``examples``, ``config``) never imports pydrake; the Drake layer builds on it.
+
+Frames (Drake's monogram notation: ``X_TC`` is the pose of C in T, ``p_TG`` a
+point G measured in T):
+
+- T: table frame, origin on the table top, z up.
+- C: camera frame, x right and y down in the image, z along the optical axis.
+  Image input is expressed in C at the table plane:
+  p = ((u - cx) * pixel_size, (v - cy) * pixel_size).
+- H: palm (hand) frame.
+- P: part frame (analytic shapes and built-in examples are given in P).
+- F_i: fingertip i.
+- W: world.
+
+Units are SI throughout: metres, radians, seconds, newtons.
+"""
+
+__version__ = "0.1.0"

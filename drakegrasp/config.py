@@ -1,0 +1,148 @@
+"""Parameters of the vision and planning stages (frozen dataclasses, SI units).
+
+Every "choice:" of ../docs/method.md is one field here, with its default.
+``load_params(path)`` reads either dataclass from a YAML mapping of field names.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Optional, Type, TypeVar
+
+from drakegrasp.errors import InvalidParameterError
+
+#: Segment selection modes (method.md section 3).
+SEGMENT_MODES = ("concave-first", "all")
+#: Equilibrium tests of step 4 (method.md section 4).
+EQUILIBRIUM_TESTS = ("ceva", "none")
+
+
+@dataclass(frozen=True)
+class VisionParams:
+    """How an image becomes an edge model (method.md section 1)."""
+
+    spacing: float = 1e-3
+    """Edge point spacing s, metres (paper: 1 mm in the numerical examples, 0.8 mm on real parts)."""
+    threshold_level: Optional[float] = None
+    """Grey level in [0, 255] separating part from table; None = Otsu's threshold."""
+    depth_threshold: float = 0.5e-3
+    """Depth input: a pixel is part when nearer than the table by more than this, metres."""
+    morphology_radius_px: int = 1
+    """Radius (pixels) of the opening then closing that removes speckle; 0 = none."""
+    min_region_area_px: int = 25
+    """Parts and holes smaller than this many pixels are ignored as specks."""
+    image_smoothing_px: float = 0.7
+    """Gaussian sigma (pixels) applied to the binary mask before sub-pixel edge tracing."""
+    contour_smoothing_px: float = 1.0
+    """Gaussian sigma along the traced edge before resampling, pixels (the tracer's noise scale)."""
+    tangent_window: int = 1
+    """Integer window delta of the tangent estimate theta_j (method.md 1.4)."""
+    concave_curvature_threshold: Optional[float] = None
+    """epsilon, 1/m: concave where kappa > epsilon. None = 0.02 / s (radius below 50 s)."""
+    corner_curvature_threshold: Optional[float] = None
+    """kappa_corner, 1/m: non-concave runs split where kappa < -kappa_corner. None = 0.15 / s."""
+    corner_margin_points: Optional[int] = None
+    """Points on either side of a corner also dropped (their tangent window straddles the
+    corner). None = 0: with tangent_window 1 the flagged corner points already cover
+    every point whose tangent straddles the corner."""
+    min_segment_points: int = 2
+    """Runs with fewer points are dropped."""
+
+    def epsilon(self) -> float:
+        return self.concave_curvature_threshold if self.concave_curvature_threshold is not None else 0.02 / self.spacing
+
+    def kappa_corner(self) -> float:
+        return self.corner_curvature_threshold if self.corner_curvature_threshold is not None else 0.15 / self.spacing
+
+    def corner_margin(self) -> int:
+        return 0 if self.corner_margin_points is None else int(self.corner_margin_points)
+
+    def __post_init__(self):
+        _positive(self, "spacing", "depth_threshold")
+        for name in ("contour_smoothing_px", "image_smoothing_px"):
+            if not getattr(self, name) >= 0:
+                raise InvalidParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if self.threshold_level is not None and not 0 <= self.threshold_level <= 255:
+            raise InvalidParameterError(f"threshold_level must be in [0, 255], got {self.threshold_level!r}")
+        for name in ("tangent_window", "min_segment_points"):
+            if int(getattr(self, name)) < 1:
+                raise InvalidParameterError(f"{name} must be >= 1, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """How grasps are enumerated, tested and ranked (method.md sections 2-5)."""
+
+    finger_radius: float = 1.5e-3
+    """R_f, fingertip radius, metres."""
+    path_displacement: float = 1e-3
+    """dg, displacement of a grasp point along its path in the LMG tests, metres."""
+    n_fingers: int = 3
+    """n_f >= 3."""
+    weights: tuple[float, float] = (0.5, 0.5)
+    """(w_1, w_2) of Q_g for lambda_mean and grasp polygon area; >= 0, summing to 1."""
+    segment_mode: str = "concave-first"
+    """'concave-first' (paper, default) or 'all' (every n_f distinct segments)."""
+    clearance_tolerance: float = 0.1
+    """A finger fits when its clearance to the material is >= -tol; tol = this times s.
+    Relative to s because a polygonized edge lies inside the true one."""
+    false_minimum_offset: Optional[float] = None
+    """Step 3 test-point offset, metres. None = 2 pixels for image input, 2 s for analytic."""
+    equilibrium_test: str = "ceva"
+    """Step 4: 'ceva' (frictionless concurrency + positive spanning) or 'none'."""
+    ceva_tolerance: float = 0.2
+    """tau: accepted relative residual of the trigonometric Ceva condition."""
+    length_change_tolerance: float = 1e-9
+    """A side counts as stretched (or shrunk) when its length changes by more than this
+    fraction of dg; keeps analytically zero changes from being decided by rounding."""
+    quality_tie_tolerance: float = 1e-9
+    """Grasps whose Q_g is within this of the maximum tie; the first in enumeration order wins."""
+    inside_out: bool = True
+    """Also try grasps with every contact on a hole edge as inside-out."""
+
+    def __post_init__(self):
+        _positive(self, "finger_radius", "path_displacement", "clearance_tolerance", "ceva_tolerance")
+        if self.false_minimum_offset is not None:
+            _positive(self, "false_minimum_offset")
+        if not isinstance(self.n_fingers, int) or isinstance(self.n_fingers, bool) or self.n_fingers < 3:
+            raise InvalidParameterError(f"n_fingers must be an integer >= 3, got {self.n_fingers!r}")
+        w = tuple(float(x) for x in self.weights)
+        if len(w) != 2 or any(not math.isfinite(x) or x < 0 for x in w) or abs(sum(w) - 1) > 1e-9:
+            raise InvalidParameterError(f"weights must be two non-negative numbers summing to 1, got {self.weights!r}")
+        object.__setattr__(self, "weights", w)
+        if self.segment_mode not in SEGMENT_MODES:
+            raise InvalidParameterError(f"segment_mode must be one of {SEGMENT_MODES}, got {self.segment_mode!r}")
+        if self.equilibrium_test not in EQUILIBRIUM_TESTS:
+            raise InvalidParameterError(
+                f"equilibrium_test must be one of {EQUILIBRIUM_TESTS}, got {self.equilibrium_test!r}")
+
+    def to_dict(self) -> dict:
+        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v) for f in fields(self)}
+
+
+def _positive(obj, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise InvalidParameterError(f"{name} must be a positive number, got {value!r}")
+
+
+T = TypeVar("T", VisionParams, PlannerParams)
+
+
+def load_params(path: str, cls: Type[T]) -> T:
+    """Read ``cls`` from a YAML file whose top level maps field names to values."""
+    import yaml
+
+    with open(path, encoding="utf-8") as f:
+        data = yaml.safe_load(f) or {}
+    if not isinstance(data, dict):
+        raise InvalidParameterError(f"{path}: expected a mapping of parameter names, got {type(data).__name__}")
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise InvalidParameterError(f"{path}: unknown {cls.__name__} field(s) {unknown}")
+    if "weights" in data:
+        data["weights"] = tuple(data["weights"])
+    return cls(**data)

@@ -1,0 +1,74 @@
+"""What every planner implementation receives and returns.
+
+A :class:`PlanningContext` holds the feasible grasp points, the segment
+combinations to enumerate and the grown-object queries; an implementation
+(reference, vectorized or fast) turns it into an :class:`Evaluation`: how many
+candidates there were, how many each step rejected, and the immobilizing set
+with lambda_mean and area. Ranking by Q_g is common to all of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drakegrasp.config import PlannerParams
+from drakegrasp.edges import EdgeModel
+from drakegrasp.planning.grasp_points import GraspPointSet, GrownObject
+from drakegrasp.planning.result import ImmobilizingSet
+
+
+@dataclass(frozen=True, eq=False)
+class PlanningContext:
+    model: EdgeModel
+    params: PlannerParams
+    points: GraspPointSet
+    combinations: list
+    grown: GrownObject
+    false_minimum_offset: float
+    """Step 3 test-point offset, metres (resolved from the params and the model)."""
+    length_tolerance: float
+    """Absolute length change (m) that counts as a stretch or shrink."""
+
+    def n_potential(self) -> int:
+        counts = self.points.counts()
+        return int(sum(int(np.prod([counts[i] for i in combo], dtype=np.int64)) for combo in self.combinations))
+
+
+@dataclass
+class Evaluation:
+    n_potential: int
+    n_trials: int
+    rejected: dict
+    found: ImmobilizingSet
+
+
+def resolve_false_minimum_offset(model: EdgeModel, params: PlannerParams) -> float:
+    """Step 3's choice: 2 pixels for image input, 2 s for analytic input, unless given."""
+    if params.false_minimum_offset is not None:
+        return params.false_minimum_offset
+    if model.pixel_size is not None:
+        return 2.0 * model.pixel_size
+    return 2.0 * model.spacing
+
+
+def rank(found: ImmobilizingSet, params: PlannerParams) -> int | None:
+    """Fill ``found.quality`` with Q_g and return the index of the optimum (None if empty).
+
+    Ties (within ``quality_tie_tolerance``) go to the earliest grasp in
+    enumeration order, so every implementation picks the same one.
+    """
+    if len(found) == 0:
+        found.quality = np.zeros(0)
+        return None
+    w1, w2 = params.weights
+    lam_max, area_max = float(found.lambda_mean.max()), float(found.area.max())
+    q = np.zeros(len(found))
+    if lam_max > 0:
+        q = q + w1 * found.lambda_mean / lam_max
+    if area_max > 0:
+        q = q + w2 * found.area / area_max
+    found.quality = q
+    near_best = np.flatnonzero(q >= q.max() - params.quality_tie_tolerance)
+    return int(near_best[np.argmin(found.key[near_best])])

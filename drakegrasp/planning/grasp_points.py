@@ -1,0 +1,148 @@
+"""Grasp points on the object grown by the finger radius (method.md section 2).
+
+For every edge point of every segment: the contact c, tangent t, outward
+normal n, the grasp point g = c + R_f n, and g moved by +dg and -dg along the
+grown object. Contacts where the finger disc would overlap the material are
+dropped here, so a segment keeps only the contacts a finger can reach; a
+segment left with none takes no part in any grasp.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from drakegrasp.config import PlannerParams
+from drakegrasp.edges import CONCAVE, HOLE, EdgeModel, Segment, arc_offset_motion
+from drakegrasp.shapes import Line
+
+#: Segments of the grown object's round joins (per quarter circle) when the
+#: material is buffered by R_f for the false-minimum test; chord error
+#: R_f (1 - cos(pi / (4 * 64))), about 1e-4 R_f.
+GROWN_OBJECT_QUAD_SEGMENTS = 64
+
+
+@dataclass(frozen=True, eq=False)
+class GraspPointSet:
+    """Feasible grasp points of all segments, concatenated (one row per contact)."""
+
+    contacts: np.ndarray
+    tangents: np.ndarray
+    normals: np.ndarray
+    g: np.ndarray
+    g_plus: np.ndarray
+    g_minus: np.ndarray
+    segment_of_point: np.ndarray
+    """Kept-segment index (into ``segments``) of each row."""
+    segments: tuple[int, ...]
+    """Model segment indices that kept at least one feasible contact, in model order."""
+    starts: np.ndarray
+    """Row range of each kept segment: rows starts[i] .. starts[i+1]-1."""
+    is_concave: np.ndarray
+    is_hole: np.ndarray
+    n_infeasible: int
+
+    def rows(self, i: int) -> np.ndarray:
+        return np.arange(self.starts[i], self.starts[i + 1])
+
+    def counts(self) -> np.ndarray:
+        return np.diff(self.starts)
+
+
+class GrownObject:
+    """Queries on the material and the material grown by the finger radius."""
+
+    def __init__(self, model: EdgeModel, params: PlannerParams):
+        import shapely
+
+        self._shapely = shapely
+        self.material = model.material
+        self.finger_radius = params.finger_radius
+        self.tolerance = params.clearance_tolerance * model.spacing
+        self.grown = model.material.buffer(params.finger_radius + self.tolerance,
+                                           quad_segs=GROWN_OBJECT_QUAD_SEGMENTS)
+        shapely.prepare(self.grown)
+
+    def clearance(self, centres: np.ndarray) -> np.ndarray:
+        """Gap between a finger disc centred at each point and the material (m; < 0 overlaps)."""
+        if len(centres) == 0:
+            return np.zeros(0)
+        return self._shapely.distance(self.material, self._shapely.points(centres)) - self.finger_radius
+
+    def fits(self, centres: np.ndarray) -> np.ndarray:
+        return self.clearance(centres) >= -self.tolerance
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Whether each point lies inside the grown object (within the clearance tolerance)."""
+        points = np.asarray(points, float).reshape(-1, 2)
+        return self._shapely.contains_xy(self.grown, points[:, 0], points[:, 1])
+
+
+def _moved_on_edge_path(model: EdgeModel, seg: Segment, g_edge: np.ndarray, d: float) -> np.ndarray:
+    """Move grasp points of an image segment by arc length d along the edge's offset polyline."""
+    closed = np.vstack([g_edge, g_edge[:1]])
+    step = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(step)])
+    period = s[-1]
+    target = s[seg.point_indices] + d
+    target = np.mod(target, period)
+    return np.stack([np.interp(target, s, closed[:, 0]), np.interp(target, s, closed[:, 1])], axis=1)
+
+
+def segment_grasp_points(model: EdgeModel, seg: Segment, params: PlannerParams):
+    """(g, g_plus, g_minus) of every contact of one segment, before feasibility."""
+    r, dg = params.finger_radius, params.path_displacement
+    g = seg.contacts + r * seg.normals
+    if seg.primitive is not None:
+        if isinstance(seg.primitive, Line):
+            return g, g + dg * seg.tangents, g - dg * seg.tangents
+        return g, arc_offset_motion(seg.primitive, g, dg), arc_offset_motion(seg.primitive, g, -dg)
+    edge = model.edges[seg.edge_index]
+    g_edge = edge.points + r * edge.normals
+    return g, _moved_on_edge_path(model, seg, g_edge, dg), _moved_on_edge_path(model, seg, g_edge, -dg)
+
+
+def grasp_point_set(model: EdgeModel, params: PlannerParams, grown: GrownObject) -> GraspPointSet:
+    """Feasible grasp points of every segment of ``model``."""
+    keep_rows, kept, n_infeasible = [], [], 0
+    for index, seg in enumerate(model.segments):
+        g, gp, gm = segment_grasp_points(model, seg, params)
+        ok = grown.fits(g)
+        n_infeasible += int(np.count_nonzero(~ok))
+        if ok.any():
+            keep_rows.append((seg, g[ok], gp[ok], gm[ok], ok))
+            kept.append(index)
+    counts = [int(np.count_nonzero(ok)) for *_, ok in keep_rows]
+    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+    def cat(values, width=2):
+        return np.concatenate(values) if values else np.zeros((0, width))
+
+    return GraspPointSet(
+        contacts=cat([seg.contacts[ok] for seg, *_, ok in keep_rows]),
+        tangents=cat([seg.tangents[ok] for seg, *_, ok in keep_rows]),
+        normals=cat([seg.normals[ok] for seg, *_, ok in keep_rows]),
+        g=cat([row[1] for row in keep_rows]),
+        g_plus=cat([row[2] for row in keep_rows]),
+        g_minus=cat([row[3] for row in keep_rows]),
+        segment_of_point=np.repeat(np.arange(len(kept), dtype=np.int64), counts),
+        segments=tuple(kept),
+        starts=starts,
+        is_concave=np.array([model.segments[i].kind == CONCAVE for i in kept], dtype=bool),
+        is_hole=np.array([model.segments[i].edge_kind == HOLE for i in kept], dtype=bool),
+        n_infeasible=n_infeasible,
+    )
+
+
+def segment_combinations(points: GraspPointSet, n_fingers: int, mode: str) -> list[tuple[int, ...]]:
+    """Which kept segments (indices into ``points.segments``) take part together (method.md 3)."""
+    all_segments = range(len(points.segments))
+    if mode == "all":
+        return list(combinations(all_segments, n_fingers))
+    concave = [i for i in all_segments if points.is_concave[i]]
+    other = [i for i in all_segments if not points.is_concave[i]]
+    if len(concave) >= n_fingers:
+        return list(combinations(concave, n_fingers))
+    return [tuple(sorted(concave + list(extra))) for extra in combinations(other, n_fingers - len(concave))]

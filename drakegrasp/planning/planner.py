@@ -1,0 +1,86 @@
+"""plan(): from an edge model to the optimal immobilizing grasp (method.md sections 2-5)."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from drakegrasp.config import PlannerParams
+from drakegrasp.edges import EdgeModel
+from drakegrasp.errors import InvalidParameterError
+from drakegrasp.planning.evaluation import (Evaluation, PlanningContext, rank,
+                                            resolve_false_minimum_offset)
+from drakegrasp.planning.grasp_points import GrownObject, grasp_point_set, segment_combinations
+from drakegrasp.planning.result import INSIDE_OUT, OUTSIDE_IN, FingerContact, Grasp, PlanResult
+
+
+def _implementations() -> dict[str, Callable[[PlanningContext], Evaluation]]:
+    from drakegrasp.planning.fast import evaluate_fast
+    from drakegrasp.planning.reference import evaluate_reference
+    from drakegrasp.planning.vectorized import evaluate_vectorized
+
+    return {"fast": evaluate_fast, "vectorized": evaluate_vectorized, "reference": evaluate_reference}
+
+
+PLANNER_NAMES = ("fast", "vectorized", "reference")
+
+
+def prepare(model: EdgeModel, params: PlannerParams) -> PlanningContext:
+    """Feasible grasp points, segment combinations and grown-object queries."""
+    grown = GrownObject(model, params)
+    points = grasp_point_set(model, params, grown)
+    combos = segment_combinations(points, params.n_fingers, params.segment_mode)
+    return PlanningContext(model=model, params=params, points=points, combinations=combos, grown=grown,
+                           false_minimum_offset=resolve_false_minimum_offset(model, params),
+                           length_tolerance=params.length_change_tolerance * params.path_displacement)
+
+
+def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "fast") -> PlanResult:
+    """Plan the optimal immobilizing grasp of ``model``.
+
+    ``planner`` picks the implementation: ``"fast"`` (default), ``"vectorized"``
+    or ``"reference"``; all three return the same result.
+    """
+    params = params or PlannerParams()
+    implementations = _implementations()
+    if planner not in implementations:
+        raise InvalidParameterError(f"unknown planner {planner!r}; known: {', '.join(PLANNER_NAMES)}")
+    t0 = time.perf_counter()
+    ctx = prepare(model, params)
+    t1 = time.perf_counter()
+    evaluation = implementations[planner](ctx)
+    t2 = time.perf_counter()
+    best_index = rank(evaluation.found, params)
+    t3 = time.perf_counter()
+    best = None if best_index is None else _grasp(ctx, evaluation, best_index)
+    return PlanResult(
+        n_potential=evaluation.n_potential,
+        n_trials=evaluation.n_trials,
+        n_immobilizing=len(evaluation.found),
+        rejected=evaluation.rejected,
+        n_infeasible_contacts=ctx.points.n_infeasible,
+        params={**params.to_dict(), "spacing": model.spacing, "false_minimum_offset": ctx.false_minimum_offset},
+        timings_s={"grasp_points": t1 - t0, "immobilization": t2 - t1, "ranking": t3 - t2},
+        frame=model.frame,
+        best=best,
+        edge_summary=model.summary(),
+        immobilizing=evaluation.found,
+        planner=planner,
+    )
+
+
+def _grasp(ctx: PlanningContext, evaluation: Evaluation, index: int) -> Grasp:
+    found, pts, model = evaluation.found, ctx.points, ctx.model
+    fingers = []
+    for row in found.points[index]:
+        kept = int(pts.segment_of_point[row])
+        seg_index = pts.segments[kept]
+        seg = model.segments[seg_index]
+        fingers.append(FingerContact(
+            contact=tuple(float(x) for x in pts.contacts[row]),
+            grasp_point=tuple(float(x) for x in pts.g[row]),
+            normal=tuple(float(x) for x in pts.normals[row]),
+            segment_index=seg_index, segment_kind=seg.kind, edge_kind=seg.edge_kind))
+    return Grasp(type=INSIDE_OUT if found.inside_out[index] else OUTSIDE_IN,
+                 lambda_mean=float(found.lambda_mean[index]), area=float(found.area[index]),
+                 quality=float(found.quality[index]), fingers=tuple(fingers))

@@ -1,0 +1,160 @@
+"""The reference planner: method.md sections 3-5 written plainly, one candidate at a time.
+
+It is slow on purpose: it is the oracle the vectorized and fast planners are
+tested against, so every step reads like the method's text.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from drakegrasp.planning.evaluation import Evaluation, PlanningContext
+from drakegrasp.planning.result import ImmobilizingSet
+
+
+def length(p, q) -> float:
+    dx, dy = p[0] - q[0], p[1] - q[1]
+    return math.sqrt(dx * dx + dy * dy)
+
+
+def cyclic_order(g: list) -> list[int]:
+    """Fingers ordered by angle around the centroid of their grasp points (identity for 3)."""
+    n = len(g)
+    if n == 3:
+        return [0, 1, 2]
+    cx = sum(p[0] for p in g) / n
+    cy = sum(p[1] for p in g) / n
+    angles = [math.atan2(p[1] - cy, p[0] - cx) for p in g]
+    return sorted(range(n), key=lambda i: (angles[i], i))
+
+
+class Trial:
+    """One candidate grasp tried as outside-in (sigma=+1) or inside-out (sigma=-1)."""
+
+    def __init__(self, ctx: PlanningContext, rows: list[int], sigma: int):
+        pts = ctx.points
+        self.ctx, self.sigma, self.n = ctx, sigma, len(rows)
+        self.rows = rows
+        self.g = [tuple(pts.g[r]) for r in rows]
+        self.moved = {+1: [tuple(pts.g_plus[r]) for r in rows], 0: self.g,
+                      -1: [tuple(pts.g_minus[r]) for r in rows]}
+        self.tangents = [tuple(pts.tangents[r]) for r in rows]
+        self.normals = [tuple(pts.normals[r]) for r in rows]
+
+    def stretches(self, new_length: float, old_length: float) -> bool:
+        """Outside-in: the side got longer; inside-out: shorter (beyond the tolerance)."""
+        return self.sigma * (new_length - old_length) > self.ctx.length_tolerance
+
+    def step1(self) -> bool:
+        n, g = self.n, self.g
+        for a in range(n):
+            j, k = (a + 1) % n, (a - 1) % n
+            for v in (-1, +1):
+                m = self.moved[v][a]
+                if not (self.stretches(length(m, g[j]), length(g[a], g[j]))
+                        or self.stretches(length(m, g[k]), length(g[a], g[k]))):
+                    return False
+        return True
+
+    def step2(self) -> bool:
+        n, g = self.n, self.g
+        for u in itertools.product((-1, 0, 1), repeat=n):
+            if not any(u):
+                continue
+            held = False
+            for a in range(n):
+                b = (a + 1) % n
+                if self.stretches(length(self.moved[u[a]][a], self.moved[u[b]][b]), length(g[a], g[b])):
+                    held = True
+                    break
+            if not held:
+                return False
+        return True
+
+    def step3(self) -> bool:
+        n, g, off = self.n, self.g, self.ctx.false_minimum_offset
+        tests = []
+        for a in range(n):
+            b = (a + 1) % n
+            side = length(g[a], g[b])
+            if side == 0.0:
+                return False
+            ex, ey = (g[b][0] - g[a][0]) / side, (g[b][1] - g[a][1]) / side
+            # outside-in: from both ends towards each other; inside-out: apart
+            d = off * self.sigma
+            tests.append((g[a][0] + d * ex, g[a][1] + d * ey))
+            tests.append((g[b][0] - d * ex, g[b][1] - d * ey))
+        return bool(np.all(self.ctx.grown.contains(np.array(tests))))
+
+    def step4(self) -> bool:
+        if self.n != 3 or self.ctx.params.equilibrium_test == "none":
+            return True
+        g, t, nrm = self.g, self.tangents, self.normals
+        l1 = (g[1][0] - g[0][0], g[1][1] - g[0][1])
+        l2 = (g[2][0] - g[1][0], g[2][1] - g[1][1])
+        l3 = (g[0][0] - g[2][0], g[0][1] - g[2][1])
+        dot = lambda a, b: a[0] * b[0] + a[1] * b[1]
+        p1 = dot(l1, t[0]) * dot(l2, t[1]) * dot(l3, t[2])
+        p2 = dot(l3, t[0]) * dot(l1, t[1]) * dot(l2, t[2])
+        scale = max(abs(p1), abs(p2))
+        residual = abs(p1 - p2) / scale if scale > 0 else 0.0
+        if residual > self.ctx.params.ceva_tolerance:
+            return False
+        cross = lambda a, b: a[0] * b[1] - a[1] * b[0]
+        c = [cross(nrm[0], nrm[1]), cross(nrm[1], nrm[2]), cross(nrm[2], nrm[0])]
+        return all(x > 0 for x in c) or all(x < 0 for x in c)
+
+    def lambda_mean(self) -> float:
+        n, g, dg = self.n, self.g, self.ctx.params.path_displacement
+        total = 0.0
+        for i in range(n):
+            for other in ((i + 1) % n, (i - 1) % n):
+                base = length(g[i], g[other])
+                for v in (+1, -1):
+                    grad = (length(self.moved[v][i], g[other]) - base) / dg
+                    if self.sigma * grad > 0:
+                        total += abs(grad)
+        return total / (4 * n)
+
+    def area(self) -> float:
+        g, n = self.g, self.n
+        twice = sum(g[i][0] * g[(i + 1) % n][1] - g[(i + 1) % n][0] * g[i][1] for i in range(n))
+        return abs(0.5 * twice)
+
+
+def evaluate_reference(ctx: PlanningContext) -> Evaluation:
+    """Try every potential grasp with plain loops."""
+    pts = ctx.points
+    rejected = {"step1": 0, "step2": 0, "step3": 0, "step4": 0}
+    found_rows, found_key, found_io, found_lambda, found_area = [], [], [], [], []
+    n_trials = 0
+    candidate = 0
+    for combo in ctx.combinations:
+        for rows in itertools.product(*[pts.rows(i) for i in combo]):
+            rows = [int(r) for r in rows]
+            g = [tuple(pts.g[r]) for r in rows]
+            ordered = [rows[i] for i in cyclic_order(g)]
+            all_holes = all(pts.is_hole[pts.segment_of_point[r]] for r in rows)
+            sigmas = (+1, -1) if (all_holes and ctx.params.inside_out) else (+1,)
+            for sigma in sigmas:
+                n_trials += 1
+                trial = Trial(ctx, ordered, sigma)
+                failed = next((name for name, step in (("step1", trial.step1), ("step2", trial.step2),
+                                                        ("step3", trial.step3), ("step4", trial.step4))
+                               if not step()), None)
+                if failed:
+                    rejected[failed] += 1
+                    continue
+                found_rows.append(ordered)
+                found_key.append(2 * candidate + (sigma < 0))
+                found_io.append(sigma < 0)
+                found_lambda.append(trial.lambda_mean())
+                found_area.append(trial.area())
+            candidate += 1
+    found = ImmobilizingSet(points=np.array(found_rows, dtype=np.int64).reshape(-1, ctx.params.n_fingers),
+                            key=np.array(found_key, dtype=np.int64), inside_out=np.array(found_io, dtype=bool),
+                            lambda_mean=np.array(found_lambda, float), area=np.array(found_area, float))
+    return Evaluation(n_potential=candidate, n_trials=n_trials, rejected=rejected, found=found)

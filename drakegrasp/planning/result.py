@@ -1,0 +1,119 @@
+"""Results of the planner: plain dataclasses whose ``to_dict()`` is the CLI's JSON."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+#: Keys of ``PlanResult.rejected``, in the order the tests run (method.md section 4).
+STEP_NAMES = ("step1", "step2", "step3", "step4")
+STEP_TITLES = {
+    "step1": "step 1 (a single grasp point can slide)",
+    "step2": "step 2 (exceptional cases)",
+    "step3": "step 3 (false local minima)",
+    "step4": "step 4 (three-finger equilibrium)",
+}
+OUTSIDE_IN = "outside-in"
+INSIDE_OUT = "inside-out"
+
+
+@dataclass(frozen=True)
+class FingerContact:
+    """One finger of a grasp: contact c and grasp point g (metres, in the result's frame)."""
+
+    contact: tuple[float, float]
+    grasp_point: tuple[float, float]
+    normal: tuple[float, float]
+    segment_index: int
+    segment_kind: str
+    edge_kind: str
+
+    def to_dict(self) -> dict:
+        return {"contact": list(self.contact), "grasp_point": list(self.grasp_point),
+                "normal": list(self.normal),
+                "segment": {"index": self.segment_index, "kind": self.segment_kind, "edge": self.edge_kind}}
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """An immobilizing grasp with its metrics (lambda_mean dimensionless, area in m^2)."""
+
+    type: str
+    lambda_mean: float
+    area: float
+    quality: float
+    fingers: tuple[FingerContact, ...]
+
+    def to_dict(self) -> dict:
+        return {"type": self.type, "lambda_mean": self.lambda_mean, "area": self.area,
+                "quality": self.quality, "fingers": [f.to_dict() for f in self.fingers]}
+
+
+@dataclass
+class ImmobilizingSet:
+    """Every immobilizing grasp found, as arrays (for plots and comparisons).
+
+    ``points`` holds row indices into the planner's GraspPointSet, fingers in
+    cyclic order; ``key`` is 2 * candidate index + (0 outside-in, 1 inside-out),
+    the enumeration order that breaks ties.
+    """
+
+    points: np.ndarray
+    key: np.ndarray
+    inside_out: np.ndarray
+    lambda_mean: np.ndarray
+    area: np.ndarray
+    quality: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __len__(self) -> int:
+        return len(self.key)
+
+
+@dataclass
+class PlanResult:
+    """Everything the planner found, including why candidates failed."""
+
+    n_potential: int
+    n_trials: int
+    n_immobilizing: int
+    rejected: dict
+    n_infeasible_contacts: int
+    params: dict
+    timings_s: dict
+    frame: str
+    best: Optional[Grasp]
+    edge_summary: dict
+    immobilizing: Optional[ImmobilizingSet] = None
+    planner: str = ""
+
+    @property
+    def message(self) -> str:
+        """A plain sentence on the outcome."""
+        if self.best is not None:
+            return (f"{self.n_immobilizing} immobilizing grasp(s) among {self.n_potential} potential grasps; "
+                    f"best is {self.best.type} with Q_g = {self.best.quality:.3f}")
+        if self.n_potential == 0:
+            return ("No immobilizing grasp: no potential grasp exists (fewer segments with a reachable "
+                    "contact than fingers).")
+        parts = [f"{STEP_TITLES[k]} rejected {self.rejected[k]}" for k in STEP_NAMES if self.rejected[k]]
+        decisive = max(STEP_NAMES, key=lambda k: (self.rejected[k], STEP_NAMES.index(k)))
+        return (f"No immobilizing grasp among {self.n_potential} potential grasps ({self.n_trials} trials): "
+                + ", ".join(parts) + f"; most were rejected by {STEP_TITLES[decisive]}.")
+
+    def to_dict(self) -> dict:
+        return {
+            "n_potential": self.n_potential,
+            "n_trials": self.n_trials,
+            "n_immobilizing": self.n_immobilizing,
+            "rejected": dict(self.rejected),
+            "n_infeasible_contacts": self.n_infeasible_contacts,
+            "params": self.params,
+            "timings_s": self.timings_s,
+            "frame": self.frame,
+            "edges": self.edge_summary,
+            "planner": self.planner,
+            "message": self.message,
+            "best": None if self.best is None else self.best.to_dict(),
+        }

@@ -1,0 +1,187 @@
+"""The vectorized planner: every step evaluated over blocks of candidates with numpy.
+
+Candidates are generated per segment combination, in the reference planner's
+order, in chunks of at most ``CHUNK_CANDIDATES`` so that memory stays bounded.
+The array steps here (``step3_mask``, ``step4_mask``, ``grasp_metrics``) are
+also used by the fast planner on its survivors.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from drakegrasp.planning.evaluation import Evaluation, PlanningContext
+from drakegrasp.planning.result import ImmobilizingSet
+
+#: Candidates per block; about 1 KB of temporaries per candidate for 3 fingers.
+CHUNK_CANDIDATES = 1 << 16
+
+
+def lengths(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    d = p - q
+    return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
+
+
+def cyclic_order(rows: np.ndarray, g_all: np.ndarray) -> np.ndarray:
+    """Rows reordered by angle around the centroid of their grasp points (unchanged for 3)."""
+    n = rows.shape[1]
+    if n == 3:
+        return rows
+    g = g_all[rows]
+    centroid = g.sum(axis=1) / n
+    angle = np.arctan2(g[..., 1] - centroid[:, None, 1], g[..., 0] - centroid[:, None, 0])
+    order = np.argsort(angle, axis=1, kind="stable")  # ties keep enumeration order
+    return np.take_along_axis(rows, order, axis=1)
+
+
+def side_stretch_table(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> np.ndarray:
+    """S[m, a, ua+1, ub+1]: does side (a, a+1) stretch when its ends move by ua, ub (x dg)?"""
+    pts = ctx.points
+    moved = [pts.g_minus[rows], pts.g[rows], pts.g_plus[rows]]
+    base = lengths(moved[1], np.roll(moved[1], -1, axis=1))
+    table = np.empty(rows.shape + (3, 3), dtype=bool)
+    for ua in range(3):
+        for ub in range(3):
+            change = lengths(moved[ua], np.roll(moved[ub], -1, axis=1)) - base
+            table[..., ua, ub] = sigma * change > ctx.length_tolerance
+    return table
+
+
+def step1_mask(table: np.ndarray) -> np.ndarray:
+    """Moving any single grasp point either way stretches one of its two sides."""
+    ok = np.ones(table.shape[0], dtype=bool)
+    for v in (0, 2):  # u = -1, +1
+        forward = table[:, :, v, 1]  # side (a, a+1), a moved
+        backward = np.roll(table[:, :, 1, v], 1, axis=1)  # side (a-1, a), a moved
+        ok &= np.all(forward | backward, axis=1)
+    return ok
+
+
+def step2_mask(table: np.ndarray) -> np.ndarray:
+    """Every joint motion u in {-1,0,1}^n (but 0) stretches at least one side."""
+    n = table.shape[1]
+    sides = np.arange(n)
+    ok = np.ones(table.shape[0], dtype=bool)
+    for u in itertools.product((0, 1, 2), repeat=n):
+        if all(x == 1 for x in u):
+            continue
+        ua = np.array(u)
+        ok &= np.any(table[:, sides, ua, np.roll(ua, -1)], axis=1)
+    return ok
+
+
+def step3_mask(ctx: PlanningContext, g: np.ndarray, sigma: int) -> np.ndarray:
+    """Test points near both ends of every side lie inside the grown object."""
+    nxt = np.roll(g, -1, axis=1)
+    side = lengths(g, nxt)
+    nonzero = np.all(side > 0, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        e = (nxt - g) / side[..., None]
+    d = ctx.false_minimum_offset * sigma
+    tests = np.concatenate([g + d * e, nxt - d * e], axis=1).reshape(-1, 2)
+    inside = ctx.grown.contains(np.nan_to_num(tests)).reshape(len(g), 2 * g.shape[1])
+    return nonzero & np.all(inside, axis=1)
+
+
+def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarray) -> np.ndarray:
+    """Three-finger frictionless equilibrium: Ceva concurrency and positively spanning pushes."""
+    if g.shape[1] != 3 or ctx.params.equilibrium_test == "none":
+        return np.ones(len(g), dtype=bool)
+    dot = lambda a, b: a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+    l1, l2, l3 = g[:, 1] - g[:, 0], g[:, 2] - g[:, 1], g[:, 0] - g[:, 2]
+    p1 = dot(l1, t[:, 0]) * dot(l2, t[:, 1]) * dot(l3, t[:, 2])
+    p2 = dot(l3, t[:, 0]) * dot(l1, t[:, 1]) * dot(l2, t[:, 2])
+    scale = np.maximum(np.abs(p1), np.abs(p2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        residual = np.where(scale > 0, np.abs(p1 - p2) / scale, 0.0)
+    cross = lambda a, b: a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    c = np.stack([cross(nrm[:, 0], nrm[:, 1]), cross(nrm[:, 1], nrm[:, 2]), cross(nrm[:, 2], nrm[:, 0])], axis=1)
+    spans = np.all(c > 0, axis=1) | np.all(c < 0, axis=1)
+    return (residual <= ctx.params.ceva_tolerance) & spans
+
+
+def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[np.ndarray, np.ndarray]:
+    """lambda_mean and grasp polygon area of grasps given as cyclically ordered point rows."""
+    pts, dg = ctx.points, ctx.params.path_displacement
+    n = rows.shape[1]
+    g = pts.g[rows]
+    total = np.zeros(len(rows))
+    for i in range(n):
+        for other in ((i + 1) % n, (i - 1) % n):
+            base = lengths(g[:, i], g[:, other])
+            for moved in (pts.g_plus[rows[:, i]], pts.g_minus[rows[:, i]]):
+                grad = (lengths(moved, g[:, other]) - base) / dg
+                total += np.where(sigma * grad > 0, np.abs(grad), 0.0)
+    nxt = np.roll(g, -1, axis=1)
+    twice = np.sum(g[..., 0] * nxt[..., 1] - nxt[..., 0] * g[..., 1], axis=1)
+    return total / (4 * n), np.abs(0.5 * twice)
+
+
+class FoundCollector:
+    """Accumulates immobilizing grasps and rejection counts across blocks."""
+
+    def __init__(self, n_fingers: int):
+        self.n_fingers = n_fingers
+        self.rejected = {"step1": 0, "step2": 0, "step3": 0, "step4": 0}
+        self.parts: list[tuple] = []
+        self.n_trials = 0
+
+    def finish_block(self, ctx, rows, keys, sigma):
+        """Steps 3, 4 and the metrics on the survivors of steps 1 and 2."""
+        pts = ctx.points
+        ok3 = step3_mask(ctx, pts.g[rows], sigma)
+        self.rejected["step3"] += int(np.count_nonzero(~ok3))
+        rows, keys = rows[ok3], keys[ok3]
+        ok4 = step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows])
+        self.rejected["step4"] += int(np.count_nonzero(~ok4))
+        rows, keys = rows[ok4], keys[ok4]
+        if len(rows):
+            lam, area = grasp_metrics(ctx, rows, sigma)
+            self.parts.append((rows, keys, np.full(len(rows), sigma < 0), lam, area))
+
+    def immobilizing_set(self) -> ImmobilizingSet:
+        if not self.parts:
+            return ImmobilizingSet(np.zeros((0, self.n_fingers), np.int64), np.zeros(0, np.int64),
+                                   np.zeros(0, bool), np.zeros(0), np.zeros(0))
+        rows, keys, io, lam, area = (np.concatenate(x) for x in zip(*self.parts))
+        order = np.argsort(keys, kind="stable")
+        return ImmobilizingSet(rows[order], keys[order], io[order], lam[order], area[order])
+
+
+def combination_blocks(ctx: PlanningContext, chunk: int = CHUNK_CANDIDATES):
+    """Yield (combo, rows (M, n_f) in enumeration order, candidate indices) block by block."""
+    pts = ctx.points
+    first = 0
+    for combo in ctx.combinations:
+        counts = [int(pts.counts()[i]) for i in combo]
+        total = int(np.prod(counts, dtype=np.int64))
+        starts = np.array([pts.starts[i] for i in combo], dtype=np.int64)
+        for lo in range(0, total, chunk):
+            local = np.arange(lo, min(lo + chunk, total), dtype=np.int64)
+            idx = np.stack(np.unravel_index(local, counts), axis=1)
+            yield combo, idx + starts, first + local
+        first += total
+
+
+def evaluate_vectorized(ctx: PlanningContext) -> Evaluation:
+    pts = ctx.points
+    out = FoundCollector(ctx.params.n_fingers)
+    n_potential = 0
+    for combo, rows, candidates in combination_blocks(ctx):
+        n_potential += len(rows)
+        all_holes = bool(np.all(pts.is_hole[list(combo)]))
+        sigmas = (+1, -1) if (all_holes and ctx.params.inside_out) else (+1,)
+        rows = cyclic_order(rows, pts.g)
+        for sigma in sigmas:
+            out.n_trials += len(rows)
+            table = side_stretch_table(ctx, rows, sigma)
+            ok1 = step1_mask(table)
+            out.rejected["step1"] += int(np.count_nonzero(~ok1))
+            ok2 = step2_mask(table[ok1])
+            out.rejected["step2"] += int(np.count_nonzero(~ok2))
+            keep = np.flatnonzero(ok1)[ok2]
+            out.finish_block(ctx, rows[keep], 2 * candidates[keep] + (sigma < 0), sigma)
+    return Evaluation(n_potential=n_potential, n_trials=out.n_trials, rejected=out.rejected,
+                      found=out.immobilizing_set())

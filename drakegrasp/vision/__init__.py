@@ -1,0 +1,33 @@
+"""Vision: a top-down image of a light part on a dark table -> an EdgeModel (method.md section 1).
+
+Core layer: numpy, scipy, OpenCV, scikit-image and shapely only (never pydrake).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drakegrasp.config import VisionParams
+from drakegrasp.edges import EdgeModel
+from drakegrasp.vision.camera import ImageScale
+from drakegrasp.vision.edges_from_mask import edge_model_from_mask
+from drakegrasp.vision.mask import depth_mask, grey_mask, load_image
+
+
+def edge_model_from_image(image: np.ndarray | str, scale: ImageScale, params: VisionParams | None = None,
+                          depth: bool = False, table_depth: float | None = None,
+                          frame: str = "C") -> EdgeModel:
+    """The edge model of the part in a grey image (or, with ``depth``, a depth image in metres).
+
+    ``image`` is an array or a file path. Coordinates are in the camera frame at
+    the table plane (see :mod:`drakegrasp.vision.camera`) unless ``frame`` says
+    the caller maps them elsewhere.
+    """
+    params = params or VisionParams()
+    if isinstance(image, str):
+        image = load_image(image, depth=depth)
+    mask = depth_mask(image, params, table_depth) if depth else grey_mask(image, params)
+    return edge_model_from_mask(mask, scale, params, frame=frame)
+
+
+__all__ = ["edge_model_from_image", "ImageScale", "VisionParams", "load_image"]

@@ -1,0 +1,107 @@
+"""Images in, a clean binary mask of the part out (method.md 1.1)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from drakegrasp.config import VisionParams
+from drakegrasp.errors import ImageError
+
+#: Smallest image side (pixels) that can hold a part with a border of table.
+MIN_IMAGE_SIDE_PX = 8
+
+
+def load_image(path: str, depth: bool = False) -> np.ndarray:
+    """Read an image file: grey levels (uint8) or, with ``depth``, distances in metres (float).
+
+    Depth files are ``.npy`` arrays in metres or 16-bit PNGs in millimetres
+    (Drake's ImageDepth16U convention).
+    """
+    import cv2
+
+    if not os.path.exists(path):
+        raise ImageError(f"image file not found: {path!r}")
+    if not os.path.isfile(path) or not os.access(path, os.R_OK):
+        raise ImageError(f"image file is not a readable file: {path!r}")
+    if depth and path.lower().endswith(".npy"):
+        try:
+            data = np.load(path, allow_pickle=False)
+        except (OSError, ValueError) as error:
+            raise ImageError(f"not a depth array: {path!r} ({error})") from None
+        return np.asarray(data, dtype=float)
+    image = cv2.imread(path, cv2.IMREAD_UNCHANGED if depth else cv2.IMREAD_GRAYSCALE)
+    if image is None:
+        raise ImageError(f"not an image (or an unsupported format): {path!r}")
+    if depth:
+        if image.ndim != 2:
+            raise ImageError(f"depth image must have one channel, got shape {image.shape} in {path!r}")
+        scale = 1e-3 if image.dtype == np.uint16 else 1.0
+        return image.astype(float) * scale
+    return image
+
+
+def _check_image(image: np.ndarray, what: str) -> np.ndarray:
+    image = np.asarray(image)
+    if image.ndim == 3 and image.shape[2] in (3, 4):
+        image = image[..., :3].mean(axis=2)
+    if image.ndim != 2:
+        raise ImageError(f"{what} must be a 2D array (or colour image), got shape {image.shape}")
+    if min(image.shape) < MIN_IMAGE_SIDE_PX:
+        raise ImageError(f"{what} of {image.shape[1]}x{image.shape[0]} pixels is too small to hold a part")
+    return image
+
+
+def grey_mask(image: np.ndarray, params: VisionParams) -> np.ndarray:
+    """Part pixels of a light part on a dark table: Otsu's threshold unless a level is given."""
+    import cv2
+
+    image = _check_image(image, "image")
+    grey = image if image.dtype == np.uint8 else np.clip(np.rint(image), 0, 255).astype(np.uint8)
+    if params.threshold_level is None:
+        if int(grey.max()) == int(grey.min()):
+            raise ImageError(f"image has a single grey level ({int(grey.max())}): no part to separate")
+        level, _ = cv2.threshold(grey, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    else:
+        level = params.threshold_level
+    return _clean(grey > level, params)
+
+
+def depth_mask(depth: np.ndarray, params: VisionParams, table_depth: float | None = None) -> np.ndarray:
+    """Part pixels of a depth image: nearer than the table by more than ``depth_threshold``.
+
+    ``table_depth`` (m) is the camera's distance to the table; by default the
+    median of the finite depths (the table fills most of a top-down view).
+    """
+    depth = _check_image(np.asarray(depth, float), "depth image")
+    finite = np.isfinite(depth) & (depth > 0)
+    if not finite.any():
+        raise ImageError("depth image has no valid (finite, positive) depth")
+    table = float(np.median(depth[finite])) if table_depth is None else float(table_depth)
+    return _clean(finite & (depth < table - params.depth_threshold), params)
+
+
+def _clean(mask: np.ndarray, params: VisionParams) -> np.ndarray:
+    """Opening and closing against speckle, then the largest part region with its holes
+    (holes smaller than ``min_region_area_px`` are filled)."""
+    import cv2
+
+    m = mask.astype(np.uint8)
+    r = params.morphology_radius_px
+    if r > 0:
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, kernel)
+        m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, kernel)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+    if n <= 1 or stats[1:, cv2.CC_STAT_AREA].max() < params.min_region_area_px:
+        raise ImageError("no part found in the image (nothing separates from the table)")
+    part = labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    if part[0, :].any() or part[-1, :].any() or part[:, 0].any() or part[:, -1].any():
+        raise ImageError("the part touches the image border: its outside edge is not fully visible")
+    n, labels, stats, _ = cv2.connectedComponentsWithStats((~part).astype(np.uint8), connectivity=4)
+    background = labels[0, 0]
+    for label in range(n):
+        if label != background and stats[label, cv2.CC_STAT_AREA] < params.min_region_area_px:
+            part[labels == label] = True
+    return part

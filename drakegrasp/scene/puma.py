@@ -87,20 +87,22 @@ def _cylinder_inertia(mass: float, radius: float, length: float, axis: int) -> n
 
 
 def _f(x: float) -> str:
-    return f"{x:.9g}"
+    return f"{x:.12g}"
 
 
 def _cylinder_visual(name: str, xyz, rpy, radius: float, length: float, rgba: str) -> str:
     return (f'    <visual name="{name}">\n'
             f'      <origin xyz="{" ".join(map(_f, xyz))}" rpy="{" ".join(map(_f, rpy))}"/>\n'
             f'      <geometry><cylinder radius="{_f(radius)}" length="{_f(length)}"/></geometry>\n'
-            f'      <material name="puma_{"grey" if rgba.startswith("0.7") else "dark"}">'
+            f'      <material name="puma_{"arm" if rgba == ARM_RGBA else "joint"}">'
             f'<color rgba="{rgba}"/></material>\n'
             f'    </visual>\n')
 
 
-ARM_RGBA = "0.75 0.75 0.72 1"
-JOINT_RGBA = "0.25 0.25 0.28 1"
+#: Visual colours: dark, so that the arm never passes the threshold that
+#: separates the light part from the black table in the palm camera image.
+ARM_RGBA = "0.12 0.12 0.14 1"
+JOINT_RGBA = "0.05 0.05 0.05 1"
 
 
 def _link_xml(i: int, row: DHRow) -> str:

@@ -1,0 +1,1 @@
+"""The Drake world: models, scene builder and palm camera (see :mod:`drakegrasp.scene.cell`)."""

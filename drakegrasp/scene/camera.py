@@ -1,0 +1,110 @@
+"""Render the palm camera and map its pixels to the table frame T.
+
+:func:`render_palm_camera` returns a :class:`CameraImage`: colour and depth
+images as numpy arrays, the pinhole intrinsics and the camera pose X_TC as a
+4 x 4 matrix, so the core (which never imports pydrake) can use it.
+Camera convention (Drake's): +Z_C along the optical axis, +X_C to the right of
+the image (u grows), +Y_C down (v grows); pixel (u, v) is the pixel centre at
+column u, row v.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PinholeIntrinsics:
+    """Image size (pixels), focal lengths and principal point (pixels)."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @property
+    def K(self) -> np.ndarray:
+        """The 3 x 3 intrinsic matrix."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def to_dict(self) -> dict:
+        return {"width": self.width, "height": self.height, "fx": self.fx, "fy": self.fy,
+                "cx": self.cx, "cy": self.cy}
+
+
+@dataclass(frozen=True)
+class CameraImage:
+    """One palm camera image: colour (H x W x 3, uint8), depth (H x W, m; inf where
+    nothing is in range), intrinsics and X_TC (4 x 4, the camera's pose in T)."""
+
+    color: np.ndarray
+    depth: np.ndarray
+    intrinsics: PinholeIntrinsics
+    X_TC: np.ndarray
+
+    @property
+    def gray(self) -> np.ndarray:
+        """Grey-level image (H x W, uint8), as a black-and-white CCD camera would see it."""
+        rgb = self.color[..., :3].astype(np.float64)
+        return np.clip(np.rint(rgb @ np.array([0.299, 0.587, 0.114])), 0, 255).astype(np.uint8)
+
+    def pixel_rays_T(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Ray origins p_TC (3,) and unit directions in T (N x 3) through pixels uv (N x 2)."""
+        uv = np.atleast_2d(np.asarray(uv, float))
+        k = self.intrinsics
+        d_C = np.column_stack([(uv[:, 0] - k.cx) / k.fx, (uv[:, 1] - k.cy) / k.fy, np.ones(len(uv))])
+        d_T = d_C @ self.X_TC[:3, :3].T
+        return self.X_TC[:3, 3].copy(), d_T / np.linalg.norm(d_T, axis=1, keepdims=True)
+
+    def pixel_to_table_plane(self, uv: np.ndarray, z: float = 0.0) -> np.ndarray:
+        """Points p_T (N x 3) where the rays through pixels uv (N x 2) meet the plane z_T = z (m)."""
+        origin, d = self.pixel_rays_T(uv)
+        t = (z - origin[2]) / d[:, 2]
+        return origin + t[:, None] * d
+
+    def pixel_to_table_depth(self, uv: np.ndarray) -> np.ndarray:
+        """Points p_T (N x 3) seen at pixels uv (N x 2, integer pixel centres), from the depth image.
+
+        Drake's depth is the distance along +Z_C. Pixels with no depth give NaN.
+        """
+        uv = np.atleast_2d(np.asarray(uv, float))
+        cols, rows = np.rint(uv[:, 0]).astype(int), np.rint(uv[:, 1]).astype(int)
+        z_C = self.depth[rows, cols].astype(float)
+        z_C[~np.isfinite(z_C)] = np.nan
+        k = self.intrinsics
+        p_C = np.column_stack([(uv[:, 0] - k.cx) / k.fx * z_C, (uv[:, 1] - k.cy) / k.fy * z_C, z_C])
+        return p_C @ self.X_TC[:3, :3].T + self.X_TC[:3, 3]
+
+    def pixel_footprint(self, z: float = 0.0) -> float:
+        """Side (m) of one pixel's footprint on the plane z_T = z, for a camera looking straight down."""
+        return (self.X_TC[2, 3] - z) / self.intrinsics.fy
+
+
+def render_palm_camera(scene, context=None) -> CameraImage:
+    """Render the palm camera of a :class:`~drakegrasp.scene.cell.Scene` (default context if none given)."""
+    cell = scene.cell
+    diagram = scene.diagram
+    if context is None:
+        context = diagram.CreateDefaultContext()
+    sensor_context = cell.camera.GetMyContextFromRoot(context)
+    color = cell.camera.color_image_output_port().Eval(sensor_context)
+    depth = cell.camera.depth_image_32F_output_port().Eval(sensor_context)
+    plant_context = cell.plant.GetMyContextFromRoot(context)
+    X_TC = cell.plant.CalcRelativeTransform(plant_context, cell.table_frame, cell.camera_frame)
+    info = cell.camera.default_color_render_camera().core().intrinsics()
+    intrinsics = PinholeIntrinsics(info.width(), info.height(), info.focal_x(), info.focal_y(),
+                                   info.center_x(), info.center_y())
+    return CameraImage(np.array(color.data[:, :, :3], dtype=np.uint8, copy=True),
+                       np.array(depth.data[:, :, 0], dtype=np.float32, copy=True),
+                       intrinsics, X_TC.GetAsMatrix4())
+
+
+def render_scenario(scenario) -> CameraImage:
+    """Build the scene of ``scenario`` and render its first palm camera image."""
+    from drakegrasp.scene.cell import make_scene
+
+    return render_palm_camera(make_scene(scenario))

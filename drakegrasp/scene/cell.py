@@ -1,0 +1,269 @@
+"""Build the cell: Puma arm, nine-axis hand, table, part and palm camera, from a :class:`Scenario`.
+
+``add_cell(builder, scenario)`` adds a finalized MultibodyPlant (discrete, SAP,
+strict hydroelastic contact: compliant fingertips and table, rigid part
+mesh, so no pair falls back to point contact), its SceneGraph with a
+headless VTK renderer, and the palm camera (RgbdSensor) to a DiagramBuilder.
+The arm's default posture puts the palm camera at the scenario's first-image
+pose, looking straight down; the fingers are parked at the palm's corners,
+retracted, out of the camera's view. ``make_scene(scenario)`` wraps that in
+a Diagram that holds every joint at its default position.
+
+World W coincides with the table-top frame T (origin at the middle of the
+top face, z up). The part frame P is the part's body frame (z = 0 on the
+table).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import (ClippingRange, ColorRenderCamera, DepthRange, DepthRenderCamera, LightParameter,
+                              MakeRenderEngineVtk, RenderCameraCore, RenderEngineVtkParams)
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.sensors import CameraInfo, RgbdSensor
+
+from drakegrasp import parts
+from drakegrasp.errors import InvalidParameterError, UnknownExampleError
+from drakegrasp.scene import hand, model_files, puma
+from drakegrasp.scene.arm_ik import solve_arm_ik
+from drakegrasp.scene.scenario import Scenario, first_image_height, part_pose
+
+#: Name of the scene graph's renderer.
+RENDERER = "drakegrasp_vtk"
+#: Lights of the renderer: a head light along the camera's axis and four
+#: directional lights from the sides, LIGHT_ELEVATION above the horizon, that
+#: light the vertical walls of steps and holes (which would otherwise render
+#: as dark lines across the part). Intensity of each light.
+LIGHT_ELEVATION = math.radians(45.0)
+LIGHT_INTENSITY = 1.0
+#: Stiff in-plant PD gains of the arm joints: p (N m/rad) and d (N m s/rad).
+ARM_PD_GAINS = ((2e5, 2e4), (2e5, 2e4), (1e5, 1e4), (1e4, 5e2), (1e4, 5e2), (2e3, 1e2))
+#: Parked finger positions p_HF (m) in the palm for the first image: the palm's
+#: corners, retracted, far outside the camera's view of the part.
+PARKED_FINGERTIPS = ((hand.FINGER_REACH_XY[0], 0.0), (-hand.FINGER_REACH_XY[0], hand.FINGER_REACH_XY[1]),
+                     (-hand.FINGER_REACH_XY[0], -hand.FINGER_REACH_XY[1]))
+#: Model instance names.
+ARM_MODEL = "puma762"
+TABLE_MODEL = "table"
+PART_BODY = "part"
+TABLE_TOP_FRAME = "table_top"
+
+
+@dataclass
+class Cell:
+    """Handles to what :func:`add_cell` built, and the resolved scenario values.
+
+    ``X_TP`` is the part's pose on the table, ``X_TC_first`` the palm camera's
+    pose for the first image, ``q_arm`` (rad) the arm posture that realizes it
+    and ``q_hand`` (m) the parked finger joints.
+    """
+
+    scenario: Scenario
+    plant: object
+    scene_graph: object
+    camera: object
+    arm: object
+    hand: object
+    table: object
+    part: object
+    part_body: object
+    fingertip: str
+    finger_radius: float
+    planner_finger_radius: float
+    part_height: float
+    X_TP: RigidTransform
+    X_TC_first: RigidTransform
+    q_arm: np.ndarray
+    q_hand: np.ndarray
+
+    @property
+    def table_frame(self):
+        return self.plant.GetFrameByName(TABLE_TOP_FRAME, self.table)
+
+    @property
+    def camera_frame(self):
+        return self.plant.GetFrameByName(hand.CAMERA_FRAME, self.hand)
+
+    def arm_joints(self):
+        return [self.plant.GetJointByName(n, self.arm) for n in puma.ARM_JOINTS]
+
+    def hand_joints(self):
+        return [self.plant.GetJointByName(n, self.hand) for n in hand.hand_joint_names()]
+
+
+@dataclass(frozen=True)
+class ResolvedPart:
+    """A scenario's part after lookup: planar shape, body height (m) and default fingertip."""
+
+    name: str
+    shape: object
+    height: float
+    default_fingertip: str
+    planner_finger_radius: float
+    is_real_part: bool
+
+
+def resolve_part(name: str, scale: float) -> ResolvedPart:
+    """Look up a real part or built-in example, scaled by ``scale``."""
+    if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+        raise InvalidParameterError(f"scale must be a positive number, got {scale!r}")
+    if name in parts.PARTS:
+        spec = parts.PARTS[name]
+        return ResolvedPart(name, spec.shape.scaled(scale), spec.height * scale, spec.fingertip,
+                            spec.finger_radius * scale, True)
+    from drakegrasp.examples import get_example
+
+    if name not in model_files.part_model_names():
+        raise UnknownExampleError(f"unknown part or example {name!r}; known: "
+                                  f"{', '.join(model_files.part_model_names())}")
+    example = get_example(name, scale)
+    return ResolvedPart(name, example.shape, example.height, "grooved", example.finger_radius, False)
+
+
+def _parser(plant) -> Parser:
+    parser = Parser(plant)
+    parser.package_map().Add(model_files.PACKAGE_NAME, str(model_files.models_dir()))
+    return parser
+
+
+def _diagonal(shape) -> float:
+    x0, y0, x1, y1 = shape.bounds()
+    return math.hypot(x1 - x0, y1 - y0)
+
+
+def add_cell(builder: DiagramBuilder, scenario: Scenario) -> Cell:
+    """Add the cell of ``scenario`` to ``builder`` (plant finalized; commands left unconnected)."""
+    scenario.camera.validate()
+    resolved = resolve_part(scenario.part, scenario.scale)
+    fingertip = scenario.fingertip or resolved.default_fingertip
+    if fingertip not in hand.FINGERTIPS:
+        raise InvalidParameterError(f"fingertip must be one of {hand.FINGERTIPS}, got {fingertip!r}")
+
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=scenario.time_step, discrete_contact_approximation="sap",
+                             contact_model="hydroelastic"), builder)
+    parser = _parser(plant)
+    mount = scenario.arm
+    if mount.base_height == puma.DEFAULT_BASE_HEIGHT:
+        (arm,) = parser.AddModels(url=f"package://{model_files.PACKAGE_NAME}/{model_files.ARM_URDF}")
+    else:
+        (arm,) = parser.AddModelsFromString(puma.puma_urdf(mount.base_height), "urdf")
+    (hand_model,) = parser.AddModels(
+        url=f"package://{model_files.PACKAGE_NAME}/{model_files.hand_sdf_path(fingertip)}")
+    (table,) = parser.AddModels(url=f"package://{model_files.PACKAGE_NAME}/{model_files.TABLE_SDF}")
+    (part,) = parser.AddModelsFromString(model_files.part_sdf(scenario.part, scenario.scale), "sdf")
+
+    world = plant.world_frame()
+    plant.WeldFrames(world, plant.GetFrameByName(TABLE_TOP_FRAME, table), RigidTransform())
+    X_TM = RigidTransform(RollPitchYaw(0, 0, mount.yaw), [mount.x, mount.y, mount.z])
+    plant.WeldFrames(world, plant.GetFrameByName(puma.ARM_LINKS[0], arm), X_TM)
+    # The palm's +Z points back along the flange: H = flange turned half a turn about x.
+    plant.WeldFrames(plant.GetFrameByName(puma.ARM_LINKS[-1], arm),
+                     plant.GetFrameByName(hand.PALM_BODY, hand_model),
+                     RigidTransform(RotationMatrix.MakeXRotation(math.pi)))
+    _set_gains(plant, arm, ARM_PD_GAINS)
+    _set_gains(plant, hand_model, [hand.FINGER_PD_GAINS] * len(hand.hand_joint_names()))
+    plant.Finalize()
+
+    # Default state: parked fingers, part on the table, arm posture for the first image.
+    p_HF = np.array([(x, y, hand.FINGER_HOMES[i][2]) for i, (x, y) in enumerate(PARKED_FINGERTIPS)])
+    q_hand = hand.fingertip_joint_positions(p_HF)
+    for name, q in zip(hand.hand_joint_names(), q_hand):
+        plant.GetJointByName(name, hand_model).set_default_translation(float(q))
+    pose = part_pose(scenario, _diagonal(resolved.shape))
+    X_TP = RigidTransform(RollPitchYaw(0, 0, pose.yaw), [pose.x, pose.y, 0.0])
+    part_body = plant.GetBodyByName(PART_BODY, part)
+    plant.SetDefaultFloatingBaseBodyPose(part_body, X_TP)
+
+    retracted_depth = hand.FINGER_RETRACTED_DEPTH - (-hand.P_HC[2])
+    height = first_image_height(scenario, _diagonal(resolved.shape), resolved.height, retracted_depth,
+                                resolved.is_real_part)
+    X_TC_first = RigidTransform(RotationMatrix.MakeXRotation(math.pi),
+                                [scenario.camera_xy[0], scenario.camera_xy[1], height])
+    context = plant.CreateDefaultContext()
+    arm_joints = [plant.GetJointByName(n, arm) for n in puma.ARM_JOINTS]
+    q_arm = solve_arm_ik(plant, context, arm_joints, mount.base_height,
+                         plant.GetFrameByName(TABLE_TOP_FRAME, table), plant.GetFrameByName(puma.ARM_LINKS[0], arm),
+                         plant.GetFrameByName(puma.ARM_LINKS[-1], arm),
+                         plant.GetFrameByName(hand.CAMERA_FRAME, hand_model), X_TC_first)
+    for joint, q in zip(arm_joints, q_arm):
+        joint.set_default_angle(float(q))
+
+    camera = _add_camera(builder, plant, scene_graph, hand_model, scenario)
+    return Cell(scenario, plant, scene_graph, camera, arm, hand_model, table, part, part_body, fingertip,
+                parts.FINGERTIP_RADIUS[fingertip], resolved.planner_finger_radius, resolved.height,
+                X_TP, X_TC_first, q_arm, q_hand)
+
+
+def _set_gains(plant, model, gains) -> None:
+    from pydrake.multibody.tree import JointActuatorIndex
+
+    actuators = [plant.get_joint_actuator(JointActuatorIndex(i)) for i in range(plant.num_actuators())]
+    actuators = [a for a in actuators if a.model_instance() == model]
+    if len(actuators) != len(gains):
+        raise RuntimeError(f"expected {len(gains)} actuators, found {len(actuators)}")
+    for actuator, (kp, kd) in zip(actuators, gains):
+        actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
+
+
+def _lights() -> list:
+    lights = [LightParameter(type="directional", frame="camera", direction=[0.0, 0.0, 1.0],
+                             intensity=LIGHT_INTENSITY)]
+    c, z = math.cos(LIGHT_ELEVATION), -math.sin(LIGHT_ELEVATION)
+    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        lights.append(LightParameter(type="directional", frame="world", direction=[c * dx, c * dy, z],
+                                     intensity=LIGHT_INTENSITY))
+    return lights
+
+
+def _add_camera(builder, plant, scene_graph, hand_model, scenario: Scenario):
+    """The palm camera: an RgbdSensor on the palm at the frame ``palm_camera``, black background."""
+    if not scene_graph.HasRenderer(RENDERER):
+        scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams(
+            default_clear_color=[0.0, 0.0, 0.0], lights=_lights())))
+    intrinsics = scenario.camera
+    core = RenderCameraCore(RENDERER, CameraInfo(intrinsics.width, intrinsics.height, intrinsics.fov_y),
+                            ClippingRange(intrinsics.near, intrinsics.far), RigidTransform())
+    palm = plant.GetBodyByName(hand.PALM_BODY, hand_model)
+    X_HC = plant.GetFrameByName(hand.CAMERA_FRAME, hand_model).GetFixedPoseInBodyFrame()
+    sensor = builder.AddSystem(RgbdSensor(
+        parent_id=plant.GetBodyFrameIdOrThrow(palm.index()), X_PB=X_HC,
+        color_camera=ColorRenderCamera(core, show_window=False),
+        depth_camera=DepthRenderCamera(core, DepthRange(intrinsics.near, intrinsics.far))))
+    sensor.set_name("palm_camera")
+    builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+    return sensor
+
+
+@dataclass
+class Scene:
+    """A built Diagram and the :class:`Cell` inside it."""
+
+    diagram: object
+    cell: Cell
+
+
+def hold_default_positions(builder: DiagramBuilder, cell: Cell) -> None:
+    """Connect constant desired states that hold the arm and the fingers where they start."""
+    plant = cell.plant
+    for model, q in ((cell.arm, cell.q_arm), (cell.hand, cell.q_hand)):
+        source = builder.AddSystem(ConstantVectorSource(np.concatenate([q, np.zeros(len(q))])))
+        builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
+
+
+def make_scene(scenario: Scenario) -> Scene:
+    """The cell of ``scenario`` as a Diagram whose arm and fingers hold their default positions."""
+    builder = DiagramBuilder()
+    cell = add_cell(builder, scenario)
+    hold_default_positions(builder, cell)
+    diagram = builder.Build()
+    diagram.set_name(f"drakegrasp_cell_{scenario.part}")
+    return Scene(diagram, cell)

@@ -118,10 +118,8 @@ def _survivors(ctx: PlanningContext, tables: PairTables, combo, out: FoundCollec
         c = w[k] * WORD_BITS + bit
         pair_index = pair[live[r[k]]]
         found_rows.append(np.stack([pair_index // n_b, pair_index % n_b, c], axis=1))
+    local = np.concatenate(found_rows) if found_rows else np.zeros((0, 3), np.int64)  # enumeration order
     out.rejected["step1"] += total - passed1
-    if not found_rows:
-        return np.zeros((0, 3), np.int64), np.zeros(0, np.int64)
-    local = np.concatenate(found_rows)  # (a, b, c) in enumeration order
     out.rejected["step2"] += passed1 - len(local)
     rows = local + np.array([pts.starts[A], pts.starts[B], pts.starts[C]])
     return rows, first + (local[:, 0] * n_b + local[:, 1]) * n_c + local[:, 2]

@@ -1,0 +1,209 @@
+"""The drakegrasp command line: parse, call the API, print.
+
+``drakegrasp plan`` runs the core only (no pydrake import); ``bench`` measures
+the planners side by side; the Drake subcommands load the Drake layer on use.
+Bad input exits with status 2 and one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from typing import Callable, Optional
+
+from drakegrasp.errors import DrakeGraspError, InvalidParameterError
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit status 2)."""
+
+    def error(self, message: str):
+        raise _UsageError(f"{self.prog}: {message}")
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
+    return value
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def _fingers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 3:
+        raise argparse.ArgumentTypeError(f"at least 3 fingers are needed, got {value}")
+    return value
+
+
+def write_atomically(path: str, write: Callable[[str], None]) -> None:
+    """Write through a temporary file in the same folder, then rename: never half-written."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise InvalidParameterError(f"folder of output file does not exist: {path!r}")
+    fd, tmp = tempfile.mkstemp(dir=folder, suffix=os.path.splitext(path)[1])
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _check_png_path(path: Optional[str], flag: str) -> None:
+    if path is None:
+        return
+    if not path.lower().endswith(".png"):
+        raise InvalidParameterError(f"{flag} must name a .png file, got {path!r}")
+    if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+        raise InvalidParameterError(f"folder of {flag} file does not exist: {path!r}")
+
+
+def add_planner_flags(p: argparse.ArgumentParser) -> None:
+    """Flags shared by every command that plans (lengths in metres)."""
+    p.add_argument("--finger-radius", type=_positive_float, metavar="M", help="fingertip radius R_f (m)")
+    p.add_argument("--spacing", type=_positive_float, metavar="M", help="edge point spacing s (m)")
+    p.add_argument("--delta-g", type=_positive_float, metavar="M", help="path displacement dg (m)")
+    p.add_argument("--fingers", type=_fingers, metavar="N", help="number of fingers (>= 3)")
+    p.add_argument("--weights", type=_float, nargs=2, metavar=("W1", "W2"),
+                   help="Q_g weights of lambda_mean and area (>= 0, sum 1)")
+    p.add_argument("--scale", type=_positive_float, metavar="K", help="scale an example and its lengths")
+    p.add_argument("--mode", choices=("concave-first", "all"), help="segment selection (default concave-first)")
+    p.add_argument("--planner", choices=("fast", "vectorized", "reference"), default="fast",
+                   help="planner implementation (all return the same result)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the edges, the best grasp and Q_g")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="drakegrasp", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, required=True)
+    plan = sub.add_parser("plan", help="plan the optimal immobilizing grasp of a part")
+    plan.add_argument("image", nargs="?", help="top-down image of a light part on a dark table")
+    plan.add_argument("--example", metavar="NAME", help="plan a built-in example instead of an image")
+    plan.add_argument("--pixel-size", type=_positive_float, metavar="M", help="metres per pixel on the table")
+    plan.add_argument("--intrinsics", type=_positive_float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
+                      help="camera intrinsics in pixels (with --camera-height)")
+    plan.add_argument("--camera-height", type=_positive_float, metavar="M", help="camera height above the table")
+    plan.add_argument("--depth", action="store_true", help="the image is a depth image (.npy metres or 16-bit mm)")
+    plan.add_argument("--threshold", type=_float, metavar="LEVEL", help="fixed grey threshold (default Otsu)")
+    add_planner_flags(plan)
+    plan.set_defaults(run=_run_plan)
+    bench = sub.add_parser("bench", help="time the fast planner against the reference, side by side")
+    bench.add_argument("--json", action="store_true", help="print one JSON object")
+    bench.add_argument("--plot", metavar="FILE.png", help="log-log plot of time against n_potential")
+    bench.add_argument("--repeats", type=int, default=7, help="repeats per case (median reported)")
+    bench.add_argument("--quick", action="store_true", help="small sweep (for smoke tests)")
+    bench.set_defaults(run=_run_bench)
+    return parser
+
+
+def _summary(result, name: str) -> str:
+    lines = [f"{name}: {result.edge_summary['n_concave_segments']} concave and "
+             f"{result.edge_summary['n_non_concave_segments']} non-concave segments, "
+             f"{result.n_potential} potential grasps, {result.n_immobilizing} immobilizing"]
+    rejected = ", ".join(f"{k} {v}" for k, v in result.rejected.items())
+    lines.append(f"rejected: {rejected}; unreachable contacts: {result.n_infeasible_contacts}")
+    if result.best is None:
+        lines.append(result.message)
+    else:
+        b = result.best
+        lines.append(f"best: {b.type}, Q_g = {b.quality:.3f}, lambda_mean = {b.lambda_mean:.4f}, "
+                     f"area = {b.area * 1e6:.2f} mm^2 (frame {result.frame})")
+        for i, f in enumerate(b.fingers):
+            lines.append(f"  finger {i + 1}: contact ({f.contact[0] * 1e3:.2f}, {f.contact[1] * 1e3:.2f}) mm "
+                         f"on segment {f.segment_index} ({f.segment_kind}, {f.edge_kind} edge)")
+    total = sum(result.timings_s.values())
+    lines.append(f"time: {total * 1e3:.1f} ms")
+    return "\n".join(lines)
+
+
+def emit_plan(args, model, result, name: str, extra_timings: dict) -> None:
+    """Print (summary or JSON) and plot a plan result."""
+    result.timings_s = {**extra_timings, **result.timings_s}
+    if args.plot:
+        from drakegrasp.plot import plot_plan
+
+        t = time.perf_counter()
+        write_atomically(args.plot, lambda tmp: plot_plan(model, result, tmp, title=name))
+        result.timings_s["plot"] = time.perf_counter() - t
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(_summary(result, name))
+        if args.plot:
+            print(f"plot: {args.plot}")
+
+
+def _run_plan(args) -> int:
+    from drakegrasp.inputs import load_planning_input
+    from drakegrasp.planning import plan
+
+    _check_png_path(args.plot, "--plot")
+    if args.image is None and args.example is None:
+        raise InvalidParameterError("give an IMAGE file or --example NAME")
+    if args.image is not None and args.example is not None:
+        raise InvalidParameterError("give either an IMAGE file or --example NAME, not both")
+    weights = tuple(args.weights) if args.weights else None
+    if weights is not None and (min(weights) < 0 or abs(sum(weights) - 1) > 1e-9):
+        raise InvalidParameterError(f"--weights must be non-negative and sum to 1, got {list(weights)}")
+    intrinsics = tuple(args.intrinsics) if args.intrinsics else None
+    inp = load_planning_input(
+        image=args.image, example=args.example, pixel_size=args.pixel_size, intrinsics=intrinsics,
+        camera_height=args.camera_height, depth=args.depth, finger_radius=args.finger_radius,
+        spacing=args.spacing, path_displacement=args.delta_g, n_fingers=args.fingers, weights=weights,
+        scale=args.scale, segment_mode=args.mode, threshold_level=args.threshold)
+    result = plan(inp.model, inp.planner_params, planner=args.planner)
+    name = args.example or os.path.basename(args.image)
+    stage = "vision" if args.image is not None else "edge_model"
+    emit_plan(args, inp.model, result, name, {stage: inp.seconds})
+    return 0
+
+
+def _run_bench(args) -> int:
+    from drakegrasp.bench import run_bench
+
+    _check_png_path(args.plot, "--plot")
+    if args.repeats < 1:
+        raise InvalidParameterError(f"--repeats must be >= 1, got {args.repeats}")
+    return run_bench(args)
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    parser = _build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return int(args.run(args) or 0)
+    except _UsageError as error:
+        print(str(error), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except DrakeGraspError as error:
+        print(f"drakegrasp: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,68 @@
+"""Matplotlib figures of a plan: edges and segments, the best grasp, and Q_g over the grasps."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drakegrasp.edges import CONCAVE, EdgeModel
+from drakegrasp.planning.result import PlanResult
+
+CONCAVE_COLOUR, NON_CONCAVE_COLOUR, EDGE_COLOUR = "#d62728", "#1f77b4", "#bbbbbb"
+GRASP_COLOUR, FINGER_COLOUR = "#2ca02c", "#ff7f0e"
+
+
+def plot_plan(model: EdgeModel, result: PlanResult, path: str, title: str = "") -> None:
+    """Write a PNG: left, the part with its segments and the best grasp; right, Q_g of
+    every immobilizing grasp over (lambda_mean, area)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Polygon
+
+    mm = 1e3
+    fig, (ax, axq) = plt.subplots(1, 2, figsize=(12, 5.5), gridspec_kw={"width_ratios": [1.25, 1]})
+    material = model.material
+    for ring in [material.exterior, *material.interiors]:
+        xy = np.asarray(ring.coords) * mm
+        ax.fill(xy[:, 0], xy[:, 1], color="#f2f2f2", zorder=0) if ring is material.exterior else \
+            ax.fill(xy[:, 0], xy[:, 1], color="white", zorder=0)
+        ax.plot(xy[:, 0], xy[:, 1], color=EDGE_COLOUR, lw=0.8, zorder=1)
+    for seg in model.segments:
+        colour = CONCAVE_COLOUR if seg.kind == CONCAVE else NON_CONCAVE_COLOUR
+        ax.plot(seg.contacts[:, 0] * mm, seg.contacts[:, 1] * mm, ".", ms=3, color=colour, zorder=2)
+    ax.plot([], [], ".", color=CONCAVE_COLOUR, label="concave segment")
+    ax.plot([], [], ".", color=NON_CONCAVE_COLOUR, label="non-concave segment")
+    radius = result.params["finger_radius"] * mm
+    if result.best is not None:
+        g = np.array([f.grasp_point for f in result.best.fingers]) * mm
+        c = np.array([f.contact for f in result.best.fingers]) * mm
+        ax.add_patch(Polygon(g, closed=True, fill=False, ec=GRASP_COLOUR, lw=1.5, zorder=3,
+                             label=f"best grasp ({result.best.type})"))
+        for p in g:
+            ax.add_patch(Circle(p, radius, fc=FINGER_COLOUR, ec="k", alpha=0.6, zorder=4))
+        ax.plot(c[:, 0], c[:, 1], "kx", ms=6, zorder=5, label="contacts")
+    ax.set_aspect("equal")
+    if model.frame == "C":
+        ax.invert_yaxis()  # image convention: y down
+    ax.set_xlabel(f"x_{model.frame} (mm)")
+    ax.set_ylabel(f"y_{model.frame} (mm)")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title or "edge model and best grasp")
+
+    found = result.immobilizing
+    if found is not None and len(found):
+        sc = axq.scatter(found.lambda_mean, found.area * mm * mm, c=found.quality, cmap="viridis", s=12)
+        fig.colorbar(sc, ax=axq, label="Q_g")
+        if result.best is not None:
+            axq.plot(result.best.lambda_mean, result.best.area * mm * mm, "r*", ms=14, label="optimum")
+            axq.legend(loc="lower right", fontsize=8)
+        axq.set_xlabel("lambda_mean (stiffness)")
+        axq.set_ylabel("grasp polygon area (mm^2)")
+        axq.set_title(f"Q_g over {len(found)} immobilizing grasps")
+    else:
+        axq.text(0.5, 0.5, result.message, ha="center", va="center", wrap=True, fontsize=9)
+        axq.set_axis_off()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -58,7 +58,7 @@ SLIDE_MASS = 0.2
 FINGER_EFFORT_LIMIT = 200.0
 FINGER_VELOCITY_LIMIT = 0.5
 #: Stiff in-plant PD gains of each finger axis: (p in N/m, d in N s/m).
-FINGER_PD_GAINS = (2.0e4, 4.0e2)
+FINGER_PD_GAINS = (1.0e5, 1.0e3)
 
 #: Fingertip geometry (m). The grooved tip: a lip, the groove's two flanks
 #: (45 degrees each, 90 degrees included), and the body above.
@@ -129,7 +129,7 @@ GROOVE_MESHES = {
 
 
 def _f(x: float) -> str:
-    return f"{x:.9g}"
+    return f"{x:.15g}"
 
 
 def _pose(xyz, rpy=(0.0, 0.0, 0.0), relative_to: str | None = None) -> str:

@@ -57,7 +57,7 @@ def part_sdf_path(name: str) -> str:
 
 
 def _f(x: float) -> str:
-    return f"{x:.9g}"
+    return f"{x:.15g}"
 
 
 def package_xml() -> str:
@@ -103,10 +103,7 @@ def part_model_names() -> list[str]:
     """Every part and built-in example that has a model (real parts first)."""
     from drakegrasp import examples
 
-    try:
-        names = examples.example_names()
-    except ImportError:  # the larger benchmark shapes are optional
-        names = list(examples._builders()) + list(examples._EXTRA)
+    names = examples.example_names()
     return list(parts_module.PARTS) + sorted(n for n in names if n not in parts_module.PARTS)
 
 

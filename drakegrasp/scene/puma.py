@@ -87,7 +87,7 @@ def _cylinder_inertia(mass: float, radius: float, length: float, axis: int) -> n
 
 
 def _f(x: float) -> str:
-    return f"{x:.12g}"
+    return f"{x:.15g}"
 
 
 def _cylinder_visual(name: str, xyz, rpy, radius: float, length: float, rgba: str) -> str:

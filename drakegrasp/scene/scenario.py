@@ -13,7 +13,6 @@ by one; treat them as values. Lengths in metres, angles in radians, frames in
 monogram notation (T: table top, P: part, C: palm camera, M: arm mount).
 """
 
-from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
@@ -117,7 +116,7 @@ class Scenario:
     time_step: float = 1e-3
 
 
-def load_scenario(text: str | None = None, filename: str | None = None) -> Scenario:
+def load_scenario(text: Optional[str] = None, filename: Optional[str] = None) -> "Scenario":
     """A :class:`Scenario` from YAML text or a YAML file."""
     from pydrake.common.yaml import yaml_load_typed
 

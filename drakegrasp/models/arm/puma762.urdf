@@ -30,7 +30,7 @@
     <child link="puma_link1"/>
     <origin xyz="0 0 0.66" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.79252680319" upper="2.79252680319" effort="900" velocity="2"/>
+    <limit lower="-2.79252680319093" upper="2.79252680319093" effort="900" velocity="2"/>
     <dynamics damping="1.0"/>
   </joint>
   <transmission name="puma_joint1_transmission">
@@ -40,9 +40,9 @@
   </transmission>
   <link name="puma_link2">
     <inertial>
-      <origin xyz="0.251488095238 0 0.168511904762" rpy="0 0 0"/>
+      <origin xyz="0.251488095238095 0 0.168511904761905" rpy="0 0 0"/>
       <mass value="35"/>
-      <inertia ixx="0.140705238095" ixy="0" ixz="-0.18914000496" iyy="1.71444874008" iyz="0" izz="1.64320100198"/>
+      <inertia ixx="0.140705238095238" ixy="0" ixz="-0.189140004960317" iyy="1.71444874007937" iyz="0" izz="1.64320100198413"/>
     </inertial>
     <visual name="link2_housing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -55,7 +55,7 @@
       <material name="puma_arm"><color rgba="0.12 0.12 0.14 1"/></material>
     </visual>
     <visual name="link2_length">
-      <origin xyz="0.325 0 0.19" rpy="0 1.57079632679 0"/>
+      <origin xyz="0.325 0 0.19" rpy="0 1.5707963267949 0"/>
       <geometry><cylinder radius="0.063" length="0.65"/></geometry>
       <material name="puma_arm"><color rgba="0.12 0.12 0.14 1"/></material>
     </visual>
@@ -63,9 +63,9 @@
   <joint name="puma_joint2" type="revolute">
     <parent link="puma_link1"/>
     <child link="puma_link2"/>
-    <origin xyz="0 0 0" rpy="-1.57079632679 0 0"/>
+    <origin xyz="0 0 0" rpy="-1.5707963267949 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.91986217719" upper="1.91986217719" effort="900" velocity="2"/>
+    <limit lower="-1.91986217719376" upper="1.91986217719376" effort="900" velocity="2"/>
     <dynamics damping="1.0"/>
   </joint>
   <transmission name="puma_joint2_transmission">
@@ -90,7 +90,7 @@
     <child link="puma_link3"/>
     <origin xyz="0.65 0 0.19" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.35619449019" upper="2.35619449019" effort="500" velocity="2"/>
+    <limit lower="-2.35619449019234" upper="2.35619449019234" effort="500" velocity="2"/>
     <dynamics damping="1.0"/>
   </joint>
   <transmission name="puma_joint3_transmission">
@@ -118,9 +118,9 @@
   <joint name="puma_joint4" type="revolute">
     <parent link="puma_link3"/>
     <child link="puma_link4"/>
-    <origin xyz="0 0 0" rpy="1.57079632679 0 0"/>
+    <origin xyz="0 0 0" rpy="1.5707963267949 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-4.6425758103" upper="4.6425758103" effort="120" velocity="4"/>
+    <limit lower="-4.64257581030492" upper="4.64257581030492" effort="120" velocity="4"/>
     <dynamics damping="1.0"/>
   </joint>
   <transmission name="puma_joint4_transmission">
@@ -143,9 +143,9 @@
   <joint name="puma_joint5" type="revolute">
     <parent link="puma_link4"/>
     <child link="puma_link5"/>
-    <origin xyz="0 0 0.6" rpy="-1.57079632679 0 0"/>
+    <origin xyz="0 0 0.6" rpy="-1.5707963267949 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.74532925199" upper="1.74532925199" effort="120" velocity="4"/>
+    <limit lower="-1.74532925199433" upper="1.74532925199433" effort="120" velocity="4"/>
     <dynamics damping="1.0"/>
   </joint>
   <transmission name="puma_joint5_transmission">
@@ -157,7 +157,7 @@
     <inertial>
       <origin xyz="0 0 0.0625" rpy="0 0 0"/>
       <mass value="1"/>
-      <inertia ixx="0.00149808333333" ixy="0" ixz="0" iyy="0.00149808333333" iyz="0" izz="0.001"/>
+      <inertia ixx="0.00149808333333333" ixy="0" ixz="0" iyy="0.00149808333333333" iyz="0" izz="0.001"/>
     </inertial>
     <visual name="link6_housing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -173,9 +173,9 @@
   <joint name="puma_joint6" type="revolute">
     <parent link="puma_link5"/>
     <child link="puma_link6"/>
-    <origin xyz="0 0 0" rpy="1.57079632679 0 0"/>
+    <origin xyz="0 0 0" rpy="1.5707963267949 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-4.6425758103" upper="4.6425758103" effort="60" velocity="4"/>
+    <limit lower="-4.64257581030492" upper="4.64257581030492" effort="60" velocity="4"/>
     <dynamics damping="1.0"/>
   </joint>
   <transmission name="puma_joint6_transmission">

@@ -1,0 +1,1 @@
+"""Shared fixtures of the Drake tests: scenes are built once per module."""

@@ -1,0 +1,145 @@
+"""The cell: scenario loading, camera placement, and a light part on black where the part is."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drakegrasp import parts
+from drakegrasp.scene.camera import render_palm_camera
+from drakegrasp.scene.cell import make_scene
+from drakegrasp.scene.scenario import (REAL_PART_CAMERA_HEIGHT, RANDOM_XY_FRACTION, PlanarPose, Scenario,
+                                       load_scenario, part_pose)
+
+pytestmark = pytest.mark.sim
+
+#: Grey level (0..255) that separates the light part from the black background.
+LIGHT_LEVEL = 100
+#: Camera pose tolerances: position (m) and rotation-matrix entries.
+CAMERA_POSITION_TOLERANCE = 1e-5
+CAMERA_ROTATION_TOLERANCE = 1e-5
+#: Band (pixels' footprints) around the outline where pixels may go either
+#: way: pixel sampling and anti-aliasing of the edge.
+EDGE_BAND_PIXELS = 1.5
+#: Brightest grey level (0..255) allowed on the table away from the part, and
+#: anywhere else away from it (the dark arm may enter the view).
+BLACK_LEVEL = 10
+DARK_LEVEL = 50
+#: Depth accuracy (m) on the table top.
+DEPTH_TOLERANCE = 1e-4
+#: Fraction of the pixels away from the edge band that must be classified right.
+MIN_AGREEMENT = 0.999
+#: Small camera for the rendering tests (pixels, rad) to keep them fast.
+TEST_CAMERA = dict(width=640, height=480, fov_y=math.radians(45.0))
+
+
+def _scenario(part: str, **kwargs) -> Scenario:
+    scenario = Scenario(part=part, **kwargs)
+    for key, value in TEST_CAMERA.items():
+        setattr(scenario.camera, key, value)
+    return scenario
+
+
+@pytest.fixture(scope="module", params=["part1", "part3", "square-1"])
+def rendered(request):
+    scenario = _scenario(request.param, pose=PlanarPose(0.01, -0.005, 0.4))
+    scene = make_scene(scenario)
+    return scenario, scene, render_palm_camera(scene)
+
+
+def test_scenario_loads_from_yaml_with_defaults():
+    scenario = load_scenario("part: part3\nseed: 4\ncamera: {width: 320}\narm: {base_height: 0.7}")
+    assert scenario.part == "part3" and scenario.seed == 4 and scenario.pose is None
+    assert scenario.camera.width == 320 and scenario.camera.height == 960
+    assert scenario.arm.base_height == 0.7
+    assert load_scenario("pose: {x: 0.1, yaw: 1.0}").pose == PlanarPose(0.1, 0.0, 1.0)
+
+
+def test_random_pose_is_reproducible_and_near_the_camera():
+    a, b = part_pose(Scenario(seed=11), 0.3), part_pose(Scenario(seed=11), 0.3)
+    assert a == b and a != part_pose(Scenario(seed=12), 0.3)
+    assert abs(a.x) <= RANDOM_XY_FRACTION * 0.3 and abs(a.y) <= RANDOM_XY_FRACTION * 0.3
+
+
+def test_camera_looks_straight_down_from_the_requested_height(rendered):
+    scenario, scene, image = rendered
+    X_TC = image.X_TC
+    np.testing.assert_allclose(X_TC[:3, :3], np.diag([1.0, -1.0, -1.0]), atol=CAMERA_ROTATION_TOLERANCE)
+    np.testing.assert_allclose(X_TC[:3, 3], scene.cell.X_TC_first.translation(), atol=CAMERA_POSITION_TOLERANCE)
+    if scenario.part in parts.PARTS:
+        assert X_TC[2, 3] == pytest.approx(REAL_PART_CAMERA_HEIGHT, abs=CAMERA_POSITION_TOLERANCE)
+    else:
+        assert X_TC[2, 3] < 0.2
+    assert image.intrinsics.width == TEST_CAMERA["width"] and image.intrinsics.height == TEST_CAMERA["height"]
+    assert image.intrinsics.fy == pytest.approx(0.5 * 480 / math.tan(math.radians(22.5)))
+
+
+def test_image_shows_the_light_part_on_black_where_the_part_is(rendered):
+    """Back-project every pixel with the depth image into the part frame P and compare with the outline."""
+    import shapely
+
+    scenario, scene, image = rendered
+    light = image.gray >= LIGHT_LEVEL
+    assert 0.01 < light.mean() < 0.9
+    rows, cols = np.mgrid[0:image.depth.shape[0], 0:image.depth.shape[1]]
+    uv = np.column_stack([cols.ravel(), rows.ravel()]).astype(float)
+    p_T = image.pixel_to_table_depth(uv)
+    X_PT = scene.cell.X_TP.inverse().GetAsMatrix4()
+    p_P = p_T @ X_PT[:3, :3].T + X_PT[:3, 3]
+    from drakegrasp.scene.cell import resolve_part
+
+    outline = resolve_part(scenario.part, scenario.scale).shape.polygon(1e-4)
+    resolved = resolve_part(scenario.part, scenario.scale)
+    band = EDGE_BAND_PIXELS * image.pixel_footprint()
+    # A tall part hides the table beside its far side: a ray that grazes its
+    # top edge meets the table up to h r / (H - h) beyond the outline, r the
+    # edge's distance from the optical axis and H the camera height.
+    corners_P = np.column_stack([np.asarray(outline.exterior.coords), np.zeros(len(outline.exterior.coords))])
+    corners_T = corners_P @ scene.cell.X_TP.rotation().matrix().T + scene.cell.X_TP.translation()
+    r_max = np.max(np.hypot(corners_T[:, 0] - image.X_TC[0, 3], corners_T[:, 1] - image.X_TC[1, 3]))
+    overhang = resolved.height * r_max / (image.X_TC[2, 3] - resolved.height)
+    inside = shapely.contains_xy(outline.buffer(-band), p_P[:, 0], p_P[:, 1])
+    outside = ~shapely.contains_xy(outline.buffer(band + overhang), p_P[:, 0], p_P[:, 1])
+    lit = light.ravel()
+    assert lit[inside].mean() >= MIN_AGREEMENT
+    assert (~lit[outside]).mean() >= MIN_AGREEMENT
+    on_table = np.abs(p_T[:, 2]) < DEPTH_TOLERANCE
+    assert image.gray.ravel()[outside & on_table].max() <= BLACK_LEVEL, "the table must be black"
+    assert image.gray.ravel()[outside].max() <= DARK_LEVEL, "nothing but the part may look light"
+
+
+def test_depth_puts_the_table_top_at_z_zero_and_the_part_on_it(rendered):
+    import shapely
+
+    from drakegrasp.scene import model_files
+    from drakegrasp.scene.cell import resolve_part
+
+    scenario, scene, image = rendered
+    rows, cols = np.mgrid[0:image.depth.shape[0]:7, 0:image.depth.shape[1]:7]
+    uv = np.column_stack([cols.ravel(), rows.ravel()]).astype(float)
+    p_T = image.pixel_to_table_depth(uv)
+    on_plane = image.pixel_to_table_plane(uv)
+    (cx, cy), (sx, sy) = model_files.TABLE_CENTER, model_files.TABLE_SIZE
+    on_table = (np.abs(on_plane[:, 0] - cx) < 0.45 * sx) & (np.abs(on_plane[:, 1] - cy) < 0.45 * sy)
+    X_PT = scene.cell.X_TP.inverse().GetAsMatrix4()
+    p_P = on_plane @ X_PT[:3, :3].T + X_PT[:3, 3]
+    resolved = resolve_part(scenario.part, scenario.scale)
+    # Rays that meet the table outside the part's outline, away from it by the part's height.
+    clear = ~shapely.contains_xy(resolved.shape.polygon(1e-4).buffer(resolved.height + 0.002),
+                                 p_P[:, 0], p_P[:, 1])
+    table = on_table & clear
+    assert table.sum() > 100
+    np.testing.assert_allclose(p_T[table, 2], 0.0, atol=DEPTH_TOLERANCE)
+    p_P_seen = p_T @ X_PT[:3, :3].T + X_PT[:3, 3]
+    over_part = shapely.contains_xy(resolved.shape.polygon(1e-4), p_P_seen[:, 0], p_P_seen[:, 1])
+    on_part = over_part & np.isfinite(p_T[:, 2]) & (p_T[:, 2] > DEPTH_TOLERANCE)
+    assert on_part.any() and p_T[on_part, 2].max() <= resolved.height + DEPTH_TOLERANCE
+
+
+def test_small_example_fills_the_image():
+    scene = make_scene(_scenario("square-2", seed=3))
+    image = render_palm_camera(scene)
+    assert 0.05 < (image.gray >= LIGHT_LEVEL).mean() < 0.6
+    assert image.pixel_footprint() < 0.2e-3

@@ -25,7 +25,6 @@ from pydrake.geometry import (ClippingRange, ColorRenderCamera, DepthRange, Dept
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
@@ -44,8 +43,6 @@ RENDERER = "drakegrasp_vtk"
 #: as dark lines across the part). Intensity of each light.
 LIGHT_ELEVATION = math.radians(45.0)
 LIGHT_INTENSITY = 1.0
-#: Stiff in-plant PD gains of the arm joints: p (N m/rad) and d (N m s/rad).
-ARM_PD_GAINS = ((2e5, 2e4), (2e5, 2e4), (1e5, 1e4), (1e4, 5e2), (1e4, 5e2), (2e3, 1e2))
 #: Parked finger positions p_HF (m) in the palm for the first image: the palm's
 #: corners, retracted, far outside the camera's view of the part.
 PARKED_FINGERTIPS = ((hand.FINGER_REACH_XY[0], 0.0), (-hand.FINGER_REACH_XY[0], hand.FINGER_REACH_XY[1]),
@@ -169,8 +166,7 @@ def add_cell(builder: DiagramBuilder, scenario: Scenario) -> Cell:
     plant.WeldFrames(plant.GetFrameByName(puma.ARM_LINKS[-1], arm),
                      plant.GetFrameByName(hand.PALM_BODY, hand_model),
                      RigidTransform(RotationMatrix.MakeXRotation(math.pi)))
-    _set_gains(plant, arm, ARM_PD_GAINS)
-    _set_gains(plant, hand_model, [hand.FINGER_PD_GAINS] * len(hand.hand_joint_names()))
+    _check_position_controlled(plant, (arm, hand_model))
     plant.Finalize()
 
     # Default state: parked fingers, part on the table, arm posture for the first image.
@@ -203,15 +199,14 @@ def add_cell(builder: DiagramBuilder, scenario: Scenario) -> Cell:
                 X_TP, X_TC_first, q_arm, q_hand)
 
 
-def _set_gains(plant, model, gains) -> None:
+def _check_position_controlled(plant, models) -> None:
+    """Every actuator of the arm and the hand carries in-plant PD gains (from its model file)."""
     from pydrake.multibody.tree import JointActuatorIndex
 
-    actuators = [plant.get_joint_actuator(JointActuatorIndex(i)) for i in range(plant.num_actuators())]
-    actuators = [a for a in actuators if a.model_instance() == model]
-    if len(actuators) != len(gains):
-        raise RuntimeError(f"expected {len(gains)} actuators, found {len(actuators)}")
-    for actuator, (kp, kd) in zip(actuators, gains):
-        actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
+    for i in range(plant.num_actuators()):
+        actuator = plant.get_joint_actuator(JointActuatorIndex(i))
+        if actuator.model_instance() in models and not actuator.has_controller():
+            raise RuntimeError(f"actuator {actuator.name()} has no drake:controller_gains")
 
 
 def _lights() -> list:

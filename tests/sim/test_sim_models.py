@@ -39,6 +39,12 @@ def _plant_with(*relative_paths):
     return plant, instances
 
 
+def _actuator(plant, i: int):
+    from pydrake.multibody.tree import JointActuatorIndex
+
+    return plant.get_joint_actuator(JointActuatorIndex(i))
+
+
 def test_committed_models_are_what_the_generator_writes():
     root = model_files.models_dir()
     generated = model_files.generated_files()
@@ -74,6 +80,7 @@ def test_arm_joint_limits_follow_the_dh_table():
         joint = plant.GetJointByName(name, arm)
         assert joint.position_lower_limits()[0] == pytest.approx(-row.limit)
         assert joint.position_upper_limits()[0] == pytest.approx(row.limit)
+    assert plant.num_actuators() == 6 and all(_actuator(plant, i).has_controller() for i in range(6))
     for body in (plant.GetBodyByName(n, arm) for n in puma.ARM_LINKS[1:-1]):
         assert body.default_mass() > 0
 
@@ -88,6 +95,7 @@ def test_hand_has_nine_actuated_prismatic_joints_and_a_downward_camera(fingertip
     joints = [plant.GetJointByName(n, model) for n in hand.hand_joint_names()]
     assert all(isinstance(j, PrismaticJoint) for j in joints)
     assert plant.num_actuators() == 9
+    assert all(_actuator(plant, i).has_controller() for i in range(9)), "finger axes are position controlled"
     for i in range(1, 4):
         (lx, ux), (ly, uy), (lz, uz) = finger_limits = hand.finger_joint_limits(i)
         hx, hy, _ = hand.FINGER_HOMES[i - 1]

@@ -8,13 +8,18 @@ from the table top on which the part rests. They follow
 
 - ``part1``, ``part2``: stamped sheet, 1.5 mm thick, about 280 x 180 mm, holes
   of radius 2 mm (smaller than the grooved fingertip) to 15 mm, concave bays of
-  radius tens of millimetres along the perimeter, three height levels each.
+  radius 20 to 30 mm along the perimeter, three height levels each.
   The lowest level is an interior panel that rests on the table; the perimeter
   lies on raised levels, so that a grooved fingertip can reach every outside
   edge and the edge height differs from one grasp point to another.
 - ``part3``: a cast aluminium pump housing, solid, 40 mm high, lobed outline
   with concave bays, bolt holes all of radius 2.5 to 3 mm (smaller than the
   6.4 mm plain fingertip).
+
+Every bay's radius is at most 30 mm, well below 50 edge point spacings
+(40 mm at s = 0.8 mm), the radius under which the vision stage calls a curve
+concave by default, so a plan from the camera and a plan from the outline
+see the same concave segments.
 
 A part's 3D body is a union of vertical prisms (:meth:`PartSpec.prisms`):
 one slab per height level and one thin wall where two levels meet. The union
@@ -284,8 +289,8 @@ def _part1() -> PartSpec:
     outline = filleted_outline(
         _mm([(-140, -90), (140, -90), (140, 60), (110, 90), (-140, 90)]), 12 * MM,
         [Bay(0, (100 - 0) / 280, 30 * MM, 18 * MM),  # bottom, centred at x = -40 mm
-         Bay(1, 0.5, 35 * MM, 12 * MM),              # right end, in the raised tab
-         Bay(3, 90 / 250, 40 * MM, 20 * MM),         # top, centred at x = 20 mm
+         Bay(1, 0.5, 28 * MM, 12 * MM),              # right end, in the raised tab
+         Bay(3, 90 / 250, 30 * MM, 18 * MM),         # top, centred at x = 20 mm
          Bay(4, 0.5, 25 * MM, 15 * MM)])             # left end, centred at y = 0
     holes = _holes((78, 0, 15), (-102, -45, 12), (122, 40, 8), (-105, 50, 5), (20, -65, 4),
                    (70, 65, 3), (-125, 75, 2.5), (-115, -72, 2))
@@ -305,7 +310,7 @@ def _part2() -> PartSpec:
          Bay(0, 185 / 270, 20 * MM, 12 * MM),  # bottom, x = 50 mm
          Bay(2, 0.5, 25 * MM, 10 * MM),        # chamfered corner
          Bay(3, 80 / 195, 30 * MM, 15 * MM),   # top, x = -20 mm
-         Bay(4, 75 / 170, 45 * MM, 20 * MM)])  # left end, y = 10 mm
+         Bay(4, 75 / 170, 30 * MM, 18 * MM)])  # left end, y = 10 mm
     holes = _holes((-35, 0, 10), (115, -45, 14), (0, 35, 6), (-115, -60, 6), (40, 20, 3),
                    (-120, 70, 2.5), (110, 0, 2))
     shape = Shape("part2", outline, holes)
@@ -321,10 +326,10 @@ def _part3() -> PartSpec:
     height = 40 * MM
     outline = filleted_outline(
         _mm([(-140, -90), (140, -90), (140, 90), (-140, 90)]), 25 * MM,
-        [Bay(0, 85 / 280, 40 * MM, 20 * MM), Bay(0, 195 / 280, 40 * MM, 20 * MM),
-         Bay(1, 0.5, 35 * MM, 18 * MM),
-         Bay(2, 85 / 280, 40 * MM, 20 * MM), Bay(2, 195 / 280, 40 * MM, 20 * MM),
-         Bay(3, 0.5, 35 * MM, 18 * MM)])
+        [Bay(0, 85 / 280, 30 * MM, 20 * MM), Bay(0, 195 / 280, 30 * MM, 20 * MM),
+         Bay(1, 0.5, 28 * MM, 18 * MM),
+         Bay(2, 85 / 280, 30 * MM, 20 * MM), Bay(2, 195 / 280, 30 * MM, 20 * MM),
+         Bay(3, 0.5, 28 * MM, 18 * MM)])
     holes = _holes((115, 65, 2.75), (-115, 65, 2.75), (-115, -65, 2.75), (115, -65, 2.75),
                    (0, 78, 3.0), (0, -78, 3.0), (130, 40, 2.5), (-130, -40, 2.5))
     shape = Shape("part3", outline, holes)

@@ -41,12 +41,17 @@ RENDERER = "drakegrasp_vtk"
 #: directional lights from the sides, LIGHT_ELEVATION above the horizon, that
 #: light the vertical walls of steps and holes (which would otherwise render
 #: as dark lines across the part). Intensity of each light.
+#: An upward face receives about 3.8 times LIGHT_INTENSITY, so the arm and
+#: the pedestal are painted with albedos of 0.05 or less to stay dark.
 LIGHT_ELEVATION = math.radians(45.0)
 LIGHT_INTENSITY = 1.0
 #: Parked finger positions p_HF (m) in the palm for the first image: the palm's
 #: corners, retracted, far outside the camera's view of the part.
 PARKED_FINGERTIPS = ((hand.FINGER_REACH_XY[0], 0.0), (-hand.FINGER_REACH_XY[0], hand.FINGER_REACH_XY[1]),
                      (-hand.FINGER_REACH_XY[0], -hand.FINGER_REACH_XY[1]))
+#: The arm's pedestal (visual only): radius (m) and colour.
+PEDESTAL_RADIUS = 0.2
+PEDESTAL_RGBA = np.array([0.04, 0.04, 0.045, 1.0])
 #: Model instance names.
 ARM_MODEL = "puma762"
 TABLE_MODEL = "table"
@@ -166,6 +171,7 @@ def add_cell(builder: DiagramBuilder, scenario: Scenario) -> Cell:
     plant.WeldFrames(plant.GetFrameByName(puma.ARM_LINKS[-1], arm),
                      plant.GetFrameByName(hand.PALM_BODY, hand_model),
                      RigidTransform(RotationMatrix.MakeXRotation(math.pi)))
+    _add_pedestal(plant, X_TM)
     _check_position_controlled(plant, (arm, hand_model))
     plant.Finalize()
 
@@ -197,6 +203,19 @@ def add_cell(builder: DiagramBuilder, scenario: Scenario) -> Cell:
     return Cell(scenario, plant, scene_graph, camera, arm, hand_model, table, part, part_body, fingertip,
                 parts.FINGERTIP_RADIUS[fingertip], resolved.planner_finger_radius, resolved.height,
                 X_TP, X_TC_first, q_arm, q_hand)
+
+
+def _add_pedestal(plant, X_TM: RigidTransform) -> None:
+    """A dark column (visual only) from the floor up to the arm's mount."""
+    from pydrake.geometry import Cylinder
+
+    floor = -(model_files.TABLE_THICKNESS + model_files.TABLE_LEG_HEIGHT)
+    height = X_TM.translation()[2] - floor
+    if height <= 0:
+        return
+    center = X_TM.translation() - [0.0, 0.0, height / 2]
+    plant.RegisterVisualGeometry(plant.world_body(), RigidTransform(center), Cylinder(PEDESTAL_RADIUS, height),
+                                 "arm_pedestal", PEDESTAL_RGBA)
 
 
 def _check_position_controlled(plant, models) -> None:
@@ -254,11 +273,21 @@ def hold_default_positions(builder: DiagramBuilder, cell: Cell) -> None:
         builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
 
 
-def make_scene(scenario: Scenario) -> Scene:
-    """The cell of ``scenario`` as a Diagram whose arm and fingers hold their default positions."""
+def make_scene(scenario: Scenario, meshcat=None) -> Scene:
+    """The cell of ``scenario`` as a Diagram whose arm and fingers hold their default positions.
+
+    With a ``meshcat`` (pydrake.geometry.Meshcat), a MeshcatVisualizer draws
+    the cell's illustration geometry, published once in the default state.
+    """
     builder = DiagramBuilder()
     cell = add_cell(builder, scenario)
     hold_default_positions(builder, cell)
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer
+
+        MeshcatVisualizer.AddToBuilder(builder, cell.scene_graph, meshcat)
     diagram = builder.Build()
     diagram.set_name(f"drakegrasp_cell_{scenario.part}")
+    if meshcat is not None:
+        diagram.ForcedPublish(diagram.CreateDefaultContext())
     return Scene(diagram, cell)

@@ -104,8 +104,8 @@ def _cylinder_visual(name: str, xyz, rpy, radius: float, length: float, rgba: st
 
 #: Visual colours: dark, so that the arm never passes the threshold that
 #: separates the light part from the black table in the palm camera image.
-ARM_RGBA = "0.12 0.12 0.14 1"
-JOINT_RGBA = "0.05 0.05 0.05 1"
+ARM_RGBA = "0.05 0.05 0.055 1"
+JOINT_RGBA = "0.03 0.03 0.03 1"
 
 
 def _link_xml(i: int, row: DHRow) -> str:

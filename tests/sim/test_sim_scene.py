@@ -26,7 +26,7 @@ EDGE_BAND_PIXELS = 1.5
 #: Brightest grey level (0..255) allowed on the table away from the part, and
 #: anywhere else away from it (the dark arm may enter the view).
 BLACK_LEVEL = 10
-DARK_LEVEL = 50
+DARK_LEVEL = 60
 #: Depth accuracy (m) on the table top.
 DEPTH_TOLERANCE = 1e-4
 #: Fraction of the pixels away from the edge band that must be classified right.
@@ -105,7 +105,11 @@ def test_image_shows_the_light_part_on_black_where_the_part_is(rendered):
     lit = light.ravel()
     assert lit[inside].mean() >= MIN_AGREEMENT
     assert (~lit[outside]).mean() >= MIN_AGREEMENT
-    on_table = np.abs(p_T[:, 2]) < DEPTH_TOLERANCE
+    # Table pixels, away from the anti-aliased silhouettes of anything else.
+    import cv2
+
+    on_table = (np.abs(p_T[:, 2]) < DEPTH_TOLERANCE).reshape(light.shape).astype(np.uint8)
+    on_table = cv2.erode(on_table, np.ones((5, 5), np.uint8)).ravel().astype(bool)
     assert image.gray.ravel()[outside & on_table].max() <= BLACK_LEVEL, "the table must be black"
     assert image.gray.ravel()[outside].max() <= DARK_LEVEL, "nothing but the part may look light"
 

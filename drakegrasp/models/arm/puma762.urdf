@@ -10,7 +10,7 @@
     <visual name="base_column">
       <origin xyz="0 0 0.26" rpy="0 0 0"/>
       <geometry><cylinder radius="0.18" length="0.52"/></geometry>
-      <material name="puma_arm"><color rgba="0.12 0.12 0.14 1"/></material>
+      <material name="puma_arm"><color rgba="0.05 0.05 0.055 1"/></material>
     </visual>
   </link>
   <link name="puma_link1">
@@ -22,7 +22,7 @@
     <visual name="link1_housing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.14" length="0.28"/></geometry>
-      <material name="puma_joint"><color rgba="0.05 0.05 0.05 1"/></material>
+      <material name="puma_joint"><color rgba="0.03 0.03 0.03 1"/></material>
     </visual>
   </link>
   <joint name="puma_joint1" type="revolute">
@@ -47,17 +47,17 @@
     <visual name="link2_housing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.09" length="0.18"/></geometry>
-      <material name="puma_joint"><color rgba="0.05 0.05 0.05 1"/></material>
+      <material name="puma_joint"><color rgba="0.03 0.03 0.03 1"/></material>
     </visual>
     <visual name="link2_offset">
       <origin xyz="0 0 0.095" rpy="0 0 0"/>
       <geometry><cylinder radius="0.063" length="0.19"/></geometry>
-      <material name="puma_arm"><color rgba="0.12 0.12 0.14 1"/></material>
+      <material name="puma_arm"><color rgba="0.05 0.05 0.055 1"/></material>
     </visual>
     <visual name="link2_length">
       <origin xyz="0.325 0 0.19" rpy="0 1.5707963267949 0"/>
       <geometry><cylinder radius="0.063" length="0.65"/></geometry>
-      <material name="puma_arm"><color rgba="0.12 0.12 0.14 1"/></material>
+      <material name="puma_arm"><color rgba="0.05 0.05 0.055 1"/></material>
     </visual>
   </link>
   <joint name="puma_joint2" type="revolute">
@@ -82,7 +82,7 @@
     <visual name="link3_housing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.1" length="0.2"/></geometry>
-      <material name="puma_joint"><color rgba="0.05 0.05 0.05 1"/></material>
+      <material name="puma_joint"><color rgba="0.03 0.03 0.03 1"/></material>
     </visual>
   </link>
   <joint name="puma_joint3" type="revolute">
@@ -107,12 +107,12 @@
     <visual name="link4_housing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.07" length="0.14"/></geometry>
-      <material name="puma_joint"><color rgba="0.05 0.05 0.05 1"/></material>
+      <material name="puma_joint"><color rgba="0.03 0.03 0.03 1"/></material>
     </visual>
     <visual name="link4_offset">
       <origin xyz="0 0 0.3" rpy="0 0 0"/>
       <geometry><cylinder radius="0.049" length="0.6"/></geometry>
-      <material name="puma_arm"><color rgba="0.12 0.12 0.14 1"/></material>
+      <material name="puma_arm"><color rgba="0.05 0.05 0.055 1"/></material>
     </visual>
   </link>
   <joint name="puma_joint4" type="revolute">
@@ -137,7 +137,7 @@
     <visual name="link5_housing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.06" length="0.12"/></geometry>
-      <material name="puma_joint"><color rgba="0.05 0.05 0.05 1"/></material>
+      <material name="puma_joint"><color rgba="0.03 0.03 0.03 1"/></material>
     </visual>
   </link>
   <joint name="puma_joint5" type="revolute">
@@ -162,12 +162,12 @@
     <visual name="link6_housing">
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.04" length="0.08"/></geometry>
-      <material name="puma_joint"><color rgba="0.05 0.05 0.05 1"/></material>
+      <material name="puma_joint"><color rgba="0.03 0.03 0.03 1"/></material>
     </visual>
     <visual name="link6_offset">
       <origin xyz="0 0 0.0625" rpy="0 0 0"/>
       <geometry><cylinder radius="0.028" length="0.125"/></geometry>
-      <material name="puma_arm"><color rgba="0.12 0.12 0.14 1"/></material>
+      <material name="puma_arm"><color rgba="0.05 0.05 0.055 1"/></material>
     </visual>
   </link>
   <joint name="puma_joint6" type="revolute">

@@ -30,7 +30,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
 from drakegrasp import parts
-from drakegrasp.errors import InvalidParameterError, UnknownExampleError
+from drakegrasp.errors import DrakeGraspError, InvalidParameterError, UnknownExampleError
 from drakegrasp.scene import hand, model_files, puma
 from drakegrasp.scene.arm_ik import solve_arm_ik
 from drakegrasp.scene.scenario import Scenario, first_image_height, part_pose
@@ -49,6 +49,11 @@ LIGHT_INTENSITY = 1.0
 #: corners, retracted, far outside the camera's view of the part.
 PARKED_FINGERTIPS = ((hand.FINGER_REACH_XY[0], 0.0), (-hand.FINGER_REACH_XY[0], hand.FINGER_REACH_XY[1]),
                      (-hand.FINGER_REACH_XY[0], -hand.FINGER_REACH_XY[1]))
+#: Camera heights above the table (m) tried, upwards, when the automatic
+#: first-image height is out of the arm's reach: with the default mount the
+#: Puma cannot look straight down with its wrist a little below its shoulder
+#: (camera heights of about 0.6 to 0.9 m over the table's middle).
+FALLBACK_CAMERA_HEIGHTS = (1.0, 1.1, 1.2, 1.3)
 #: The arm's pedestal (visual only): radius (m) and colour.
 PEDESTAL_RADIUS = 0.2
 PEDESTAL_RGBA = np.array([0.04, 0.04, 0.045, 1.0])
@@ -188,14 +193,24 @@ def add_cell(builder: DiagramBuilder, scenario: Scenario) -> Cell:
     retracted_depth = hand.FINGER_RETRACTED_DEPTH - (-hand.P_HC[2])
     height = first_image_height(scenario, _diagonal(resolved.shape), resolved.height, retracted_depth,
                                 resolved.is_real_part)
-    X_TC_first = RigidTransform(RotationMatrix.MakeXRotation(math.pi),
-                                [scenario.camera_xy[0], scenario.camera_xy[1], height])
     context = plant.CreateDefaultContext()
     arm_joints = [plant.GetJointByName(n, arm) for n in puma.ARM_JOINTS]
-    q_arm = solve_arm_ik(plant, context, arm_joints, mount.base_height,
-                         plant.GetFrameByName(TABLE_TOP_FRAME, table), plant.GetFrameByName(puma.ARM_LINKS[0], arm),
-                         plant.GetFrameByName(puma.ARM_LINKS[-1], arm),
-                         plant.GetFrameByName(hand.CAMERA_FRAME, hand_model), X_TC_first)
+    frames = (plant.GetFrameByName(TABLE_TOP_FRAME, table), plant.GetFrameByName(puma.ARM_LINKS[0], arm),
+              plant.GetFrameByName(puma.ARM_LINKS[-1], arm), plant.GetFrameByName(hand.CAMERA_FRAME, hand_model))
+    # A height the user chose is kept or refused; a chosen-for-you one may rise
+    # to the next height the arm reaches (the part then looks smaller).
+    heights = [height]
+    if scenario.camera_height is None:
+        heights += [h for h in FALLBACK_CAMERA_HEIGHTS if h > height]
+    for attempt, height in enumerate(heights):
+        X_TC_first = RigidTransform(RotationMatrix.MakeXRotation(math.pi),
+                                    [scenario.camera_xy[0], scenario.camera_xy[1], height])
+        try:
+            q_arm = solve_arm_ik(plant, context, arm_joints, mount.base_height, *frames, X_TC_first)
+            break
+        except DrakeGraspError:
+            if attempt == len(heights) - 1:
+                raise
     for joint, q in zip(arm_joints, q_arm):
         joint.set_default_angle(float(q))
 

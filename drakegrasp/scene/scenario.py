@@ -98,8 +98,9 @@ class Scenario:
     - ``fingertip``: ``"grooved"`` or ``"plain"``; ``None`` takes the part's default
       (grooved for sheet parts and planar examples, plain for solid parts).
     - ``camera_height``: height of the camera above the table for the first
-      image (m); ``None`` chooses 1.3 m for the real parts and a height that
-      makes smaller shapes fill the image.
+      image (m); ``None`` chooses 1.3 m for the real parts (at any scale) and
+      a height that makes smaller shapes fill the image, raised to the next
+      reachable height when the arm cannot reach it.
     - ``camera_xy``: position over the table (m, in T) of the first image.
     - ``time_step``: the plant's discrete time step (s).
     """
@@ -156,6 +157,6 @@ def first_image_height(scenario: Scenario, diagonal: float, part_height: float,
                                         f"safe height {lowest:.4f} m for {scenario.part!r}")
         return float(scenario.camera_height)
     if is_real_part:
-        return max(REAL_PART_CAMERA_HEIGHT * scenario.scale, lowest)
+        return max(REAL_PART_CAMERA_HEIGHT, lowest)
     span = 2.0 * math.tan(0.5 * scenario.camera.fov_y)
     return max(diagonal / (IMAGE_FILL_FRACTION * span), lowest)

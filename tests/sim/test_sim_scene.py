@@ -147,3 +147,25 @@ def test_small_example_fills_the_image():
     image = render_palm_camera(scene)
     assert 0.05 < (image.gray >= LIGHT_LEVEL).mean() < 0.6
     assert image.pixel_footprint() < 0.2e-3
+
+
+def test_out_of_reach_automatic_height_rises_and_a_chosen_one_is_refused():
+    from drakegrasp.errors import DrakeGraspError
+    from drakegrasp.scene.cell import FALLBACK_CAMERA_HEIGHTS
+
+    # bench-1m at scale 2 would fill the image from 0.91 m, where the arm cannot look straight down.
+    scene = make_scene(_scenario("bench-1m", scale=2.0, seed=1))
+    assert scene.cell.X_TC_first.translation()[2] == pytest.approx(FALLBACK_CAMERA_HEIGHTS[0])
+    with pytest.raises(DrakeGraspError, match="no arm posture"):
+        make_scene(_scenario("bench-1m", camera_height=0.8))
+    with pytest.raises(DrakeGraspError, match="below the lowest"):
+        make_scene(_scenario("part3", camera_height=0.05))
+
+
+def test_unknown_part_and_bad_fingertip_are_refused():
+    from drakegrasp.errors import InvalidParameterError, UnknownExampleError
+
+    with pytest.raises(UnknownExampleError, match="no-such-part"):
+        make_scene(_scenario("no-such-part"))
+    with pytest.raises(InvalidParameterError, match="knurled"):
+        make_scene(_scenario("part1", fingertip="knurled"))

@@ -79,6 +79,28 @@ class CameraImage:
         p_C = np.column_stack([(uv[:, 0] - k.cx) / k.fx * z_C, (uv[:, 1] - k.cy) / k.fy * z_C, z_C])
         return p_C @ self.X_TC[:3, :3].T + self.X_TC[:3, 3]
 
+    def plane_scale(self, z: float = 0.0) -> tuple[float, float, float, float, float]:
+        """(fx, fy, cx, cy, distance): the pinhole mapping onto the plane z_T = z (m), for a
+        camera looking straight down; ``distance`` is the camera's height above that plane."""
+        k = self.intrinsics
+        return k.fx, k.fy, k.cx, k.cy, float(self.X_TC[2, 3] - z)
+
+    def plane_to_table(self, p_C: np.ndarray, z: float = 0.0) -> np.ndarray:
+        """Points (N x 2) in camera coordinates on the plane z_T = z (x right, y down, metres
+        from the principal point's foot) as points p_T (N x 3) in T."""
+        p_C = np.atleast_2d(np.asarray(p_C, float))
+        depth = self.X_TC[2, 3] - z
+        p = np.column_stack([p_C[:, 0], p_C[:, 1], np.full(len(p_C), depth)])
+        return p @ self.X_TC[:3, :3].T + self.X_TC[:3, 3]
+
+    def save_png(self, filename: str, grey: bool = False) -> None:
+        """Write the colour (or grey) image as a PNG file."""
+        import cv2
+
+        image = self.gray if grey else self.color[..., ::-1]
+        if not cv2.imwrite(str(filename), image):
+            raise OSError(f"could not write image file {filename!r}")
+
     def pixel_footprint(self, z: float = 0.0) -> float:
         """Side (m) of one pixel's footprint on the plane z_T = z, for a camera looking straight down."""
         return (self.X_TC[2, 3] - z) / self.intrinsics.fy
@@ -103,8 +125,43 @@ def render_palm_camera(scene, context=None) -> CameraImage:
                        intrinsics, X_TC.GetAsMatrix4())
 
 
+@dataclass(frozen=True)
+class FirstView:
+    """The first palm camera image of a scenario and what the scene knows about it.
+
+    ``X_TP`` (4 x 4) is the part's true pose on the table, ``part_height`` its
+    highest top surface (m), ``finger_radius`` the radius of the scenario's
+    fingertips (m) and ``planner_finger_radius`` the part's or example's own
+    planner setting (m, scaled).
+    """
+
+    image: CameraImage
+    part: str
+    scale: float
+    fingertip: str
+    finger_radius: float
+    planner_finger_radius: float
+    part_height: float
+    X_TP: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {"part": self.part, "scale": self.scale, "fingertip": self.fingertip,
+                "finger_radius": self.finger_radius, "part_height": self.part_height,
+                "X_TP": self.X_TP.tolist(), "X_TC": self.image.X_TC.tolist(),
+                "intrinsics": self.image.intrinsics.to_dict()}
+
+
 def render_scenario(scenario) -> CameraImage:
     """Build the scene of ``scenario`` and render its first palm camera image."""
+    return first_view(scenario).image
+
+
+def first_view(scenario) -> FirstView:
+    """Build the scene of ``scenario``, render its first palm camera image, and report the part's pose."""
     from drakegrasp.scene.cell import make_scene
 
-    return render_palm_camera(make_scene(scenario))
+    scene = make_scene(scenario)
+    cell = scene.cell
+    return FirstView(render_palm_camera(scene), scenario.part, float(scenario.scale), cell.fingertip,
+                     cell.finger_radius, cell.planner_finger_radius, cell.part_height,
+                     cell.X_TP.GetAsMatrix4())

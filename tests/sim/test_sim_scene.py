@@ -169,3 +169,19 @@ def test_unknown_part_and_bad_fingertip_are_refused():
         make_scene(_scenario("no-such-part"))
     with pytest.raises(InvalidParameterError, match="knurled"):
         make_scene(_scenario("part1", fingertip="knurled"))
+
+
+def test_plane_mappings_agree_and_first_view_reports_the_pose(rendered):
+    import json
+
+    from drakegrasp.scene.camera import FirstView
+
+    scenario, scene, image = rendered
+    uv = np.array([[10.0, 20.0], [320.0, 240.0], [600.0, 400.0]])
+    z = scene.cell.part_height
+    fx, fy, cx, cy, distance = image.plane_scale(z)
+    p_C = np.column_stack([(uv[:, 0] - cx) * distance / fx, (uv[:, 1] - cy) * distance / fy])
+    np.testing.assert_allclose(image.plane_to_table(p_C, z), image.pixel_to_table_plane(uv, z), atol=1e-12)
+    view = FirstView(image, scenario.part, 1.0, scene.cell.fingertip, scene.cell.finger_radius,
+                     scene.cell.planner_finger_radius, z, scene.cell.X_TP.GetAsMatrix4())
+    assert json.loads(json.dumps(view.to_dict()))["X_TP"][0][3] == pytest.approx(0.01)

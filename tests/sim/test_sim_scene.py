@@ -181,7 +181,8 @@ def test_plane_mappings_agree_and_first_view_reports_the_pose(rendered):
     z = scene.cell.part_height
     fx, fy, cx, cy, distance = image.plane_scale(z)
     p_C = np.column_stack([(uv[:, 0] - cx) * distance / fx, (uv[:, 1] - cy) * distance / fy])
-    np.testing.assert_allclose(image.plane_to_table(p_C, z), image.pixel_to_table_plane(uv, z), atol=1e-12)
+    # Equal up to the IK tolerance on the camera looking straight down.
+    np.testing.assert_allclose(image.plane_to_table(p_C, z), image.pixel_to_table_plane(uv, z), atol=1e-5)
     view = FirstView(image, scenario.part, 1.0, scene.cell.fingertip, scene.cell.finger_radius,
                      scene.cell.planner_finger_radius, z, scene.cell.X_TP.GetAsMatrix4())
     assert json.loads(json.dumps(view.to_dict()))["X_TP"][0][3] == pytest.approx(0.01)

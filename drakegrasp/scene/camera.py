@@ -14,6 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: Half size (pixels) of the neighbourhood searched for the nearest surface.
+NEAREST_SURFACE_WINDOW = 1
+
 
 @dataclass(frozen=True)
 class PinholeIntrinsics:
@@ -100,6 +103,29 @@ class CameraImage:
         image = self.gray if grey else self.color[..., ::-1]
         if not cv2.imwrite(str(filename), image):
             raise OSError(f"could not write image file {filename!r}")
+
+    def pixel_to_table_nearest_surface(self, uv: np.ndarray, window: int = NEAREST_SURFACE_WINDOW) -> np.ndarray:
+        """Points p_T (N x 3) seen at pixels uv (N x 2), each with the nearest depth in a
+        (2 window + 1)^2 neighbourhood.
+
+        Meant for the border pixels of the part's mask: their own depth may be
+        the table's, but the part's edge is the nearest surface next to them.
+        Vertical walls make every border pixel, at any height, land on the
+        outline in x and y (the top edge outside, the far wall inside a hole).
+        """
+        uv = np.atleast_2d(np.asarray(uv, float))
+        depth = np.where(np.isfinite(self.depth), self.depth, np.inf).astype(float)
+        h, w = depth.shape
+        cols, rows = np.rint(uv[:, 0]).astype(int), np.rint(uv[:, 1]).astype(int)
+        nearest = np.full(len(uv), np.inf)
+        for dr in range(-window, window + 1):
+            for dc in range(-window, window + 1):
+                r, c = np.clip(rows + dr, 0, h - 1), np.clip(cols + dc, 0, w - 1)
+                nearest = np.minimum(nearest, depth[r, c])
+        nearest[~np.isfinite(nearest)] = np.nan
+        k = self.intrinsics
+        p_C = np.column_stack([(uv[:, 0] - k.cx) / k.fx * nearest, (uv[:, 1] - k.cy) / k.fy * nearest, nearest])
+        return p_C @ self.X_TC[:3, :3].T + self.X_TC[:3, 3]
 
     def pixel_footprint(self, z: float = 0.0) -> float:
         """Side (m) of one pixel's footprint on the plane z_T = z, for a camera looking straight down."""

@@ -186,3 +186,36 @@ def test_plane_mappings_agree_and_first_view_reports_the_pose(rendered):
     view = FirstView(image, scenario.part, 1.0, scene.cell.fingertip, scene.cell.finger_radius,
                      scene.cell.planner_finger_radius, z, scene.cell.X_TP.GetAsMatrix4())
     assert json.loads(json.dumps(view.to_dict()))["X_TP"][0][3] == pytest.approx(0.01)
+
+
+#: Border pixels back-projected with the nearest surface lie this close (in
+#: pixel footprints at the part's top) to the outline in x and y: 99 % of them,
+#: and the median. Border pixels are mask pixels, whose centres lie about half
+#: a pixel inside the edge.
+BORDER_TOLERANCE_PIXELS = 2.0
+BORDER_MEDIAN_PIXELS = 1.0
+#: Largest median signed distance (pixel footprints): the border is not biased.
+BORDER_BIAS_PIXELS = 0.5
+
+
+def test_mask_border_back_projects_onto_the_outline(rendered):
+    import cv2
+    import shapely
+
+    from drakegrasp.scene.cell import resolve_part
+
+    scenario, scene, image = rendered
+    mask = (image.gray >= LIGHT_LEVEL).astype(np.uint8)
+    contours, _ = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    uv = np.concatenate([c.reshape(-1, 2) for c in contours]).astype(float)
+    p_T = image.pixel_to_table_nearest_surface(uv)
+    X_PT = scene.cell.X_TP.inverse().GetAsMatrix4()
+    p_P = p_T @ X_PT[:3, :3].T + X_PT[:3, 3]
+    resolved = resolve_part(scenario.part, scenario.scale)
+    outline = resolved.shape.polygon(1e-4)
+    distance = shapely.distance(outline.boundary, shapely.points(p_P[:, 0], p_P[:, 1]))
+    footprint = image.pixel_footprint(resolved.height)
+    assert np.quantile(distance, 0.99) < BORDER_TOLERANCE_PIXELS * footprint
+    assert np.median(distance) < BORDER_MEDIAN_PIXELS * footprint
+    signed = np.where(shapely.contains_xy(outline, p_P[:, 0], p_P[:, 1]), -distance, distance)
+    assert abs(np.median(signed)) < BORDER_BIAS_PIXELS * footprint, "the border is biased in or out"

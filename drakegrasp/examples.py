@@ -119,14 +119,7 @@ def example_names() -> list[str]:
 
 def _load_extras() -> None:
     # Larger built-in parts live in their own modules; importing registers them.
-    import importlib
-
-    for module in ("drakegrasp.bench_shapes", "drakegrasp.parts"):
-        try:
-            importlib.import_module(module)
-        except ModuleNotFoundError as error:
-            if error.name != module:
-                raise
+    from drakegrasp import bench_shapes, parts  # noqa: F401
 
 
 def get_example(name: str, scale: float = 1.0) -> Example:

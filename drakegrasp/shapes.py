@@ -27,7 +27,7 @@ from drakegrasp.errors import InvalidParameterError
 POINT_COUNT_SLACK = 1e-9
 
 #: Default chord error of polygonized arcs, as a fraction of the arc radius.
-ARC_CHORD_ERROR_FRACTION = 1e-7
+ARC_CHORD_ERROR_FRACTION = 1e-5
 
 
 @dataclass(frozen=True)

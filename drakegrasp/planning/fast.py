@@ -3,13 +3,19 @@
 With three fingers every pair of fingers is a side of the grasp polygon, and
 each clause of steps 1 and 2 compares one side's length before and after its
 two ends move by u_a, u_b in {-1, 0, +1} x dg. So for every pair of segments
-(X, Y) a table S_XY[u_x, u_y][x, y] of "this side stretches" is computed once
-over the two segments' points; a candidate (a, b, c) then passes a clause when
-S_AB[a, b] | S_BC[b, c] | S_AC[a, c] holds. The tables of the third segment's
-axis are packed 64 candidates to a machine word, so each clause over a whole
-segment combination is a handful of word-wide OR/AND operations. Steps 3 and 4
-and the metrics run only on the survivors, with the vectorized planner's array
-code. Other finger counts use the vectorized planner.
+(X, Y) a table S_XY[u_x, u_y][x, y] ("this side stretches") is computed once
+over the two segments' points; a candidate (a, b, c) passes the clause of the
+joint motion u when S_AB[a, b] | S_BC[b, c] | S_AC[a, c]. Step 3 is a property
+of each side as well (its two test points lie in the grown object): a pair
+table V_XY joined with AND. The pair tables cost O(n^2) against the O(n^3)
+candidates.
+
+Candidates are laid out as rows (combination, a, b), each row a bitset over
+the points c of the third segment, 64 to a machine word. Rows of every
+combination are stacked and processed in blocks, with the motions as an array
+axis, so that a whole block takes a few dozen numpy calls whatever the number
+of combinations. Step 4 and the metrics run on the survivors with the
+vectorized planner's array code. Other finger counts use the vectorized planner.
 
 The tables use the same length formula, operands and tolerance as the other
 planners, so the three agree exactly, not just approximately.
@@ -18,6 +24,7 @@ planners, so the three agree exactly, not just approximately.
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,120 +33,192 @@ from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, 
 
 WORD_BITS = 64
 ALL_ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
+ZERO = np.uint64(0)
 #: The 26 joint motions of step 2 as indices 0, 1, 2 for u = -1, 0, +1.
 MOTIONS = [u for u in itertools.product((0, 1, 2), repeat=3) if u != (1, 1, 1)]
-#: Step 1's six single-finger motions are the motions with one non-zero entry.
-SINGLE = [u for u in MOTIONS if sum(x != 1 for x in u) == 1]
-#: Rows (a, b) of one segment combination processed at once; bounds the bitset memory
-#: to about 26 * 8 * BLOCK_ROWS * words bytes.
-BLOCK_ROWS = 1 << 14
+#: Step 1's six single-finger motions (one non-zero entry); step 2 adds the other 20.
+SINGLE = np.array([u for u in MOTIONS if sum(x != 1 for x in u) == 1])
+JOINT = np.array([u for u in MOTIONS if sum(x != 1 for x in u) > 1])
+#: Candidate words per block and motion; bounds the temporaries to about
+#: 20 motions x 8 bytes x BLOCK_WORDS (a few MB).
+BLOCK_WORDS = 1 << 14
 
 
+def _pack(table: np.ndarray, words: int) -> np.ndarray:
+    """bool[..., n] -> uint64[..., words]; bit k of word w is entry 64 w + k."""
+    n = table.shape[-1]
+    padded = np.zeros(table.shape[:-1] + (words * WORD_BITS,), dtype=bool)
+    padded[..., :n] = table
+    bits = np.packbits(padded, axis=-1, bitorder="little")
+    return np.ascontiguousarray(bits).view("<u8").astype(np.uint64, copy=False)
+
+
+def _length_xy(p: list, q: list) -> np.ndarray:
+    """|p - q| from coordinate arrays; the same operations as ``vectorized.lengths``."""
+    dx, dy = p[0] - q[0], p[1] - q[1]
+    return np.sqrt(dx * dx + dy * dy)
+
+
+@dataclass
 class PairTables:
-    """Stretch tables of every pair of segments, computed on first use and kept."""
+    """Tables of every segment pair used with one sign sigma, stacked.
 
-    def __init__(self, ctx: PlanningContext, sigma: int):
-        self.ctx, self.sigma = ctx, sigma
-        self._bool: dict[tuple[int, int], np.ndarray] = {}
-        self._packed: dict[tuple[int, int], np.ndarray] = {}
+    ``stretch[ux, uy, e]`` and ``valid[e]`` are flat over entries e = offset + x n_y + y;
+    ``stretch_packed[ux, uy, r, w]`` and ``valid_packed[r, w]`` have one row r = row0 + x
+    per point of the pair's first segment, the second segment packed into words.
+    """
 
-    def table(self, x: int, y: int) -> np.ndarray:
-        """bool[3, 3, n_x, n_y]: side (x-point, y-point) stretches under motion (u_x, u_y)."""
-        key = (x, y)
-        if key not in self._bool:
-            pts = self.ctx.points
-            rx, ry = pts.rows(x), pts.rows(y)
-            moved_x = [pts.g_minus[rx], pts.g[rx], pts.g_plus[rx]]
-            moved_y = [pts.g_minus[ry], pts.g[ry], pts.g_plus[ry]]
-            base = lengths(moved_x[1][:, None], moved_y[1][None, :])
-            out = np.empty((3, 3, len(rx), len(ry)), dtype=bool)
-            for ux in range(3):
-                for uy in range(3):
-                    change = lengths(moved_x[ux][:, None], moved_y[uy][None, :]) - base
-                    out[ux, uy] = self.sigma * change > self.ctx.length_tolerance
-            self._bool[key] = out
-        return self._bool[key]
-
-    def packed(self, x: int, y: int) -> np.ndarray:
-        """uint64[3, 3, n_x, words]: ``table(x, y)`` with the y axis packed into words."""
-        key = (x, y)
-        if key not in self._packed:
-            t = self.table(x, y)
-            n_y = t.shape[-1]
-            words = -(-n_y // WORD_BITS)
-            padded = np.zeros(t.shape[:-1] + (words * WORD_BITS,), dtype=bool)
-            padded[..., :n_y] = t
-            bits = np.packbits(padded, axis=-1, bitorder="little")
-            self._packed[key] = np.ascontiguousarray(bits).view("<u8").astype(np.uint64, copy=False)
-        return self._packed[key]
+    offset: dict
+    row0: dict
+    stretch: np.ndarray
+    valid: np.ndarray
+    stretch_packed: np.ndarray
+    valid_packed: np.ndarray
 
 
-def _expand(t: np.ndarray) -> np.ndarray:
-    """bool[..., n_a, n_b] -> uint64[..., n_a, n_b, 1] of all-ones or all-zeros words."""
-    return np.where(t, ALL_ONES, np.uint64(0))[..., None]
+def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed_pairs: list[tuple[int, int]],
+                      sigma: int, words: int) -> PairTables:
+    """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too."""
+    pts, counts = ctx.points, ctx.points.counts()
+    offset, row0, rx, ry = {}, {}, [], []
+    e = r = 0
+    for x, y in pairs:
+        offset[(x, y)] = e
+        gx, gy = np.meshgrid(pts.rows(x), pts.rows(y), indexing="ij")
+        rx.append(gx.ravel())
+        ry.append(gy.ravel())
+        e += counts[x] * counts[y]
+    for x, y in packed_pairs:
+        row0[(x, y)] = r
+        r += counts[x]
+    rx, ry = np.concatenate(rx), np.concatenate(ry)
+    # coordinates as separate contiguous arrays: [motion][axis][entry]
+    moved = [pts.g_minus, pts.g, pts.g_plus]
+    mx = [[np.ascontiguousarray(m[:, k])[rx] for k in range(2)] for m in moved]
+    my = [[np.ascontiguousarray(m[:, k])[ry] for k in range(2)] for m in moved]
+    gx, gy = pts.g[rx], pts.g[ry]
+    base = _length_xy(mx[1], my[1])
+    stretch = np.zeros((3, 3, len(rx)), dtype=bool)
+    for ux in range(3):
+        for uy in range(3):
+            if ux == 1 and uy == 1:
+                continue  # no motion: no change
+            change = _length_xy(mx[ux], my[uy]) - base
+            stretch[ux, uy] = sigma * change > ctx.length_tolerance
+    # step 3: test points moved from both ends towards each other (apart for inside-out)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = (gy - gx) / base[:, None]
+    d = ctx.false_minimum_offset * sigma
+    tests = np.nan_to_num(np.stack([gx + d * unit, gy - d * unit], axis=1)).reshape(-1, 2)
+    valid = (base > 0) & ctx.grown.contains(tests).reshape(-1, 2).all(axis=1)
+    packed_s, packed_v = [], []
+    for x, y in packed_pairs:
+        o, n = offset[(x, y)], counts[x] * counts[y]
+        packed_s.append(_pack(stretch[:, :, o:o + n].reshape(3, 3, counts[x], counts[y]), words))
+        packed_v.append(_pack(valid[o:o + n].reshape(counts[x], counts[y]), words))
+    return PairTables(offset, row0, stretch, valid, np.concatenate(packed_s, axis=2),
+                      np.concatenate(packed_v, axis=0))
 
 
-def _clauses(motions, ab, bc, ac, a_rows, b_rows):
-    """uint64[len(motions), len(a_rows), words]: clause words for candidate rows (a, b)."""
-    ua = np.array([u[0] for u in motions])
-    ub = np.array([u[1] for u in motions])
-    uc = np.array([u[2] for u in motions])
-    return _expand(ab[ua, ub][:, a_rows, b_rows]) | bc[ub, uc][:, b_rows] | ac[ua, uc][:, a_rows]
+def _clauses(tables: PairTables, motions: np.ndarray, ab: np.ndarray, bc: np.ndarray, ac: np.ndarray,
+             words: np.ndarray) -> None:
+    """words &= AND over the motions of S_AB | S_BC | S_AC, by broadcasting (a, b, word) blocks.
+
+    ``ab`` is bool[3, 3, n_a, n_b]; ``bc`` uint64[3, 3, n_b, W]; ``ac`` uint64[3, 3, n_a, W].
+    """
+    ua, ub, uc = motions[:, 0], motions[:, 1], motions[:, 2]
+    side_ab = np.where(ab[ua, ub], ALL_ONES, ZERO)[..., None]
+    words &= np.bitwise_and.reduce(side_ab | bc[ub, uc][:, None] | ac[ua, uc][:, :, None], axis=0)
 
 
-def _survivors(ctx: PlanningContext, tables: PairTables, combo, out: FoundCollector, first: int):
-    """Steps 1 and 2 for one segment combination; returns candidate rows and their indices."""
-    pts = ctx.points
-    A, B, C = combo
-    n_a, n_b, n_c = (int(pts.counts()[i]) for i in combo)
-    ab, bc, ac = tables.table(A, B), tables.packed(B, C), tables.packed(A, C)
-    words = bc.shape[-1]
-    tail = np.full(words, ALL_ONES)
+def packing_roles(combo, counts) -> tuple[int, ...]:
+    """Positions of the combination taking the roles (A, B, C): the segment with the most
+    points is packed into words (C), so that words are as full as they can be."""
+    c = max(range(3), key=lambda i: (int(counts[combo[i]]), i))
+    return tuple(i for i in range(3) if i != c) + (c,)
+
+
+def _evaluate_combo(ctx: PlanningContext, tables: PairTables, combo, first: int, io: bool,
+                    passed: list, survivors: list, keys: list) -> int:
+    """Steps 1 to 3 for one combination, in blocks of rows of A; returns its number of candidates.
+
+    The motions are symmetric under relabelling the fingers, so the segments may take the
+    roles A, B, C in any order; survivors are mapped back to the enumeration order.
+    """
+    pts, counts = ctx.points, ctx.points.counts()
+    roles = packing_roles(combo, counts)
+    A, B, C = (combo[i] for i in roles)
+    n_a, n_b, n_c = int(counts[A]), int(counts[B]), int(counts[C])
+    n_words = -(-n_c // WORD_BITS)
+    o = tables.offset[(A, B)]
+    ab = tables.stretch[:, :, o:o + n_a * n_b].reshape(3, 3, n_a, n_b)
+    valid_ab = tables.valid[o:o + n_a * n_b].reshape(n_a, n_b)
+    r_bc, r_ac = tables.row0[(B, C)], tables.row0[(A, C)]
+    bc = tables.stretch_packed[:, :, r_bc:r_bc + n_b, :n_words]
+    ac = tables.stretch_packed[:, :, r_ac:r_ac + n_a, :n_words]
+    valid_bc = tables.valid_packed[r_bc:r_bc + n_b, :n_words]
+    valid_ac = tables.valid_packed[r_ac:r_ac + n_a, :n_words]
+    tail = np.full(n_words, ALL_ONES)
     if n_c % WORD_BITS:
         tail[-1] = np.uint64((1 << (n_c % WORD_BITS)) - 1)
-    total = n_a * n_b * n_c
-    passed1 = 0
-    found_rows = []
-    for lo in range(0, n_a * n_b, BLOCK_ROWS):
-        pair = np.arange(lo, min(lo + BLOCK_ROWS, n_a * n_b))
-        a_rows, b_rows = pair // n_b, pair % n_b
-        ok1 = np.bitwise_and.reduce(_clauses(SINGLE, ab, bc, ac, a_rows, b_rows), axis=0) & tail
-        passed1 += int(np.bitwise_count(ok1).sum())
-        live = np.flatnonzero(ok1.any(axis=1))
-        if len(live) == 0:
+    counts_in_order = [int(counts[s]) for s in combo]
+    starts_in_order = [int(pts.starts[s]) for s in combo]
+    block = max(1, BLOCK_WORDS // (n_b * n_words))
+    for lo in range(0, n_a, block):
+        a = slice(lo, min(lo + block, n_a))
+        bits = np.broadcast_to(tail, (a.stop - lo, n_b, n_words)).copy()
+        _clauses(tables, SINGLE, ab[:, :, a], bc, ac[:, :, a], bits)
+        passed[0] += int(np.bitwise_count(bits).sum())
+        if not bits.any():
             continue
-        ok2 = ok1[live] & np.bitwise_and.reduce(
-            _clauses(MOTIONS, ab, bc, ac, a_rows[live], b_rows[live]), axis=0)
-        r, w = np.nonzero(ok2)
-        if len(r) == 0:
+        _clauses(tables, JOINT, ab[:, :, a], bc, ac[:, :, a], bits)
+        passed[1] += int(np.bitwise_count(bits).sum())
+        bits &= np.where(valid_ab[a], ALL_ONES, ZERO)[..., None] & valid_bc[None] & valid_ac[a][:, None]
+        ia, ib, iw = np.nonzero(bits)
+        if len(ia) == 0:
             continue
-        bits = np.unpackbits(ok2[r, w].astype("<u8").view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
-        k, bit = np.nonzero(bits)
-        c = w[k] * WORD_BITS + bit
-        pair_index = pair[live[r[k]]]
-        found_rows.append(np.stack([pair_index // n_b, pair_index % n_b, c], axis=1))
-    local = np.concatenate(found_rows) if found_rows else np.zeros((0, 3), np.int64)  # enumeration order
-    out.rejected["step1"] += total - passed1
-    out.rejected["step2"] += passed1 - len(local)
-    rows = local + np.array([pts.starts[A], pts.starts[B], pts.starts[C]])
-    return rows, first + (local[:, 0] * n_b + local[:, 1]) * n_c + local[:, 2]
+        unpacked = np.unpackbits(bits[ia, ib, iw].astype("<u8").view(np.uint8).reshape(-1, 8), axis=1,
+                                 bitorder="little")
+        k, bit = np.nonzero(unpacked)
+        local = [None, None, None]
+        for role, index in zip(roles, (ia[k] + lo, ib[k], iw[k] * WORD_BITS + bit)):
+            local[role] = index
+        survivors.append(np.column_stack([starts_in_order[i] + local[i] for i in range(3)]))
+        keys.append(2 * (first + (local[0] * counts_in_order[1] + local[1]) * counts_in_order[2] + local[2])
+                    + int(io))
+    return n_a * n_b * n_c
 
 
 def evaluate_fast(ctx: PlanningContext) -> Evaluation:
     """Exact LMG evaluation; three fingers by pair tables, other counts by the vectorized planner."""
     if ctx.params.n_fingers != 3:
         return evaluate_vectorized(ctx)
-    pts = ctx.points
+    pts, counts = ctx.points, ctx.points.counts()
     out = FoundCollector(3)
-    tables = {+1: PairTables(ctx, +1), -1: PairTables(ctx, -1)}
-    first = 0
-    for combo in ctx.combinations:
-        total = int(np.prod([int(pts.counts()[i]) for i in combo], dtype=np.int64))
-        all_holes = bool(np.all(pts.is_hole[list(combo)]))
-        for sigma in ((+1, -1) if (all_holes and ctx.params.inside_out) else (+1,)):
-            out.n_trials += total
-            rows, candidates = _survivors(ctx, tables[sigma], combo, out, first)
-            out.finish_block(ctx, rows, 2 * candidates + (sigma < 0), sigma)
-        first += total
-    return Evaluation(n_potential=first, n_trials=out.n_trials, rejected=out.rejected,
+    combos = [tuple(c) for c in ctx.combinations]
+    totals = [int(np.prod([int(counts[i]) for i in c], dtype=np.int64)) for c in combos]
+    firsts = np.concatenate([[0], np.cumsum(totals, dtype=np.int64)])[:-1]
+    n_potential = int(sum(totals))
+    for sigma in (+1, -1):
+        chosen = [i for i, c in enumerate(combos)
+                  if sigma > 0 or (ctx.params.inside_out and bool(np.all(pts.is_hole[list(c)])))]
+        if not chosen:
+            continue
+        out.n_trials += sum(totals[i] for i in chosen)
+        group = [combos[i] for i in chosen]
+        in_roles = [tuple(c[i] for i in packing_roles(c, counts)) for c in group]
+        pairs = sorted({p for A, B, C in in_roles for p in ((A, B), (B, C), (A, C))})
+        packed_pairs = sorted({p for A, B, C in in_roles for p in ((B, C), (A, C))})
+        words = max(1, -(-int(max(counts[C] for _, _, C in in_roles)) // WORD_BITS))
+        tables = build_pair_tables(ctx, pairs, packed_pairs, sigma, words)
+        passed, survivors, keys = [0, 0], [], []
+        total = sum(_evaluate_combo(ctx, tables, combos[i], int(firsts[i]), sigma < 0, passed, survivors, keys)
+                    for i in chosen)
+        n_found = int(sum(len(k) for k in keys))
+        out.rejected["step1"] += total - passed[0]
+        out.rejected["step2"] += passed[0] - passed[1]
+        out.rejected["step3"] += passed[1] - n_found
+        if survivors:
+            out.finish_after_step3(ctx, np.concatenate(survivors), np.concatenate(keys), sigma)
+    return Evaluation(n_potential=n_potential, n_trials=out.n_trials, rejected=out.rejected,
                       found=out.immobilizing_set())

@@ -20,8 +20,15 @@ from drakegrasp.shapes import Line
 
 #: Segments of the grown object's round joins (per quarter circle) when the
 #: material is buffered by R_f for the false-minimum test; chord error
-#: R_f (1 - cos(pi / (4 * 64))), about 1e-4 R_f.
-GROWN_OBJECT_QUAD_SEGMENTS = 64
+#: R_f (1 - cos(pi / (4 * 32))), about 3e-4 R_f.
+GROWN_OBJECT_QUAD_SEGMENTS = 32
+#: Cell size of the containment raster, as a fraction of the edge point spacing s.
+RASTER_CELL_FRACTION = 0.125
+#: Width (cells) of the band around the grown object's boundary in which the raster
+#: gives no answer and the exact polygon test decides; covers OpenCV's fill rule.
+RASTER_BAND_CELLS = 3
+#: Most cells a containment raster may have (larger parts use coarser cells).
+RASTER_MAX_CELLS = 4_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,6 +71,7 @@ class GrownObject:
         self.grown = model.material.buffer(params.finger_radius + self.tolerance,
                                            quad_segs=GROWN_OBJECT_QUAD_SEGMENTS)
         shapely.prepare(self.grown)
+        self._raster = ContainmentRaster(self.grown, RASTER_CELL_FRACTION * model.spacing)
 
     def clearance(self, centres: np.ndarray) -> np.ndarray:
         """Gap between a finger disc centred at each point and the material (m; < 0 overlaps)."""
@@ -74,10 +82,57 @@ class GrownObject:
     def fits(self, centres: np.ndarray) -> np.ndarray:
         return self.clearance(centres) >= -self.tolerance
 
-    def contains(self, points: np.ndarray) -> np.ndarray:
+    def contains_exact(self, points: np.ndarray) -> np.ndarray:
         """Whether each point lies inside the grown object (within the clearance tolerance)."""
         points = np.asarray(points, float).reshape(-1, 2)
         return self._shapely.contains_xy(self.grown, points[:, 0], points[:, 1])
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Same answers as :meth:`contains_exact`; a raster settles points away from the boundary."""
+        points = np.asarray(points, float).reshape(-1, 2)
+        state = self._raster.lookup(points)
+        unknown = np.flatnonzero(state == ContainmentRaster.UNKNOWN)
+        inside = state == ContainmentRaster.INSIDE
+        if len(unknown):
+            inside[unknown] = self.contains_exact(points[unknown])
+        return inside
+
+
+class ContainmentRaster:
+    """Cells of a polygon's bounding box marked inside, outside, or near the boundary (unknown)."""
+
+    OUTSIDE, INSIDE, UNKNOWN = 0, 1, 2
+
+    def __init__(self, polygon, cell: float):
+        import cv2
+
+        xmin, ymin, xmax, ymax = polygon.bounds
+        margin = (RASTER_BAND_CELLS + 2) * cell
+        area = (xmax - xmin + 2 * margin) * (ymax - ymin + 2 * margin)
+        cell = max(cell, float(np.sqrt(area / RASTER_MAX_CELLS)))
+        margin = (RASTER_BAND_CELLS + 2) * cell
+        self.origin = np.array([xmin - margin, ymin - margin])
+        self.cell = cell
+        self.shape = (int(np.ceil((ymax - ymin + 2 * margin) / cell)), int(np.ceil((xmax - xmin + 2 * margin) / cell)))
+        grid = np.zeros(self.shape, np.uint8)
+        shift = 8
+        rings = [np.asarray(polygon.exterior.coords)] + [np.asarray(r.coords) for r in polygon.interiors]
+        fixed = [np.rint(((r - self.origin) / cell - 0.5) * (1 << shift)).astype(np.int32).reshape(-1, 1, 2)
+                 for r in rings]
+        cv2.fillPoly(grid, fixed[:1], self.INSIDE, lineType=cv2.LINE_8, shift=shift)
+        if len(fixed) > 1:
+            cv2.fillPoly(grid, fixed[1:], self.OUTSIDE, lineType=cv2.LINE_8, shift=shift)
+        cv2.polylines(grid, fixed, True, self.UNKNOWN, thickness=RASTER_BAND_CELLS, lineType=cv2.LINE_8,
+                      shift=shift)
+        self.grid = grid
+
+    def lookup(self, points: np.ndarray) -> np.ndarray:
+        ij = np.floor((points - self.origin) / self.cell).astype(np.int64)
+        col, row = ij[:, 0], ij[:, 1]
+        ok = (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
+        state = np.full(len(points), self.OUTSIDE, np.uint8)
+        state[ok] = self.grid[row[ok], col[ok]]
+        return state
 
 
 def _moved_on_edge_path(model: EdgeModel, seg: Segment, g_edge: np.ndarray, d: float) -> np.ndarray:

@@ -14,7 +14,7 @@ from drakegrasp.planning.grasp_points import GrownObject, grasp_point_set, segme
 from drakegrasp.planning.result import INSIDE_OUT, OUTSIDE_IN, FingerContact, Grasp, PlanResult
 
 
-def _implementations() -> dict[str, Callable[[PlanningContext], Evaluation]]:
+def implementations() -> dict[str, Callable[[PlanningContext], Evaluation]]:
     from drakegrasp.planning.fast import evaluate_fast
     from drakegrasp.planning.reference import evaluate_reference
     from drakegrasp.planning.vectorized import evaluate_vectorized
@@ -42,13 +42,13 @@ def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "
     or ``"reference"``; all three return the same result.
     """
     params = params or PlannerParams()
-    implementations = _implementations()
-    if planner not in implementations:
+    impls = implementations()
+    if planner not in impls:
         raise InvalidParameterError(f"unknown planner {planner!r}; known: {', '.join(PLANNER_NAMES)}")
     t0 = time.perf_counter()
     ctx = prepare(model, params)
     t1 = time.perf_counter()
-    evaluation = implementations[planner](ctx)
+    evaluation = impls[planner](ctx)
     t2 = time.perf_counter()
     best_index = rank(evaluation.found, params)
     t3 = time.perf_counter()

@@ -87,7 +87,7 @@ class Trial:
             d = off * self.sigma
             tests.append((g[a][0] + d * ex, g[a][1] + d * ey))
             tests.append((g[b][0] - d * ex, g[b][1] - d * ey))
-        return bool(np.all(self.ctx.grown.contains(np.array(tests))))
+        return bool(np.all(self.ctx.grown.contains_exact(np.array(tests))))
 
     def step4(self) -> bool:
         if self.n != 3 or self.ctx.params.equilibrium_test == "none":

@@ -130,10 +130,13 @@ class FoundCollector:
 
     def finish_block(self, ctx, rows, keys, sigma):
         """Steps 3, 4 and the metrics on the survivors of steps 1 and 2."""
-        pts = ctx.points
-        ok3 = step3_mask(ctx, pts.g[rows], sigma)
+        ok3 = step3_mask(ctx, ctx.points.g[rows], sigma)
         self.rejected["step3"] += int(np.count_nonzero(~ok3))
-        rows, keys = rows[ok3], keys[ok3]
+        self.finish_after_step3(ctx, rows[ok3], keys[ok3], sigma)
+
+    def finish_after_step3(self, ctx, rows, keys, sigma):
+        """Step 4 and the metrics on the survivors of steps 1 to 3."""
+        pts = ctx.points
         ok4 = step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows])
         self.rejected["step4"] += int(np.count_nonzero(~ok4))
         rows, keys = rows[ok4], keys[ok4]

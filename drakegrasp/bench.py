@@ -1,0 +1,145 @@
+"""Benchmark: the fast planner against the reference (and the vectorized) planner, side by side.
+
+Every case is planned by each implementation in the same process, alternating
+repeats so that machine noise hits all of them alike; medians are reported.
+"Planning core" is the immobilization tests, metrics and ranking on a prepared
+edge model (``prepare`` once: grasp points, feasibility, grown object), which is
+the part that grows with n_potential; preparation is timed separately.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from drakegrasp.config import PlannerParams
+from drakegrasp.edges import edge_model_from_shape
+from drakegrasp.examples import get_example
+from drakegrasp.planning.evaluation import rank
+from drakegrasp.planning.planner import implementations, prepare
+
+#: Examples timed by default, with the planners timed on each.
+CASES = ("bench-1m", "triangle", "square-1", "square-2", "square-3", "square-plain", "plate-holes")
+#: Shape scale factors of bench-1m for the scaling sweep (n_potential grows about as k^3).
+SWEEP_SCALES = (0.1, 0.15, 0.22, 0.33, 0.5, 0.75, 1.0, 1.5, 2.2, 3.2, 4.1)
+QUICK_SWEEP_SCALES = (0.1, 0.2, 0.4)
+#: Largest n_potential on which the reference planner is still run in the sweep.
+REFERENCE_SWEEP_LIMIT = 30_000
+#: Largest n_potential on which the vectorized planner is still run in the sweep.
+VECTORIZED_SWEEP_LIMIT = 3_000_000
+
+
+def _context(name: str, shape_scale: float = 1.0):
+    ex = get_example(name)
+    shape = ex.shape if shape_scale == 1.0 else ex.shape.scaled(shape_scale)
+    model = edge_model_from_shape(shape, ex.spacing)
+    params = PlannerParams(finger_radius=ex.finger_radius, path_displacement=ex.path_displacement,
+                           n_fingers=ex.n_fingers)
+    t = time.perf_counter()
+    ctx = prepare(model, params)
+    return ctx, time.perf_counter() - t
+
+
+def _run(ctx, implementation):
+    t = time.perf_counter()
+    evaluation = implementation(ctx)
+    best = rank(evaluation.found, ctx.params)
+    return time.perf_counter() - t, evaluation, best
+
+
+def _same(a, b) -> bool:
+    """Same counts, same immobilizing set and optimum, metrics equal to rounding."""
+    ea, ba = a
+    eb, bb = b
+    return (ea.n_potential == eb.n_potential and ea.n_trials == eb.n_trials and ea.rejected == eb.rejected
+            and np.array_equal(ea.found.key, eb.found.key) and ba == bb
+            and np.allclose(ea.found.lambda_mean, eb.found.lambda_mean, rtol=1e-12, atol=0)
+            and np.allclose(ea.found.area, eb.found.area, rtol=1e-12, atol=0))
+
+
+def time_case(ctx, planners: list[str], repeats: dict) -> dict:
+    """Median seconds per planner over interleaved repeats, and whether all results agree."""
+    impls = implementations()
+    seconds = {p: [] for p in planners}
+    results = {}
+    for i in range(max(repeats.values())):
+        for p in planners:
+            if i < repeats[p]:
+                dt, evaluation, best = _run(ctx, impls[p])
+                seconds[p].append(dt)
+                results[p] = (evaluation, best)
+    medians = {p: statistics.median(v) for p, v in seconds.items()}
+    identical = all(_same(results[planners[0]], results[p]) for p in planners[1:])
+    return {"medians": medians, "identical": identical, "evaluation": results[planners[0]][0]}
+
+
+def run_bench(args) -> int:
+    repeats = args.repeats
+    cases = []
+    for name in (CASES[1:] if args.quick else CASES):
+        ctx, prep_s = _context(name)
+        big = ctx.n_potential() > 1_000_000
+        r = time_case(ctx, ["fast", "vectorized", "reference"],
+                      {"fast": repeats, "vectorized": repeats, "reference": 3 if big else repeats})
+        m = r["medians"]
+        case = {"name": name, "n_potential": r["evaluation"].n_potential, "n_trials": r["evaluation"].n_trials,
+                "n_immobilizing": len(r["evaluation"].found), "fast_s": m["fast"], "reference_s": m["reference"],
+                "ratio": m["reference"] / m["fast"], "vectorized_s": m["vectorized"],
+                "ratio_vectorized": m["vectorized"] / m["fast"], "prepare_s": prep_s,
+                "identical": r["identical"], "repeats": {"fast": repeats, "reference": 3 if big else repeats}}
+        cases.append(case)
+        if not args.json:
+            print(f"{name:13s} n_pg {case['n_potential']:>10,d}  fast {m['fast'] * 1e3:8.2f} ms  "
+                  f"vectorized {m['vectorized'] * 1e3:9.2f} ms  reference {m['reference'] * 1e3:10.1f} ms  "
+                  f"ratio {case['ratio']:7.0f}x  identical {case['identical']}", flush=True)
+    sweep = []
+    for k in (QUICK_SWEEP_SCALES if args.quick else SWEEP_SCALES):
+        ctx, prep_s = _context("bench-1m", k)
+        n = ctx.n_potential()
+        planners = ["fast"] + (["vectorized"] if n <= VECTORIZED_SWEEP_LIMIT else []) + \
+                   (["reference"] if n <= REFERENCE_SWEEP_LIMIT else [])
+        r = time_case(ctx, planners, {p: (3 if p == "fast" else 1) for p in planners})
+        point = {"shape_scale": k, "n_potential": n, "prepare_s": prep_s, "identical": r["identical"],
+                 **{f"{p}_s": s for p, s in r["medians"].items()}}
+        sweep.append(point)
+        if not args.json:
+            times = "  ".join(f"{p} {s * 1e3:9.2f} ms" for p, s in r["medians"].items())
+            print(f"sweep k={k:<5} n_pg {n:>12,d}  {times}", flush=True)
+    report = {"cases": cases, "sweep": sweep,
+              "machine": {"python": platform.python_version(), "processor": platform.machine(),
+                          "numpy": np.__version__}}
+    if args.plot:
+        from drakegrasp.cli import write_atomically
+
+        write_atomically(args.plot, lambda tmp: plot_sweep(sweep, tmp))
+    if args.json:
+        print(json.dumps(report))
+    return 0 if all(c["identical"] for c in cases) and all(p["identical"] for p in sweep) else 1
+
+
+def plot_sweep(sweep: list[dict], path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for planner, style in (("fast", "o-"), ("vectorized", "s--"), ("reference", "^:")):
+        pts = [(p["n_potential"], p[f"{planner}_s"]) for p in sweep if f"{planner}_s" in p]
+        if pts:
+            n, s = zip(*pts)
+            ax.loglog(n, s, style, label=planner)
+    n = np.array([p["n_potential"] for p in sweep], float)
+    ax.loglog(n, n * (sweep[-1]["fast_s"] / n[-1]), "k-", lw=0.5, alpha=0.5, label="linear in n_potential")
+    ax.set_xlabel("n_potential")
+    ax.set_ylabel("planning core time (s, median)")
+    ax.set_title("bench-1m scaled: planning time against n_potential")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -9,6 +9,8 @@ model generator can use the pure-numpy modules (:mod:`.mesh`, :mod:`.puma`,
 - :func:`make_scene` / :func:`add_cell` -> :class:`Scene` / :class:`Cell`
 - :func:`render_palm_camera`, :func:`render_scenario`, :func:`first_view` ->
   :class:`CameraImage` (colour, depth, intrinsics, X_TC), :class:`FirstView`
+- :func:`plan_through_camera` -> :class:`CameraPlan`: plans on the first
+  image and on the outline, both in T, and how they agree
 - :mod:`drakegrasp.scene.meshcat_view`: draw edges and grasps, static HTML
 """
 
@@ -22,6 +24,7 @@ _EXPORTS = {
     "make_scene": "cell", "add_cell": "cell", "Scene": "cell", "Cell": "cell", "resolve_part": "cell",
     "render_palm_camera": "camera", "render_scenario": "camera", "first_view": "camera",
     "CameraImage": "camera", "FirstView": "camera", "PinholeIntrinsics": "camera",
+    "plan_through_camera": "camera_planning", "CameraPlan": "camera_planning",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -24,24 +24,31 @@ from drakegrasp.planning.planner import implementations, prepare
 
 #: Examples timed by default, with the planners timed on each.
 CASES = ("bench-1m", "triangle", "square-1", "square-2", "square-3", "square-plain", "plate-holes")
-#: Shape scale factors of bench-1m for the scaling sweep (n_potential grows about as k^3).
-SWEEP_SCALES = (0.1, 0.15, 0.22, 0.33, 0.5, 0.75, 1.0, 1.5, 2.2, 3.2, 4.1)
-QUICK_SWEEP_SCALES = (0.1, 0.2, 0.4)
+#: Edge point spacings (m) of bench-1m for the scaling sweep; n_potential grows about as s^-3,
+#: from about 1e3 (8 mm) to 1e8 (0.17 mm).
+SWEEP_SPACINGS = (8e-3, 5.5e-3, 3.7e-3, 2.5e-3, 1.7e-3, 1.15e-3, 0.8e-3, 0.55e-3, 0.37e-3, 0.25e-3, 0.172e-3)
+QUICK_SWEEP_SPACINGS = (8e-3, 4e-3, 2e-3)
 #: Largest n_potential on which the reference planner is still run in the sweep.
 REFERENCE_SWEEP_LIMIT = 30_000
 #: Largest n_potential on which the vectorized planner is still run in the sweep.
 VECTORIZED_SWEEP_LIMIT = 3_000_000
 
 
-def _context(name: str, shape_scale: float = 1.0):
+def _context(name: str, spacing: float | None = None):
     ex = get_example(name)
-    shape = ex.shape if shape_scale == 1.0 else ex.shape.scaled(shape_scale)
-    model = edge_model_from_shape(shape, ex.spacing)
+    model = edge_model_from_shape(ex.shape, ex.spacing if spacing is None else spacing)
     params = PlannerParams(finger_radius=ex.finger_radius, path_displacement=ex.path_displacement,
                            n_fingers=ex.n_fingers)
     t = time.perf_counter()
     ctx = prepare(model, params)
     return ctx, time.perf_counter() - t
+
+
+def _peak_rss_mb() -> float:
+    """Peak resident memory of this process so far (the sweep runs in ascending size)."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def _run(ctx, implementation):
@@ -97,18 +104,20 @@ def run_bench(args) -> int:
                   f"vectorized {m['vectorized'] * 1e3:9.2f} ms  reference {m['reference'] * 1e3:10.1f} ms  "
                   f"ratio {case['ratio']:7.0f}x  identical {case['identical']}", flush=True)
     sweep = []
-    for k in (QUICK_SWEEP_SCALES if args.quick else SWEEP_SCALES):
+    for k in (QUICK_SWEEP_SPACINGS if args.quick else SWEEP_SPACINGS):
         ctx, prep_s = _context("bench-1m", k)
         n = ctx.n_potential()
         planners = ["fast"] + (["vectorized"] if n <= VECTORIZED_SWEEP_LIMIT else []) + \
                    (["reference"] if n <= REFERENCE_SWEEP_LIMIT else [])
         r = time_case(ctx, planners, {p: (3 if p == "fast" else 1) for p in planners})
-        point = {"shape_scale": k, "n_potential": n, "prepare_s": prep_s, "identical": r["identical"],
+        point = {"spacing": k, "n_potential": n, "prepare_s": prep_s, "identical": r["identical"],
+                 "peak_rss_mb": _peak_rss_mb(),
                  **{f"{p}_s": s for p, s in r["medians"].items()}}
         sweep.append(point)
         if not args.json:
             times = "  ".join(f"{p} {s * 1e3:9.2f} ms" for p, s in r["medians"].items())
-            print(f"sweep k={k:<5} n_pg {n:>12,d}  {times}", flush=True)
+            print(f"sweep s={k * 1e3:<6.3f}mm n_pg {n:>12,d}  {times}  peak RSS {point['peak_rss_mb']:.0f} MB",
+                  flush=True)
     report = {"cases": cases, "sweep": sweep,
               "machine": {"python": platform.python_version(), "processor": platform.machine(),
                           "numpy": np.__version__}}
@@ -137,7 +146,7 @@ def plot_sweep(sweep: list[dict], path: str) -> None:
     ax.loglog(n, n * (sweep[-1]["fast_s"] / n[-1]), "k-", lw=0.5, alpha=0.5, label="linear in n_potential")
     ax.set_xlabel("n_potential")
     ax.set_ylabel("planning core time (s, median)")
-    ax.set_title("bench-1m scaled: planning time against n_potential")
+    ax.set_title("bench-1m at spacings 8 to 0.17 mm: planning time against n_potential")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()

@@ -42,6 +42,8 @@ JOINT = np.array([u for u in MOTIONS if sum(x != 1 for x in u) > 1])
 #: Candidate words per block and motion; bounds the temporaries to about
 #: 20 motions x 8 bytes x BLOCK_WORDS (a few MB).
 BLOCK_WORDS = 1 << 14
+#: Survivors of step 3 gathered before step 4 and the metrics run on them (bounds memory).
+SURVIVOR_CHUNK = 1 << 18
 
 
 def _pack(table: np.ndarray, words: int) -> np.ndarray:
@@ -212,13 +214,17 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
         words = max(1, -(-int(max(counts[C] for _, _, C in in_roles)) // WORD_BITS))
         tables = build_pair_tables(ctx, pairs, packed_pairs, sigma, words)
         passed, survivors, keys = [0, 0], [], []
-        total = sum(_evaluate_combo(ctx, tables, combos[i], int(firsts[i]), sigma < 0, passed, survivors, keys)
-                    for i in chosen)
-        n_found = int(sum(len(k) for k in keys))
+        total = n_found = 0
+        for i in chosen:
+            total += _evaluate_combo(ctx, tables, combos[i], int(firsts[i]), sigma < 0, passed, survivors, keys)
+            if sum(len(k) for k in keys) >= SURVIVOR_CHUNK or i == chosen[-1]:
+                if keys:  # step 4 and the metrics, a bounded batch at a time
+                    rows, batch_keys = np.concatenate(survivors), np.concatenate(keys)
+                    n_found += len(batch_keys)
+                    out.finish_after_step3(ctx, rows, batch_keys, sigma)
+                survivors, keys = [], []
         out.rejected["step1"] += total - passed[0]
         out.rejected["step2"] += passed[0] - passed[1]
         out.rejected["step3"] += passed[1] - n_found
-        if survivors:
-            out.finish_after_step3(ctx, np.concatenate(survivors), np.concatenate(keys), sigma)
     return Evaluation(n_potential=n_potential, n_trials=out.n_trials, rejected=out.rejected,
                       found=out.immobilizing_set())

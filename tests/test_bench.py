@@ -1,0 +1,21 @@
+"""The bench command runs the planners side by side and reports identical results (no timing asserted)."""
+
+import json
+
+from drakegrasp.cli import main
+
+
+def test_quick_bench_reports_every_case_identical(capsys, tmp_path):
+    plot = tmp_path / "bench.png"
+    code = main(["bench", "--quick", "--json", "--repeats", "1", "--plot", str(plot)])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0
+    names = [c["name"] for c in report["cases"]]
+    assert "square-1" in names and "bench-1m" not in names  # --quick leaves out the 35 s reference run
+    for case in report["cases"]:
+        assert case["identical"] is True
+        assert case["fast_s"] > 0 and case["reference_s"] > 0 and case["ratio"] > 0
+    sweep = report["sweep"]
+    assert [p["n_potential"] for p in sweep] == sorted(p["n_potential"] for p in sweep)
+    assert all(p["identical"] for p in sweep)
+    assert plot.read_bytes()[:4] == b"\x89PNG"

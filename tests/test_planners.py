@@ -1,0 +1,149 @@
+"""The fast, vectorized and reference planners agree exactly; results behave as the method says."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import assume, given, strategies as st
+
+from conftest import SMALL_EXAMPLES, example_model
+from drakegrasp.config import PlannerParams
+from drakegrasp.edges import edge_model_from_shape
+from drakegrasp.planning import plan
+from drakegrasp.planning.planner import prepare
+from drakegrasp.shapes import Arc, Line, Shape, circle_loop
+
+MM = 1e-3
+
+
+def assert_same(a, b):
+    assert (a.n_potential, a.n_trials, a.n_immobilizing) == (b.n_potential, b.n_trials, b.n_immobilizing)
+    assert a.rejected == b.rejected
+    assert np.array_equal(a.immobilizing.key, b.immobilizing.key)
+    assert np.array_equal(a.immobilizing.points, b.immobilizing.points)
+    np.testing.assert_allclose(a.immobilizing.lambda_mean, b.immobilizing.lambda_mean, rtol=1e-12)
+    np.testing.assert_allclose(a.immobilizing.area, b.immobilizing.area, rtol=1e-12)
+    assert (a.best is None) == (b.best is None)
+    if a.best is not None:
+        assert a.best.type == b.best.type
+        assert [f.contact for f in a.best.fingers] == [f.contact for f in b.best.fingers]
+        assert a.best.quality == pytest.approx(b.best.quality, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", SMALL_EXAMPLES)
+def test_fast_and_vectorized_equal_reference_on_examples(name, example_plans):
+    model, params, reference = example_plans[name]
+    for planner in ("fast", "vectorized"):
+        assert_same(plan(model, params, planner=planner), reference)
+
+
+def test_counts_add_up_and_n_potential_is_the_product_rule(example_plans):
+    model, params, result = example_plans["square-1"]
+    assert result.n_trials == sum(result.rejected.values()) + result.n_immobilizing
+    # one notch (13 points) with every pair of the five sides (4, 4, 19, 19, 19 points)
+    sides = [4, 4, 19, 19, 19]
+    pairs = sum(a * b for i, a in enumerate(sides) for b in sides[i + 1:])
+    assert result.n_potential == 13 * pairs == 20215
+
+
+def test_negative_controls_have_no_immobilizing_grasp_and_say_why(example_plans):
+    for name in ("square-plain", "disc"):
+        result = example_plans[name][2]
+        assert result.n_immobilizing == 0 and result.best is None
+        assert "No immobilizing grasp" in result.message
+    assert "step 1" in example_plans["square-plain"][2].message
+    assert example_plans["disc"][2].n_potential == 0  # one segment cannot take three fingers
+
+
+def test_notched_squares_and_triangle_have_immobilizing_grasps(example_plans):
+    for name in ("square-1", "square-2", "square-3", "triangle", "plate-holes"):
+        result = example_plans[name][2]
+        assert result.n_immobilizing > 0, name
+        assert result.best.quality == pytest.approx(result.immobilizing.quality.max())
+        assert 0 < result.best.quality <= 1
+
+
+def test_four_fingers_and_all_segments_mode_agree():
+    ex, _, params = example_model("square-2")
+    model = edge_model_from_shape(ex.shape, 2 * MM)  # coarser edges keep the reference quick
+    for p in (replace(params, n_fingers=4), replace(params, segment_mode="all")):
+        ref = plan(model, p, planner="reference")
+        assert ref.n_potential > 0
+        for planner in ("fast", "vectorized"):
+            assert_same(plan(model, p, planner=planner), ref)
+
+
+def test_inside_out_grasps_in_holes():
+    shape = Shape("three-holes", (Line((0, 0), (60 * MM, 0)), Line((60 * MM, 0), (60 * MM, 50 * MM)),
+                                  Line((60 * MM, 50 * MM), (0, 50 * MM)), Line((0, 50 * MM), (0, 0))),
+                  (circle_loop((15 * MM, 15 * MM), 5 * MM), circle_loop((45 * MM, 15 * MM), 5 * MM),
+                   circle_loop((30 * MM, 38 * MM), 5 * MM)))
+    model = edge_model_from_shape(shape, 1 * MM)
+    params = PlannerParams(finger_radius=1.5 * MM, path_displacement=1 * MM)
+    ref = plan(model, params, planner="reference")
+    assert ref.n_trials == 2 * ref.n_potential  # every contact on a hole: both types tried
+    assert ref.immobilizing.inside_out.any()
+    assert_same(plan(model, params, planner="fast"), ref)
+    no_io = plan(model, replace(params, inside_out=False), planner="fast")
+    assert not no_io.immobilizing.inside_out.any()
+
+
+@pytest.mark.parametrize("k", [2.0, 0.5, 3.0])
+def test_scale_invariance(k, example_plans):
+    for name in ("square-1", "triangle", "plate-holes"):
+        base = example_plans[name][2]
+        _, model, params = example_model(name, scale=k)
+        scaled = plan(model, params)
+        assert (scaled.n_potential, scaled.n_immobilizing) == (base.n_potential, base.n_immobilizing), name
+        assert scaled.best.lambda_mean == pytest.approx(base.best.lambda_mean, rel=1e-9)
+        assert scaled.best.area == pytest.approx(base.best.area * k * k, rel=1e-9)
+
+
+def test_deterministic():
+    _, model, params = example_model("square-2")
+    a, b = plan(model, params).to_dict(), plan(model, params).to_dict()
+    a.pop("timings_s"), b.pop("timings_s")
+    assert a == b
+
+
+@st.composite
+def random_parts(draw):
+    """Rectangles with up to two semicircular notches and two circular holes (metres)."""
+    w = draw(st.floats(15, 40)) * MM
+    h = draw(st.floats(12, 30)) * MM
+    bottom = []
+    x = 0.0
+    notches = sorted(draw(st.lists(st.floats(0.15, 0.85), max_size=2)))
+    for f in notches:
+        r = draw(st.floats(1.5, 5.0)) * MM
+        cx = f * w
+        assume(cx - r > x + 1 * MM and cx + r < w - 1 * MM and r < 0.45 * h)
+        bottom += [Line((x, 0), (cx - r, 0)), Arc((cx, 0), r, math.pi, -math.pi)]
+        x = cx + r
+    loop = bottom + [Line((x, 0), (w, 0)), Line((w, 0), (w, h)), Line((w, h), (0, h)), Line((0, h), (0, 0))]
+    holes = []
+    for _ in range(draw(st.integers(0, 2))):
+        r = draw(st.floats(0.8, 5.0)) * MM
+        c = (draw(st.floats(0.2, 0.8)) * w, draw(st.floats(0.2, 0.8)) * h)
+        holes.append((c, r))
+    shape = Shape("random", tuple(loop), tuple(circle_loop(c, r) for c, r in holes))
+    poly = shape.polygon()
+    assume(poly.is_valid and all(poly.exterior.distance(shapely.Point(c)) > r + 1 * MM for c, r in holes))
+    assume(all(math.dist(a[0], b[0]) > a[1] + b[1] + 1 * MM for i, a in enumerate(holes) for b in holes[i + 1:]))
+    s = draw(st.sampled_from([1.0, 1.5, 2.0])) * MM
+    params = PlannerParams(finger_radius=draw(st.floats(0.8, 2.0)) * MM,
+                           path_displacement=draw(st.floats(0.5, 1.5)) * MM,
+                           segment_mode=draw(st.sampled_from(["concave-first", "all"])))
+    return shape, s, params
+
+
+@given(random_parts())
+def test_fast_equals_reference_on_random_parts(part):
+    shape, s, params = part
+    model = edge_model_from_shape(shape, s)
+    assume(prepare(model, params).n_potential() <= 20000)
+    ref = plan(model, params, planner="reference")
+    assert_same(plan(model, params, planner="fast"), ref)
+    assert_same(plan(model, params, planner="vectorized"), ref)

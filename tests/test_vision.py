@@ -1,0 +1,148 @@
+"""Vision against analytic ground truth: rendered examples, curvature signs, frames, depth input."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, strategies as st
+
+from conftest import example_model
+from drakegrasp.config import PlannerParams, VisionParams
+from drakegrasp.edges import CONCAVE, HOLE, NON_CONCAVE
+from drakegrasp.errors import ImageError
+from drakegrasp.examples import get_example
+from drakegrasp.planning import plan
+from drakegrasp.shapes import Shape, circle_loop, polygon_loop
+from drakegrasp.vision import ImageScale, edge_model_from_image
+from drakegrasp.vision.render import render_shape
+
+MM = 1e-3
+
+
+def image_model(name):
+    ex = get_example(name)
+    img = render_shape(ex.shape, ex.render_pixel_size)
+    return ex, img, edge_model_from_image(img.image, img.scale, VisionParams(spacing=ex.spacing))
+
+
+def kinds(model):
+    return sorted((seg.kind, seg.edge_kind) for seg in model.segments)
+
+
+@pytest.mark.parametrize("name", ["triangle", "square-1", "square-2", "square-3", "square-plain", "disc",
+                                  "plate-holes"])
+def test_rendered_examples_have_the_analytic_segments(name):
+    ex, _, from_image = image_model(name)
+    _, analytic, params = example_model(name)
+    assert kinds(from_image) == kinds(analytic)
+    assert len(from_image.edges) == len(analytic.edges)
+
+
+@pytest.mark.parametrize("name, min_ratio, metric_rtol", [
+    # tiny shapes lose a point or two at every corner (segments of 4 to 20 points)
+    ("triangle", 0.5, 0.2), ("square-1", 0.5, 0.2), ("square-2", 0.5, 0.2),
+    ("square-3", 0.5, 0.25),  # 2 immobilizing grasps analytically, 7 from the image: maxima differ most
+    # larger parts: n_potential and the metrics agree within a few percent
+    ("plate-holes", 0.95, 0.1), ("bench-1m", 0.95, 0.05)])
+def test_planning_from_a_rendered_image_matches_the_analytic_plan(name, min_ratio, metric_rtol):
+    ex, img, from_image = image_model(name)
+    _, analytic, params = example_model(name)
+    a, i = plan(analytic, params), plan(from_image, params)
+    assert min_ratio <= i.n_potential / a.n_potential <= 1.05
+    assert a.best is not None and i.best is not None
+    for metric in ("lambda_mean", "area"):
+        assert getattr(i.immobilizing, metric).max() == pytest.approx(getattr(a.immobilizing, metric).max(),
+                                                                       rel=metric_rtol)
+    assert i.best.lambda_mean == pytest.approx(a.best.lambda_mean, rel=metric_rtol)
+    # the image plan's contacts lie on the true outline, within half a pixel
+    truth = shapely.affinity.affine_transform(ex.shape.polygon(), [1, 0, 0, -1, *img.p_CP])
+    for f in i.best.fingers:
+        assert truth.boundary.distance(shapely.Point(f.contact)) < 0.5 * ex.render_pixel_size
+
+
+def test_negative_controls_stay_negative_from_images():
+    for name in ("square-plain", "disc"):
+        _, _, model = image_model(name)
+        _, _, params = example_model(name)
+        assert plan(model, params).n_immobilizing == 0
+
+
+def test_curvature_sign_on_perimeter_and_holes():
+    _, _, model = image_model("plate-holes")
+    outside = model.edges[0]
+    holes = [e for e in model.edges if e.kind == HOLE]
+    assert len(holes) == 3
+    for hole in holes:  # a circular hole is concave all round, seen from the material
+        assert (hole.curvature > 0).mean() > 0.95
+    radius6 = max(holes, key=lambda e: len(e.points))
+    assert np.median(radius6.curvature) == pytest.approx(1 / (6 * MM), rel=0.1)
+    _, _, disc = image_model("disc")
+    assert (disc.edges[0].curvature < 0).mean() > 0.95
+    assert np.median(disc.edges[0].curvature) == pytest.approx(-1 / (10 * MM), rel=0.1)
+    assert outside.kind == "outside"
+
+
+def test_camera_frame_convention_and_handedness():
+    """p_C = ((u - cx) px, (v - cy) px); a part rendered off-centre lands where it was drawn."""
+    shape = Shape("L", polygon_loop([(0, 0), (30 * MM, 0), (30 * MM, 10 * MM), (10 * MM, 10 * MM),
+                                     (10 * MM, 25 * MM), (0, 25 * MM)]))
+    px = 0.1 * MM
+    img = render_shape(shape, px, margin=5 * MM)
+    model = edge_model_from_image(img.image, ImageScale.from_pixel_size(px), VisionParams(spacing=1 * MM))
+    expected = shapely.affinity.affine_transform(shape.polygon(), [1, 0, 0, -1, *img.p_CP])
+    assert model.material.symmetric_difference(expected).area < 0.02 * expected.area
+    # the L's inside corner is concave: one short concave run or none, never convex material there
+    assert model.n_concave <= 1 and model.n_non_concave == 6
+    # mirrored image: still material on the left, still the same segment kinds
+    mirrored = edge_model_from_image(img.image[:, ::-1].copy(), ImageScale.from_pixel_size(px),
+                                     VisionParams(spacing=1 * MM))
+    assert kinds(mirrored) == kinds(model)
+
+
+def test_intrinsics_and_camera_height_give_the_pixel_footprint():
+    ex, img, by_size = image_model("square-1")
+    h, w = img.image.shape
+    z = 0.5
+    f = z / ex.render_pixel_size
+    scale = ImageScale.from_intrinsics(f, f, (w - 1) / 2, (h - 1) / 2, camera_height=z)
+    by_intrinsics = edge_model_from_image(img.image, scale, VisionParams(spacing=ex.spacing))
+    np.testing.assert_allclose(by_intrinsics.edges[0].points, by_size.edges[0].points, atol=1e-12)
+
+
+def test_depth_image_gives_the_same_edges_as_the_grey_image():
+    ex, img, grey = image_model("plate-holes")
+    camera_height = 0.3
+    depth = np.where(img.image > 100, camera_height - 1.5 * MM, camera_height)
+    model = edge_model_from_image(depth, img.scale, VisionParams(spacing=ex.spacing), depth=True)
+    assert kinds(model) == kinds(grey)
+    assert abs(model.material.area - grey.material.area) < 0.01 * grey.material.area
+
+
+def test_images_without_a_part_are_errors_naming_the_problem():
+    with pytest.raises(ImageError, match="single grey level"):
+        edge_model_from_image(np.zeros((50, 50), np.uint8), ImageScale.from_pixel_size(1e-3))
+    with pytest.raises(ImageError, match="too small"):
+        edge_model_from_image(np.zeros((1, 1), np.uint8), ImageScale.from_pixel_size(1e-3))
+    touching = np.zeros((50, 50), np.uint8)
+    touching[:, :20] = 200
+    with pytest.raises(ImageError, match="border"):
+        edge_model_from_image(touching, ImageScale.from_pixel_size(1e-3))
+    speck = np.zeros((50, 50), np.uint8)
+    speck[25, 25] = 255
+    with pytest.raises(ImageError, match="no part"):
+        edge_model_from_image(speck, ImageScale.from_pixel_size(1e-3))
+
+
+@given(w=st.floats(8, 40), h=st.floats(8, 30), hole_r=st.floats(0.3, 3.5), noise=st.floats(0, 15),
+       angle=st.floats(0, math.pi))
+def test_random_rendered_parts_never_crash(w, h, hole_r, noise, angle):
+    c, s = math.cos(angle), math.sin(angle)
+    corners = [(x * c - y * s, x * s + y * c) for x, y in [(0, 0), (w, 0), (w, h), (0, h)]]
+    centre = ((w * c - h * s) / 2, (w * s + h * c) / 2)
+    shape = Shape("r", polygon_loop([(x * MM, y * MM) for x, y in corners]),
+                  (circle_loop((centre[0] * MM, centre[1] * MM), hole_r * MM),))
+    img = render_shape(shape, 0.1 * MM, noise_grey=noise, seed=1)
+    model = edge_model_from_image(img.image, img.scale, VisionParams(spacing=1 * MM))
+    result = plan(model, PlannerParams())
+    assert result.n_trials == sum(result.rejected.values()) + result.n_immobilizing

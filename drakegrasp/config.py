@@ -1,6 +1,6 @@
 """Parameters of the vision and planning stages (frozen dataclasses, SI units).
 
-Every "choice:" of ../docs/method.md is one field here, with its default.
+Every "choice:" of docs/method.md is one field here, with its default.
 ``load_params(path)`` reads either dataclass from a YAML mapping of field names.
 """
 

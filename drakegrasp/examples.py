@@ -1,6 +1,6 @@
 """Built-in planar examples with their default planner settings.
 
-The numerical examples follow ../docs/hardware-and-parts.md: s = dg = 1 mm,
+The numerical examples follow docs/hardware-and-parts.md: s = dg = 1 mm,
 R_f = 1.5 mm, three fingers. ``get_example(name, scale=k)`` scales the shape
 and every length default together, which leaves n_pg, n_im and lambda_mean
 unchanged and multiplies the grasp polygon area by k^2.

@@ -33,6 +33,15 @@ class CameraPlan:
     camera: object  # PlanResult, frame "T"
     outline: object  # PlanResult, frame "T"
     comparison: dict
+    camera_model: object = None  # EdgeModel, T shifted by -p_TC (see X_T_camera_model)
+    outline_model: object = None  # EdgeModel in P (see view.X_TP)
+
+    @property
+    def X_T_camera_model(self) -> np.ndarray:
+        """Pose (4 x 4) in T of the camera edge model's frame: a translation by the camera's x, y."""
+        X = np.eye(4)
+        X[:2, 3] = self.view.image.X_TC[:2, 3]
+        return X
 
     def to_dict(self) -> dict:
         return {"scene": self.view.to_dict(), "camera": self.camera.to_dict(), "outline": self.outline.to_dict(),
@@ -64,7 +73,7 @@ def _moved(result, R: np.ndarray, t: np.ndarray, frame: str):
 
 
 def plan_camera_image(view: FirstView, planner_params, spacing: float, vision_params=None, planner: str = "fast"):
-    """Plan on the view's grey image; the result is in T."""
+    """Plan on the view's grey image: the result in T, and the edge model (see :class:`CameraPlan`)."""
     from drakegrasp.planning import plan
     from drakegrasp.vision import ImageScale, VisionParams, edge_model_from_image
 
@@ -75,18 +84,19 @@ def plan_camera_image(view: FirstView, planner_params, spacing: float, vision_pa
     vparams = replace(vision_params or VisionParams(), spacing=spacing)
     model = edge_model_from_image(np.ascontiguousarray(image.gray[::-1]), scale, vparams, frame="T")
     result = plan(model, planner_params, planner=planner)
-    return _moved(result, np.eye(2), image.X_TC[:2, 3].copy(), "T")
+    return _moved(result, np.eye(2), image.X_TC[:2, 3].copy(), "T"), model
 
 
 def plan_outline(view: FirstView, planner_params, spacing: float, planner: str = "fast"):
-    """Plan on the part's analytic outline; the result is moved to T with X_TP."""
+    """Plan on the part's analytic outline: the result moved to T with X_TP, and the edge model in P."""
     from drakegrasp.edges import edge_model_from_shape
     from drakegrasp.examples import get_example
     from drakegrasp.planning import plan
 
     shape = get_example(view.part, view.scale).shape
-    result = plan(edge_model_from_shape(shape, spacing), planner_params, planner=planner)
-    return _moved(result, view.X_TP[:2, :2].copy(), view.X_TP[:2, 3].copy(), "T")
+    model = edge_model_from_shape(shape, spacing)
+    result = plan(model, planner_params, planner=planner)
+    return _moved(result, view.X_TP[:2, :2].copy(), view.X_TP[:2, 3].copy(), "T"), model
 
 
 def compare_plans(camera, outline, pixel_footprint: float) -> dict:
@@ -117,7 +127,7 @@ def plan_through_camera(scenario, planner_params=None, vision_params=None, plann
     """Render the scenario's first palm image, plan on it and on the outline, and compare (all in T)."""
     view = view or first_view(scenario)
     params, spacing = planner_params_for(view, planner_params)
-    camera = plan_camera_image(view, params, spacing, vision_params, planner)
-    outline = plan_outline(view, params, spacing, planner)
+    camera, camera_model = plan_camera_image(view, params, spacing, vision_params, planner)
+    outline, outline_model = plan_outline(view, params, spacing, planner)
     comparison = compare_plans(camera, outline, view.image.pixel_footprint(view.part_height))
-    return CameraPlan(view, camera, outline, comparison)
+    return CameraPlan(view, camera, outline, comparison, camera_model, outline_model)

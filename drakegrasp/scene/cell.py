@@ -185,14 +185,17 @@ def add_cell(builder: DiagramBuilder, scenario: Scenario) -> Cell:
     q_hand = hand.fingertip_joint_positions(p_HF)
     for name, q in zip(hand.hand_joint_names(), q_hand):
         plant.GetJointByName(name, hand_model).set_default_translation(float(q))
-    pose = part_pose(scenario, _diagonal(resolved.shape))
+    x0, y0, x1, y1 = resolved.shape.bounds()
+    pose = part_pose(scenario, _diagonal(resolved.shape), (0.5 * (x0 + x1), 0.5 * (y0 + y1)))
     X_TP = RigidTransform(RollPitchYaw(0, 0, pose.yaw), [pose.x, pose.y, 0.0])
     part_body = plant.GetBodyByName(PART_BODY, part)
     plant.SetDefaultFloatingBaseBodyPose(part_body, X_TP)
 
     retracted_depth = hand.FINGER_RETRACTED_DEPTH - (-hand.P_HC[2])
+    outline_P = np.asarray(resolved.shape.polygon(1e-3).exterior.coords)
+    corners_T = outline_P @ X_TP.rotation().matrix()[:2, :2].T + X_TP.translation()[:2]
     height = first_image_height(scenario, _diagonal(resolved.shape), resolved.height, retracted_depth,
-                                resolved.is_real_part)
+                                resolved.is_real_part, corners_T)
     context = plant.CreateDefaultContext()
     arm_joints = [plant.GetJointByName(n, arm) for n in puma.ARM_JOINTS]
     frames = (plant.GetFrameByName(TABLE_TOP_FRAME, table), plant.GetFrameByName(puma.ARM_LINKS[0], arm),

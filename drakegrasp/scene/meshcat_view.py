@@ -130,3 +130,33 @@ def write_static_html(meshcat: Meshcat, filename: str | Path) -> Path:
     path = Path(filename)
     path.write_text(meshcat.StaticHtml())
     return path
+
+
+def show_scenario(scenario, html: Optional[str | Path] = None, meshcat: Optional[Meshcat] = None,
+                  source: str = "camera", plan=None):
+    """Draw a scenario's cell with a plan (through the camera by default, or ``source="outline"``).
+
+    Returns (meshcat, CameraPlan). With ``html`` the drawing is also written
+    as one static HTML file; without, it stays live on Meshcat's port.
+    """
+    from drakegrasp.scene.camera_planning import plan_through_camera
+    from drakegrasp.scene.cell import make_scene
+
+    if source not in ("camera", "outline"):
+        raise ValueError(f"source must be 'camera' or 'outline', got {source!r}")
+    meshcat = meshcat or start_meshcat()
+    scene = make_scene(scenario, meshcat=meshcat)
+    plan = plan or plan_through_camera(scenario)
+    z = scene.cell.part_height
+    if source == "camera":
+        model, X_TF, result = plan.camera_model, plan.X_T_camera_model, plan.camera
+    else:
+        model, X_TF, result = plan.outline_model, plan.view.X_TP, plan.outline
+    if model is not None:
+        draw_edge_model(meshcat, model, z=z, X_TF=X_TF)
+    radius = result.params.get("finger_radius", scene.cell.finger_radius)
+    draw_grasp(meshcat, result.best, radius, z=z)  # the result is already in T
+    look_at_part(meshcat, scene.cell)
+    if html is not None:
+        write_static_html(meshcat, html)
+    return meshcat, plan

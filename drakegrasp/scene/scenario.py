@@ -28,6 +28,9 @@ REAL_PART_CAMERA_HEIGHT = 1.3
 #: For other shapes the camera comes down until the part's bounding-box
 #: diagonal spans this fraction of the image height.
 IMAGE_FILL_FRACTION = 0.5
+#: An automatic camera height keeps the whole part inside this central
+#: fraction of the image (in x and in y).
+IMAGE_CONTAIN_FRACTION = 0.9
 #: Clearance (m) kept between the retracted fingertips and the part's top.
 CAMERA_CLEARANCE = 0.01
 #: Half range of a random part position (fraction of the part's diagonal) and
@@ -126,12 +129,13 @@ def load_scenario(text: Optional[str] = None, filename: Optional[str] = None) ->
     return yaml_load_typed(schema=Scenario, data=text or "{}")
 
 
-def part_pose(scenario: Scenario, diagonal: float) -> PlanarPose:
+def part_pose(scenario: Scenario, diagonal: float, center_P=(0.0, 0.0)) -> PlanarPose:
     """The scenario's part pose, drawn from its seed when not given.
 
-    ``diagonal`` (m) is the part's bounding-box diagonal after scaling; the
-    random position lies within ``RANDOM_XY_FRACTION * diagonal`` of
-    ``camera_xy`` in x and y, the yaw within ``RANDOM_YAW_RANGE``.
+    ``diagonal`` (m) is the part's bounding-box diagonal after scaling and
+    ``center_P`` (m) the middle of its bounding box in P. A drawn pose puts
+    that middle within ``RANDOM_XY_FRACTION * diagonal`` of ``camera_xy`` in x
+    and y, with a yaw within ``RANDOM_YAW_RANGE``.
     """
     if scenario.pose is not None:
         return scenario.pose
@@ -139,16 +143,21 @@ def part_pose(scenario: Scenario, diagonal: float) -> PlanarPose:
     half = RANDOM_XY_FRACTION * diagonal
     dx, dy = rng.uniform(-half, half, size=2)
     yaw = float(rng.uniform(-RANDOM_YAW_RANGE, RANDOM_YAW_RANGE))
-    return PlanarPose(scenario.camera_xy[0] + float(dx), scenario.camera_xy[1] + float(dy), yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
+    cx, cy = center_P
+    return PlanarPose(scenario.camera_xy[0] + float(dx) - (c * cx - s * cy),
+                      scenario.camera_xy[1] + float(dy) - (s * cx + c * cy), yaw)
 
 
 def first_image_height(scenario: Scenario, diagonal: float, part_height: float,
-                       fingertip_depth: float, is_real_part: bool) -> float:
+                       fingertip_depth: float, is_real_part: bool, corners_T=None) -> float:
     """Camera height above the table (m) for the first image.
 
     The camera never comes closer than ``fingertip_depth`` (how far the
     retracted fingertips hang below the camera) plus ``CAMERA_CLEARANCE`` above
-    the part's top.
+    the part's top. An automatic height also keeps every point of
+    ``corners_T`` (N x 2, m: the posed part's outline) inside the central
+    ``IMAGE_CONTAIN_FRACTION`` of the image at the part's top.
     """
     lowest = part_height + fingertip_depth + CAMERA_CLEARANCE
     if scenario.camera_height is not None:
@@ -156,7 +165,13 @@ def first_image_height(scenario: Scenario, diagonal: float, part_height: float,
             raise InvalidParameterError(f"camera_height {scenario.camera_height!r} m is below the lowest "
                                         f"safe height {lowest:.4f} m for {scenario.part!r}")
         return float(scenario.camera_height)
+    tan_half = math.tan(0.5 * scenario.camera.fov_y)
+    aspect = scenario.camera.width / scenario.camera.height
+    contain = lowest
+    if corners_T is not None:
+        d = np.abs(np.asarray(corners_T, float) - np.asarray(scenario.camera_xy, float))
+        need = max(d[:, 0].max() / aspect, d[:, 1].max()) / (IMAGE_CONTAIN_FRACTION * tan_half)
+        contain = max(contain, part_height + need)
     if is_real_part:
-        return max(REAL_PART_CAMERA_HEIGHT, lowest)
-    span = 2.0 * math.tan(0.5 * scenario.camera.fov_y)
-    return max(diagonal / (IMAGE_FILL_FRACTION * span), lowest)
+        return max(REAL_PART_CAMERA_HEIGHT, contain)
+    return max(diagonal / (IMAGE_FILL_FRACTION * 2.0 * tan_half), contain)

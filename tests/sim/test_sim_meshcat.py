@@ -78,3 +78,11 @@ def test_headless_browser_draws_the_part_edges_and_grasp(html_file, tmp_path):
     assert light_part.sum() >= MIN_PART_PIXELS
     for name, pixels in (("concave edge", red), ("non-concave edge", blue), ("fingertip", orange)):
         assert pixels.sum() >= MIN_PLAN_PIXELS, f"no {name} drawn"
+
+
+def test_show_scenario_writes_html_with_the_camera_plan(tmp_path):
+    from drakegrasp.scene.meshcat_view import show_scenario
+
+    html = tmp_path / "show.html"
+    _, plan = show_scenario(Scenario(part="square-2", pose=PlanarPose(0.0, 0.01, -0.2)), html=html)
+    assert plan.camera.best is not None and html.stat().st_size > 100_000

@@ -86,9 +86,8 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
     e = r = 0
     for x, y in pairs:
         offset[(x, y)] = e
-        gx, gy = np.meshgrid(pts.rows(x), pts.rows(y), indexing="ij")
-        rx.append(gx.ravel())
-        ry.append(gy.ravel())
+        rx.append(np.repeat(pts.rows(x), counts[y]))
+        ry.append(np.tile(pts.rows(y), counts[x]))
         e += counts[x] * counts[y]
     for x, y in packed_pairs:
         row0[(x, y)] = r

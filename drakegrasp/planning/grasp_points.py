@@ -10,6 +10,7 @@ segment left with none takes no part in any grasp.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from itertools import combinations
 
 import numpy as np
@@ -55,6 +56,10 @@ class GraspPointSet:
         return np.arange(self.starts[i], self.starts[i + 1])
 
     def counts(self) -> np.ndarray:
+        return self._counts
+
+    @cached_property
+    def _counts(self) -> np.ndarray:
         return np.diff(self.starts)
 
 

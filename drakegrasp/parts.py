@@ -141,8 +141,6 @@ class PartSpec:
         slab along the common border, joins the two. A solid part is one prism
         from the table to its top.
         """
-        import shapely
-
         if self.kind == "solid":
             return _prisms_of(self.shape.polygon(BODY_CHORD_ERROR_FRACTION), 0.0, self.height)
         cells = self.level_cells()
@@ -163,7 +161,6 @@ class PartSpec:
             prisms += _prisms_of(slab, level.z_top - self.thickness, level.z_top)
         for wall, z0, z1 in walls:
             prisms += _prisms_of(wall, z0, z1)
-        del shapely
         return prisms
 
     def volume(self) -> float:

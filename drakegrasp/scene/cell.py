@@ -157,27 +157,7 @@ def add_cell(builder: DiagramBuilder, scenario: Scenario) -> Cell:
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=scenario.time_step, discrete_contact_approximation="sap",
                              contact_model="hydroelastic"), builder)
-    parser = _parser(plant)
-    mount = scenario.arm
-    if mount.base_height == puma.DEFAULT_BASE_HEIGHT:
-        (arm,) = parser.AddModels(url=f"package://{model_files.PACKAGE_NAME}/{model_files.ARM_URDF}")
-    else:
-        (arm,) = parser.AddModelsFromString(puma.puma_urdf(mount.base_height), "urdf")
-    (hand_model,) = parser.AddModels(
-        url=f"package://{model_files.PACKAGE_NAME}/{model_files.hand_sdf_path(fingertip)}")
-    (table,) = parser.AddModels(url=f"package://{model_files.PACKAGE_NAME}/{model_files.TABLE_SDF}")
-    (part,) = parser.AddModelsFromString(model_files.part_sdf(scenario.part, scenario.scale), "sdf")
-
-    world = plant.world_frame()
-    plant.WeldFrames(world, plant.GetFrameByName(TABLE_TOP_FRAME, table), RigidTransform())
-    X_TM = RigidTransform(RollPitchYaw(0, 0, mount.yaw), [mount.x, mount.y, mount.z])
-    plant.WeldFrames(world, plant.GetFrameByName(puma.ARM_LINKS[0], arm), X_TM)
-    # The palm's +Z points back along the flange: H = flange turned half a turn about x.
-    plant.WeldFrames(plant.GetFrameByName(puma.ARM_LINKS[-1], arm),
-                     plant.GetFrameByName(hand.PALM_BODY, hand_model),
-                     RigidTransform(RotationMatrix.MakeXRotation(math.pi)))
-    _add_pedestal(plant, X_TM)
-    _check_position_controlled(plant, (arm, hand_model))
+    arm, hand_model, table, part = _add_models(plant, scenario, fingertip)
     plant.Finalize()
 
     # Default state: parked fingers, part on the table, arm posture for the first image.
@@ -191,36 +171,69 @@ def add_cell(builder: DiagramBuilder, scenario: Scenario) -> Cell:
     part_body = plant.GetBodyByName(PART_BODY, part)
     plant.SetDefaultFloatingBaseBodyPose(part_body, X_TP)
 
-    retracted_depth = hand.FINGER_RETRACTED_DEPTH - (-hand.P_HC[2])
     outline_P = np.asarray(resolved.shape.polygon(1e-3).exterior.coords)
     corners_T = outline_P @ X_TP.rotation().matrix()[:2, :2].T + X_TP.translation()[:2]
-    height = first_image_height(scenario, _diagonal(resolved.shape), resolved.height, retracted_depth,
-                                resolved.is_real_part, corners_T)
+    height = first_image_height(scenario, _diagonal(resolved.shape), resolved.height,
+                                hand.RETRACTED_TIP_BELOW_CAMERA, resolved.is_real_part, corners_T)
+    X_TC_first, q_arm = _first_image_posture(plant, scenario, height, arm, hand_model, table)
+
+    camera = _add_camera(builder, plant, scene_graph, hand_model, scenario)
+    return Cell(scenario, plant, scene_graph, camera, arm, hand_model, table, part, part_body, fingertip,
+                parts.FINGERTIP_RADIUS[fingertip], resolved.planner_finger_radius, resolved.height,
+                X_TP, X_TC_first, q_arm, q_hand)
+
+
+def _add_models(plant, scenario: Scenario, fingertip: str):
+    """Parse arm, hand, table and part; weld the table (T = W), the arm's mount and the hand."""
+    parser = _parser(plant)
+    mount = scenario.arm
+    package = f"package://{model_files.PACKAGE_NAME}"
+    if mount.base_height == puma.DEFAULT_BASE_HEIGHT:
+        (arm,) = parser.AddModels(url=f"{package}/{model_files.ARM_URDF}")
+    else:
+        (arm,) = parser.AddModelsFromString(puma.puma_urdf(mount.base_height), "urdf")
+    (hand_model,) = parser.AddModels(url=f"{package}/{model_files.hand_sdf_path(fingertip)}")
+    (table,) = parser.AddModels(url=f"{package}/{model_files.TABLE_SDF}")
+    (part,) = parser.AddModelsFromString(model_files.part_sdf(scenario.part, scenario.scale), "sdf")
+
+    world = plant.world_frame()
+    plant.WeldFrames(world, plant.GetFrameByName(TABLE_TOP_FRAME, table), RigidTransform())
+    X_TM = RigidTransform(RollPitchYaw(0, 0, mount.yaw), [mount.x, mount.y, mount.z])
+    plant.WeldFrames(world, plant.GetFrameByName(puma.ARM_LINKS[0], arm), X_TM)
+    # The palm's +Z points back along the flange: H = flange turned half a turn about x.
+    plant.WeldFrames(plant.GetFrameByName(puma.ARM_LINKS[-1], arm),
+                     plant.GetFrameByName(hand.PALM_BODY, hand_model),
+                     RigidTransform(RotationMatrix.MakeXRotation(math.pi)))
+    _add_pedestal(plant, X_TM)
+    _check_position_controlled(plant, (arm, hand_model))
+    return arm, hand_model, table, part
+
+
+def _first_image_posture(plant, scenario: Scenario, height: float, arm, hand_model, table):
+    """X_TC for the first image and the arm posture (set as the arm's default) that realizes it.
+
+    A height the user chose is kept or refused; an automatic one may rise to
+    the next height the arm reaches (the part then looks smaller).
+    """
     context = plant.CreateDefaultContext()
     arm_joints = [plant.GetJointByName(n, arm) for n in puma.ARM_JOINTS]
     frames = (plant.GetFrameByName(TABLE_TOP_FRAME, table), plant.GetFrameByName(puma.ARM_LINKS[0], arm),
               plant.GetFrameByName(puma.ARM_LINKS[-1], arm), plant.GetFrameByName(hand.CAMERA_FRAME, hand_model))
-    # A height the user chose is kept or refused; a chosen-for-you one may rise
-    # to the next height the arm reaches (the part then looks smaller).
     heights = [height]
     if scenario.camera_height is None:
         heights += [h for h in FALLBACK_CAMERA_HEIGHTS if h > height]
     for attempt, height in enumerate(heights):
-        X_TC_first = RigidTransform(RotationMatrix.MakeXRotation(math.pi),
-                                    [scenario.camera_xy[0], scenario.camera_xy[1], height])
+        X_TC = RigidTransform(RotationMatrix.MakeXRotation(math.pi),
+                              [scenario.camera_xy[0], scenario.camera_xy[1], height])
         try:
-            q_arm = solve_arm_ik(plant, context, arm_joints, mount.base_height, *frames, X_TC_first)
+            q_arm = solve_arm_ik(plant, context, arm_joints, scenario.arm.base_height, *frames, X_TC)
             break
         except DrakeGraspError:
             if attempt == len(heights) - 1:
                 raise
     for joint, q in zip(arm_joints, q_arm):
         joint.set_default_angle(float(q))
-
-    camera = _add_camera(builder, plant, scene_graph, hand_model, scenario)
-    return Cell(scenario, plant, scene_graph, camera, arm, hand_model, table, part, part_body, fingertip,
-                parts.FINGERTIP_RADIUS[fingertip], resolved.planner_finger_radius, resolved.height,
-                X_TP, X_TC_first, q_arm, q_hand)
+    return X_TC, q_arm
 
 
 def _add_pedestal(plant, X_TM: RigidTransform) -> None:

@@ -46,6 +46,8 @@ FINGER_HOME_RADIUS = 0.10
 FINGER_RETRACTED_DEPTH = 0.075
 FINGER_HOMES = tuple((FINGER_HOME_RADIUS * math.cos(a), FINGER_HOME_RADIUS * math.sin(a), -FINGER_RETRACTED_DEPTH)
                      for a in (0.0, 2 * math.pi / 3, 4 * math.pi / 3))
+#: How far (m) the retracted fingertips' bottoms hang below the camera frame.
+RETRACTED_TIP_BELOW_CAMERA = FINGER_RETRACTED_DEPTH + P_HC[2]
 #: Fingertip reach in H (m): every fingertip can reach |x| <= 0.17 m and
 #: |y| <= 0.12 m (a 340 x 240 mm area, over a 300 x 200 mm part) and a Z
 #: stroke of 100 mm below its retracted height.

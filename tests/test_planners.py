@@ -8,7 +8,7 @@ import pytest
 import shapely
 from hypothesis import assume, given, strategies as st
 
-from conftest import SMALL_EXAMPLES, example_model
+from core_support import SMALL_EXAMPLES, example_model
 from drakegrasp.config import PlannerParams
 from drakegrasp.edges import edge_model_from_shape
 from drakegrasp.planning import plan

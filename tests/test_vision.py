@@ -7,7 +7,7 @@ import pytest
 import shapely
 from hypothesis import given, strategies as st
 
-from conftest import example_model
+from core_support import example_model
 from drakegrasp.config import PlannerParams, VisionParams
 from drakegrasp.edges import CONCAVE, HOLE, NON_CONCAVE
 from drakegrasp.errors import ImageError

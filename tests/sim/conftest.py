@@ -1,1 +1,0 @@
-"""Shared fixtures of the Drake tests: scenes are built once per module."""

@@ -47,7 +47,7 @@ def plot_plan(model: EdgeModel, result: PlanResult, path: str, title: str = "") 
         ax.invert_yaxis()  # image convention: y down
     ax.set_xlabel(f"x_{model.frame} (mm)")
     ax.set_ylabel(f"y_{model.frame} (mm)")
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="best", fontsize=8)
     ax.set_title(title or "edge model and best grasp")
 
     found = result.immobilizing
@@ -56,7 +56,7 @@ def plot_plan(model: EdgeModel, result: PlanResult, path: str, title: str = "") 
         fig.colorbar(sc, ax=axq, label="Q_g")
         if result.best is not None:
             axq.plot(result.best.lambda_mean, result.best.area * mm * mm, "r*", ms=14, label="optimum")
-            axq.legend(loc="lower right", fontsize=8)
+            axq.legend(loc="best", fontsize=8)
         axq.set_xlabel("lambda_mean (stiffness)")
         axq.set_ylabel("grasp polygon area (mm^2)")
         axq.set_title(f"Q_g over {len(found)} immobilizing grasps")

@@ -6,16 +6,16 @@ two ends move by u_a, u_b in {-1, 0, +1} x dg. So for every pair of segments
 (X, Y) a table S_XY[u_x, u_y][x, y] ("this side stretches") is computed once
 over the two segments' points; a candidate (a, b, c) passes the clause of the
 joint motion u when S_AB[a, b] | S_BC[b, c] | S_AC[a, c]. Step 3 is a property
-of each side as well (its two test points lie in the grown object): a pair
-table V_XY joined with AND. The pair tables cost O(n^2) against the O(n^3)
-candidates.
+of each side as well (its two test points lie in the grown object), and so is
+the positive-spanning half of step 4 (the sign of n_x x n_y): pair tables
+joined with AND. The pair tables cost O(n^2) against the O(n^3) candidates.
 
-Candidates are laid out as rows (combination, a, b), each row a bitset over
-the points c of the third segment, 64 to a machine word. Rows of every
-combination are stacked and processed in blocks, with the motions as an array
-axis, so that a whole block takes a few dozen numpy calls whatever the number
-of combinations. Step 4 and the metrics run on the survivors with the
-vectorized planner's array code. Other finger counts use the vectorized planner.
+For each combination the candidates are rows (a, b), each a bitset over the
+points c of the third segment, 64 to a machine word, evaluated in blocks of
+rows by broadcasting, with the motions as an array axis. Ceva's condition
+(which needs all three fingers) and the metrics run on the survivors with the
+vectorized planner's array code. Other finger counts use the vectorized
+planner.
 
 The tables use the same length formula, operands and tolerance as the other
 planners, so the three agree exactly, not just approximately.
@@ -76,6 +76,9 @@ class PairTables:
     valid: np.ndarray
     stretch_packed: np.ndarray
     valid_packed: np.ndarray
+    turn: np.ndarray
+    """int8[2, e]: [0] n_x x n_y > 0, [1] n_x x n_y < 0 (step 4's positive spanning, per side)."""
+    turn_packed: np.ndarray
 
 
 def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed_pairs: list[tuple[int, int]],
@@ -112,13 +115,17 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
     d = ctx.false_minimum_offset * sigma
     tests = np.nan_to_num(np.stack([gx + d * unit, gy - d * unit], axis=1)).reshape(-1, 2)
     valid = (base > 0) & ctx.grown.contains(tests).reshape(-1, 2).all(axis=1)
-    packed_s, packed_v = [], []
+    nx, ny = pts.normals[rx], pts.normals[ry]
+    cross = nx[:, 0] * ny[:, 1] - nx[:, 1] * ny[:, 0]  # as in vectorized.step4_mask
+    turn = np.stack([cross > 0, cross < 0])
+    packed_s, packed_v, packed_t = [], [], []
     for x, y in packed_pairs:
         o, n = offset[(x, y)], counts[x] * counts[y]
         packed_s.append(_pack(stretch[:, :, o:o + n].reshape(3, 3, counts[x], counts[y]), words))
         packed_v.append(_pack(valid[o:o + n].reshape(counts[x], counts[y]), words))
+        packed_t.append(_pack(turn[:, o:o + n].reshape(2, counts[x], counts[y]), words))
     return PairTables(offset, row0, stretch, valid, np.concatenate(packed_s, axis=2),
-                      np.concatenate(packed_v, axis=0))
+                      np.concatenate(packed_v, axis=0), turn, np.concatenate(packed_t, axis=1))
 
 
 def _clauses(tables: PairTables, motions: np.ndarray, ab: np.ndarray, bc: np.ndarray, ac: np.ndarray,
@@ -159,6 +166,10 @@ def _evaluate_combo(ctx: PlanningContext, tables: PairTables, combo, first: int,
     ac = tables.stretch_packed[:, :, r_ac:r_ac + n_a, :n_words]
     valid_bc = tables.valid_packed[r_bc:r_bc + n_b, :n_words]
     valid_ac = tables.valid_packed[r_ac:r_ac + n_a, :n_words]
+    spanning = ctx.params.equilibrium_test == "ceva"
+    turn_ab = tables.turn[:, o:o + n_a * n_b].reshape(2, n_a, n_b)
+    turn_bc = tables.turn_packed[:, r_bc:r_bc + n_b, :n_words]
+    turn_ac = tables.turn_packed[:, r_ac:r_ac + n_a, :n_words]
     tail = np.full(n_words, ALL_ONES)
     if n_c % WORD_BITS:
         tail[-1] = np.uint64((1 << (n_c % WORD_BITS)) - 1)
@@ -175,6 +186,14 @@ def _evaluate_combo(ctx: PlanningContext, tables: PairTables, combo, first: int,
         _clauses(tables, JOINT, ab[:, :, a], bc, ac[:, :, a], bits)
         passed[1] += int(np.bitwise_count(bits).sum())
         bits &= np.where(valid_ab[a], ALL_ONES, ZERO)[..., None] & valid_bc[None] & valid_ac[a][:, None]
+        passed[2] += int(np.bitwise_count(bits).sum())
+        if spanning:
+            # step 4's positive spanning: n_A x n_B, n_B x n_C, n_C x n_A all of one sign
+            # (n_C x n_A > 0 is n_A x n_C < 0); Ceva's condition follows on the survivors
+            pos_ab = np.where(turn_ab[0, a], ALL_ONES, ZERO)[..., None]
+            neg_ab = np.where(turn_ab[1, a], ALL_ONES, ZERO)[..., None]
+            bits &= ((pos_ab & turn_bc[0][None] & turn_ac[1, a][:, None])
+                     | (neg_ab & turn_bc[1][None] & turn_ac[0, a][:, None]))
         ia, ib, iw = np.nonzero(bits)
         if len(ia) == 0:
             continue
@@ -212,7 +231,7 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
         packed_pairs = sorted({p for A, B, C in in_roles for p in ((B, C), (A, C))})
         words = max(1, -(-int(max(counts[C] for _, _, C in in_roles)) // WORD_BITS))
         tables = build_pair_tables(ctx, pairs, packed_pairs, sigma, words)
-        passed, survivors, keys = [0, 0], [], []
+        passed, survivors, keys = [0, 0, 0], [], []
         total = n_found = 0
         for i in chosen:
             total += _evaluate_combo(ctx, tables, combos[i], int(firsts[i]), sigma < 0, passed, survivors, keys)
@@ -224,6 +243,7 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
                 survivors, keys = [], []
         out.rejected["step1"] += total - passed[0]
         out.rejected["step2"] += passed[0] - passed[1]
-        out.rejected["step3"] += passed[1] - n_found
+        out.rejected["step3"] += passed[1] - passed[2]
+        out.rejected["step4"] += passed[2] - n_found  # not positively spanning; Ceva counted after
     return Evaluation(n_potential=n_potential, n_trials=out.n_trials, rejected=out.rejected,
                       found=out.immobilizing_set())

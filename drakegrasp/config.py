@@ -15,7 +15,7 @@ from drakegrasp.errors import InvalidParameterError
 #: Segment selection modes (method.md section 3).
 SEGMENT_MODES = ("concave-first", "all")
 #: Equilibrium tests of step 4 (method.md section 4).
-EQUILIBRIUM_TESTS = ("ceva", "none")
+EQUILIBRIUM_TESTS = ("ceva", "friction", "none")
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,14 @@ class PlannerParams:
     false_minimum_offset: Optional[float] = None
     """Step 3 test-point offset, metres. None = 2 pixels for image input, 2 s for analytic."""
     equilibrium_test: str = "ceva"
-    """Step 4: 'ceva' (frictionless concurrency + positive spanning) or 'none'."""
+    """Step 4: 'ceva' (three fingers, frictionless: concurrent normals that positively span),
+    'friction' (any number of fingers: pushing forces inside Coulomb cones of coefficient
+    ``friction_coefficient`` with zero net force and moment), or 'none'."""
+    friction_coefficient: float = 0.3
+    """mu of the 'friction' equilibrium test (> 0; use 'ceva' for frictionless fingers)."""
+    min_push_fraction: float = 0.05
+    """'friction' test: every finger must push with at least this fraction of the mean force
+    (so that no finger may be idle)."""
     ceva_tolerance: float = 0.2
     """tau: accepted relative residual of the trigonometric Ceva condition."""
     length_change_tolerance: float = 1e-9
@@ -102,7 +109,10 @@ class PlannerParams:
     """Also try grasps with every contact on a hole edge as inside-out."""
 
     def __post_init__(self):
-        _positive(self, "finger_radius", "path_displacement", "clearance_tolerance", "ceva_tolerance")
+        _positive(self, "finger_radius", "path_displacement", "clearance_tolerance", "ceva_tolerance",
+                  "friction_coefficient")
+        if not 0 <= self.min_push_fraction < 1:
+            raise InvalidParameterError(f"min_push_fraction must be in [0, 1), got {self.min_push_fraction!r}")
         if self.false_minimum_offset is not None:
             _positive(self, "false_minimum_offset")
         if not isinstance(self.n_fingers, int) or isinstance(self.n_fingers, bool) or self.n_fingers < 3:

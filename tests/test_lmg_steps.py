@@ -131,3 +131,16 @@ def test_lambda_mean_and_area_of_a_hand_computed_grasp():
     lam_io, _ = grasp_metrics(ctx, np.array([[0, 1, 2]]), -1)
     assert Trial(ctx, [0, 1, 2], -1).lambda_mean() == pytest.approx(lam_io[0], rel=1e-12)
     assert lam_io[0] > 0 and lam_io[0] != pytest.approx(lam[0])
+
+
+def test_friction_equilibrium_accepts_the_three_sided_rectangle_that_ceva_rejects():
+    from dataclasses import replace
+
+    ctx = make_context([BOTTOM(10 * MM), TOP(10 * MM), LEFT(10 * MM)])
+    ctx.params = replace(ctx.params, equilibrium_test="friction", friction_coefficient=0.1)
+    # bottom and top fingers squeeze; their friction balances the left finger's push
+    assert both_planners(ctx, "step4") == (True, True)
+    # two fingers pushing the same way cannot be balanced by the third, whatever the friction
+    one_side = make_context([BOTTOM(5 * MM), BOTTOM(15 * MM), RIGHT(10 * MM)])
+    one_side.params = replace(one_side.params, equilibrium_test="friction", friction_coefficient=0.5)
+    assert both_planners(one_side, "step4") == (False, False)

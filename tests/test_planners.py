@@ -147,3 +147,15 @@ def test_fast_equals_reference_on_random_parts(part):
     ref = plan(model, params, planner="reference")
     assert_same(plan(model, params, planner="fast"), ref)
     assert_same(plan(model, params, planner="vectorized"), ref)
+
+
+@pytest.mark.parametrize("name", ["square-1", "triangle"])
+def test_friction_equilibrium_agrees_with_a_linear_program_and_grows_with_mu(name):
+    _, model, params = example_model(name)
+    counts = []
+    for mu in (0.05, 0.2, 0.5):
+        p = replace(params, equilibrium_test="friction", friction_coefficient=mu)
+        ref = plan(model, p, planner="reference")  # scipy's HiGHS linear program
+        assert_same(plan(model, p, planner="fast"), ref)  # basic solutions, vectorized
+        counts.append(ref.n_immobilizing)
+    assert counts == sorted(counts) and counts[0] < counts[-1]

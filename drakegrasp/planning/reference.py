@@ -90,6 +90,8 @@ class Trial:
         return bool(np.all(self.ctx.grown.contains_exact(np.array(tests))))
 
     def step4(self) -> bool:
+        if self.ctx.params.equilibrium_test == "friction":
+            return self.friction_equilibrium()
         if self.n != 3 or self.ctx.params.equilibrium_test == "none":
             return True
         g, t, nrm = self.g, self.tangents, self.normals
@@ -106,6 +108,29 @@ class Trial:
         cross = lambda a, b: a[0] * b[1] - a[1] * b[0]
         c = [cross(nrm[0], nrm[1]), cross(nrm[1], nrm[2]), cross(nrm[2], nrm[0])]
         return all(x > 0 for x in c) or all(x < 0 for x in c)
+
+    def friction_equilibrium(self) -> bool:
+        """Pushing forces inside the friction cones with zero net force and moment, every
+        cone edge weighted at least delta (weights summing to 1): a linear program."""
+        from scipy.optimize import linprog
+
+        p = self.ctx.params
+        mu, n = p.friction_coefficient, self.n
+        contacts = [(g[0] - p.finger_radius * nr[0], g[1] - p.finger_radius * nr[1])
+                    for g, nr in zip(self.g, self.normals)]
+        cx = sum(c[0] for c in contacts) / n
+        cy = sum(c[1] for c in contacts) / n
+        size = max(math.hypot(c[0] - cx, c[1] - cy) for c in contacts)
+        rows = [[], [], [], []]
+        for sign in (+1.0, -1.0):
+            for c, t, nr in zip(contacts, self.tangents, self.normals):
+                ex, ey = -nr[0] + sign * mu * t[0], -nr[1] + sign * mu * t[1]
+                for row, value in zip(rows, (ex, ey, ((c[0] - cx) * ey - (c[1] - cy) * ex) / size, 1.0)):
+                    row.append(value)
+        delta = p.min_push_fraction / (2 * n)
+        res = linprog(np.zeros(2 * n), A_eq=np.array(rows), b_eq=np.array([0.0, 0.0, 0.0, 1.0]),
+                      bounds=[(delta, None)] * (2 * n), method="highs")
+        return res.status == 0
 
     def lambda_mean(self) -> float:
         n, g, dg = self.n, self.g, self.ctx.params.path_displacement

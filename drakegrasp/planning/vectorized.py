@@ -86,8 +86,16 @@ def step3_mask(ctx: PlanningContext, g: np.ndarray, sigma: int) -> np.ndarray:
 
 
 def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarray) -> np.ndarray:
-    """Three-finger frictionless equilibrium: Ceva concurrency and positively spanning pushes."""
-    if g.shape[1] != 3 or ctx.params.equilibrium_test == "none":
+    """Equilibrium: three-finger frictionless (Ceva concurrency and positively spanning pushes),
+    or with Coulomb friction for any number of fingers (see :mod:`.friction`)."""
+    test = ctx.params.equilibrium_test
+    if test == "friction":
+        from drakegrasp.planning.friction import friction_equilibrium
+
+        contacts = g - ctx.params.finger_radius * nrm
+        return friction_equilibrium(contacts, t, nrm, ctx.params.friction_coefficient,
+                                    ctx.params.min_push_fraction)
+    if g.shape[1] != 3 or test == "none":
         return np.ones(len(g), dtype=bool)
     dot = lambda a, b: a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
     l1, l2, l3 = g[:, 1] - g[:, 0], g[:, 2] - g[:, 1], g[:, 0] - g[:, 2]

@@ -67,6 +67,9 @@ def write_atomically(path: str, write: Callable[[str], None]) -> None:
     os.close(fd)
     try:
         write(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # as a plain open() would have created it
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -92,6 +95,9 @@ def add_planner_flags(p: argparse.ArgumentParser) -> None:
                    help="Q_g weights of lambda_mean and area (>= 0, sum 1)")
     p.add_argument("--scale", type=_positive_float, metavar="K", help="scale an example and its lengths")
     p.add_argument("--mode", choices=("concave-first", "all"), help="segment selection (default concave-first)")
+    p.add_argument("--equilibrium", choices=("ceva", "friction", "none"),
+                   help="step-4 equilibrium test (default ceva: frictionless, three fingers)")
+    p.add_argument("--mu", type=_positive_float, metavar="MU", help="friction coefficient of --equilibrium friction")
     p.add_argument("--planner", choices=("fast", "vectorized", "reference"), default="fast",
                    help="planner implementation (all return the same result)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
@@ -104,6 +110,10 @@ def _build_parser() -> argparse.ArgumentParser:
     plan = sub.add_parser("plan", help="plan the optimal immobilizing grasp of a part")
     plan.add_argument("image", nargs="?", help="top-down image of a light part on a dark table")
     plan.add_argument("--example", metavar="NAME", help="plan a built-in example instead of an image")
+    plan.add_argument("--scene", metavar="NAME", help="plan through the palm camera of a Drake cell holding "
+                      "part or example NAME (contacts in the table frame T)")
+    add_scene_flags(plan)
+    plan.add_argument("--save-image", metavar="FILE.png", help="with --scene: save the palm camera image")
     plan.add_argument("--pixel-size", type=_positive_float, metavar="M", help="metres per pixel on the table")
     plan.add_argument("--intrinsics", type=_positive_float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
                       help="camera intrinsics in pixels (with --camera-height)")
@@ -118,7 +128,25 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=int, default=7, help="repeats per case (median reported)")
     bench.add_argument("--quick", action="store_true", help="small sweep (for smoke tests)")
     bench.set_defaults(run=_run_bench)
+    show = sub.add_parser("show", help="draw a Drake cell and its plan in Meshcat (live, or as static HTML)")
+    show.add_argument("--scene", metavar="NAME", required=True, help="part or built-in example on the table")
+    add_scene_flags(show)
+    show.add_argument("--scale", type=_positive_float, metavar="K", help="scale the part and its lengths")
+    show.add_argument("--html", metavar="FILE", help="write one self-contained HTML file instead of serving")
+    show.add_argument("--port", type=int, help="Meshcat port when live (default: Drake's first free port)")
+    show.add_argument("--source", choices=("camera", "outline"), default="camera",
+                      help="draw the plan through the camera (default) or from the part's outline")
+    show.set_defaults(run=_run_show)
     return parser
+
+
+def add_scene_flags(p: argparse.ArgumentParser) -> None:
+    """Flags that place the part in the Drake cell."""
+    p.add_argument("--pose", type=_float, nargs=3, metavar=("X", "Y", "YAW"),
+                   help="part pose on the table (m, m, rad); default: drawn from --seed")
+    p.add_argument("--seed", type=int, default=None, help="seed of the random part pose (default 0)")
+    p.add_argument("--fingertip", choices=("grooved", "plain"), help="fingertips (default: the part's own)")
+    p.add_argument("--scenario", metavar="FILE.yaml", help="a scenario file (flags given here override it)")
 
 
 def _summary(result, name: str) -> str:
@@ -158,29 +186,148 @@ def emit_plan(args, model, result, name: str, extra_timings: dict) -> None:
             print(f"plot: {args.plot}")
 
 
+def _weights(args):
+    weights = tuple(args.weights) if args.weights else None
+    if weights is not None and (min(weights) < 0 or abs(sum(weights) - 1) > 1e-9):
+        raise InvalidParameterError(f"--weights must be non-negative and sum to 1, got {list(weights)}")
+    return weights
+
+
+def _base_params(args):
+    """PlannerParams of the flags that are not lengths (those depend on the input)."""
+    from dataclasses import replace
+
+    from drakegrasp.config import PlannerParams
+
+    base = PlannerParams()
+    changes = {"weights": _weights(args), "segment_mode": args.mode, "equilibrium_test": args.equilibrium,
+               "friction_coefficient": args.mu}
+    return replace(base, **{k: v for k, v in changes.items() if v is not None})
+
+
 def _run_plan(args) -> int:
     from drakegrasp.inputs import load_planning_input
     from drakegrasp.planning import plan
 
     _check_png_path(args.plot, "--plot")
-    if args.image is None and args.example is None:
-        raise InvalidParameterError("give an IMAGE file or --example NAME")
-    if args.image is not None and args.example is not None:
-        raise InvalidParameterError("give either an IMAGE file or --example NAME, not both")
-    weights = tuple(args.weights) if args.weights else None
-    if weights is not None and (min(weights) < 0 or abs(sum(weights) - 1) > 1e-9):
-        raise InvalidParameterError(f"--weights must be non-negative and sum to 1, got {list(weights)}")
+    _check_png_path(args.save_image, "--save-image")
+    sources = [x for x in (args.image, args.example, args.scene) if x is not None]
+    if len(sources) != 1:
+        raise InvalidParameterError("give exactly one of an IMAGE file, --example NAME or --scene NAME")
+    if args.scene is None and (args.pose or args.seed is not None or args.fingertip or args.scenario
+                               or args.save_image):
+        raise InvalidParameterError("--pose, --seed, --fingertip, --scenario and --save-image go with --scene")
+    if args.scene is not None:
+        return _run_scene_plan(args)
+    weights = _weights(args)
     intrinsics = tuple(args.intrinsics) if args.intrinsics else None
     inp = load_planning_input(
         image=args.image, example=args.example, pixel_size=args.pixel_size, intrinsics=intrinsics,
         camera_height=args.camera_height, depth=args.depth, finger_radius=args.finger_radius,
         spacing=args.spacing, path_displacement=args.delta_g, n_fingers=args.fingers, weights=weights,
-        scale=args.scale, segment_mode=args.mode, threshold_level=args.threshold)
+        scale=args.scale, segment_mode=args.mode, threshold_level=args.threshold,
+        planner_params=_base_params(args))
     result = plan(inp.model, inp.planner_params, planner=args.planner)
     name = args.example or os.path.basename(args.image)
     stage = "vision" if args.image is not None else "edge_model"
     emit_plan(args, inp.model, result, name, {stage: inp.seconds})
     return 0
+
+
+def _scenario(args):
+    """The Drake scenario of --scene and its placement flags."""
+    from drakegrasp.examples import get_example
+    from drakegrasp.scene import PlanarPose, Scenario, load_scenario
+
+    get_example(args.scene)  # unknown names fail here, before Drake loads anything heavy
+    if args.scenario is not None and not os.path.isfile(args.scenario):
+        raise InvalidParameterError(f"scenario file not found: {args.scenario!r}")
+    scenario = load_scenario(filename=args.scenario) if args.scenario else Scenario()
+    scenario.part = args.scene
+    if args.pose is not None:
+        scenario.pose = PlanarPose(*args.pose)
+    if args.seed is not None:
+        scenario.seed, scenario.pose = args.seed, (scenario.pose if args.pose is not None else None)
+    if args.scale is not None:
+        scenario.scale = args.scale
+    if args.fingertip is not None:
+        scenario.fingertip = args.fingertip
+    return scenario
+
+
+def _scene_overrides(args) -> dict:
+    given = {"finger_radius": args.finger_radius, "path_displacement": args.delta_g, "spacing": args.spacing,
+             "n_fingers": args.fingers}
+    return {k: v for k, v in given.items() if v is not None}
+
+
+def _run_scene_plan(args) -> int:
+    from drakegrasp.scene import plan_through_camera
+
+    t = time.perf_counter()
+    result = plan_through_camera(_scenario(args), _base_params(args), planner=args.planner,
+                                 **_scene_overrides(args))
+    seconds = time.perf_counter() - t
+    if args.save_image:
+        write_atomically(args.save_image, lambda tmp: result.view.image.save_png(tmp))
+    camera = result.camera
+    if args.json:
+        camera.timings_s = {"scene_and_plans": seconds, **camera.timings_s}
+        print(json.dumps({**camera.to_dict(), "scene": result.view.to_dict(), "comparison": result.comparison,
+                          "outline": result.outline.to_dict()}))
+    else:
+        print(_summary(camera, f"{args.scene} through the palm camera"))
+        c = result.comparison
+        if c.get("best"):
+            print(f"outline plan: {result.outline.n_potential} potential, best lambda_mean "
+                  f"{c['best']['lambda_mean']['outline']:.4f}, area {c['best']['area']['outline'] * 1e6:.2f} mm^2; "
+                  f"contacts agree within {c['contact_distance']['max'] * 1e3:.2f} mm "
+                  f"({c['contact_distance']['max_pixels']:.2f} px)")
+    if args.plot:
+        from drakegrasp.plot import plot_plan
+
+        write_atomically(args.plot, lambda tmp: plot_plan(result.camera_model, _in_model_frame(result), tmp,
+                                                          title=f"{args.scene} (palm camera)"))
+    return 0
+
+
+def _in_model_frame(result):
+    """The camera plan with its grasp moved back into the camera edge model's frame (for plots)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    shift = result.X_T_camera_model[:2, 3]
+    best = result.camera.best
+    if best is None:
+        return result.camera
+    fingers = tuple(replace(f, contact=tuple(np.subtract(f.contact, shift)),
+                            grasp_point=tuple(np.subtract(f.grasp_point, shift))) for f in best.fingers)
+    return replace(result.camera, best=replace(best, fingers=fingers))
+
+
+def _run_show(args) -> int:
+    from drakegrasp.scene.meshcat_view import show_scenario, start_meshcat
+
+    if args.html is not None and not os.path.isdir(os.path.dirname(os.path.abspath(args.html))):
+        raise InvalidParameterError(f"folder of --html file does not exist: {args.html!r}")
+    scenario = _scenario(args)
+    if args.html is not None:
+        holder = {}
+
+        def export(tmp):
+            holder["plan"] = show_scenario(scenario, html=tmp, source=args.source)[1]
+
+        write_atomically(args.html, export)
+        print(f"scene written to {args.html}")
+        return 0
+    meshcat, _ = show_scenario(scenario, meshcat=start_meshcat(args.port), source=args.source)
+    print(f"Meshcat is serving the scene at {meshcat.web_url()} (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0
 
 
 def _run_bench(args) -> int:

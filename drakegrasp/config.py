@@ -46,6 +46,10 @@ class VisionParams:
     """Points on either side of a corner also dropped (their tangent window straddles the
     corner). None = 0: with tangent_window 1 the flagged corner points already cover
     every point whose tangent straddles the corner."""
+    curvature_smoothing_points: float = 0.0
+    """Gaussian sigma (points) of the curvature used to tell concave from non-concave; keeps
+    pixel noise from splitting a shallow bay (0 = off). Corners are found on the unsmoothed
+    curvature."""
     min_segment_points: int = 2
     """Runs with fewer points are dropped."""
 

@@ -48,9 +48,12 @@ class CameraPlan:
                 "comparison": self.comparison}
 
 
-def planner_params_for(view: FirstView, base=None):
-    """Planner parameters of the scenario's part: its own settings, the scenario's fingertip radius
-    for a real part (an example keeps its own R_f), lengths scaled with the part."""
+def planner_params_for(view: FirstView, base=None, finger_radius: Optional[float] = None,
+                       path_displacement: Optional[float] = None, spacing: Optional[float] = None,
+                       n_fingers: Optional[int] = None):
+    """Planner parameters (and the edge point spacing) of the scenario's part: its own settings,
+    the scenario's fingertip radius for a real part (an example keeps its own R_f), lengths
+    scaled with the part; any length given here (m) or finger count wins."""
     from drakegrasp import parts
     from drakegrasp.config import PlannerParams
     from drakegrasp.examples import get_example
@@ -58,8 +61,11 @@ def planner_params_for(view: FirstView, base=None):
     example = get_example(view.part, view.scale)
     radius = view.finger_radius * view.scale if view.part in parts.PARTS else example.finger_radius
     base = base or PlannerParams()
-    return replace(base, finger_radius=radius, path_displacement=example.path_displacement,
-                   n_fingers=example.n_fingers), example.spacing
+    pick = lambda given, default: default if given is None else given
+    params = replace(base, finger_radius=pick(finger_radius, radius),
+                     path_displacement=pick(path_displacement, example.path_displacement),
+                     n_fingers=pick(n_fingers, example.n_fingers))
+    return params, pick(spacing, example.spacing)
 
 
 def _moved(result, R: np.ndarray, t: np.ndarray, frame: str):
@@ -123,10 +129,14 @@ def compare_plans(camera, outline, pixel_footprint: float) -> dict:
 
 
 def plan_through_camera(scenario, planner_params=None, vision_params=None, planner: str = "fast",
-                        view: Optional[FirstView] = None) -> CameraPlan:
-    """Render the scenario's first palm image, plan on it and on the outline, and compare (all in T)."""
+                        view: Optional[FirstView] = None, **overrides) -> CameraPlan:
+    """Render the scenario's first palm image, plan on it and on the outline, and compare (all in T).
+
+    ``overrides`` (finger_radius, path_displacement, spacing in m; n_fingers) replace the
+    part's own settings, see :func:`planner_params_for`.
+    """
     view = view or first_view(scenario)
-    params, spacing = planner_params_for(view, planner_params)
+    params, spacing = planner_params_for(view, planner_params, **overrides)
     camera, camera_model = plan_camera_image(view, params, spacing, vision_params, planner)
     outline, outline_model = plan_outline(view, params, spacing, planner)
     comparison = compare_plans(camera, outline, view.image.pixel_footprint(view.part_height))

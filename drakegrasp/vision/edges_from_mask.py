@@ -106,7 +106,12 @@ def edge_geometry(points: np.ndarray, tangent_window: int):
 def split_segments(curvature: np.ndarray, params: VisionParams) -> list[tuple[str, np.ndarray]]:
     """Maximal cyclic runs: concave (kappa > epsilon) and non-concave, the latter split at
     sharp convex corners (kappa < -kappa_corner) whose points are dropped."""
-    label = np.where(curvature > params.epsilon(), 1, 0)
+    from scipy.ndimage import gaussian_filter1d
+
+    smooth = curvature
+    if params.curvature_smoothing_points > 0:
+        smooth = gaussian_filter1d(curvature, params.curvature_smoothing_points, mode="wrap")
+    label = np.where(smooth > params.epsilon(), 1, 0)
     corner = curvature < -params.kappa_corner()
     for shift in range(1, params.corner_margin() + 1):
         corner = corner | np.roll(corner, shift) | np.roll(corner, -shift)

@@ -1,0 +1,40 @@
+"""The Drake front ends of the CLI: plan --scene and show --html."""
+
+import json
+
+import cv2
+import pytest
+
+from drakegrasp.cli import main
+
+pytestmark = pytest.mark.sim
+
+
+def test_plan_through_the_scene_camera_reports_contacts_in_T(capsys, tmp_path):
+    image = tmp_path / "camera.png"
+    code = main(["plan", "--scene", "square-2", "--pose", "0.005", "-0.004", "0.3", "--json",
+                 "--save-image", str(image)])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["frame"] == "T"
+    assert out["best"] is not None and out["outline"]["frame"] == "T"
+    assert out["comparison"]["segments"]["camera"] == out["comparison"]["segments"]["outline"]
+    assert len(out["scene"]["X_TC"]) == 4
+    picture = cv2.imread(str(image))
+    assert picture is not None and picture.shape[:2] == (960, 1280)
+
+
+def test_show_exports_static_html(capsys, tmp_path):
+    html = tmp_path / "scene.html"
+    assert main(["show", "--scene", "triangle", "--seed", "2", "--html", str(html)]) == 0
+    text = html.read_text()
+    assert text.lstrip().lower().startswith("<!doctype html") or "<html" in text[:2000].lower()
+    assert len(text) > 100_000  # the scene's meshes are embedded
+
+
+def test_scene_errors_are_one_line(capsys, tmp_path):
+    for argv, needle in ((["plan", "--scene", "nope"], "'nope'"),
+                         (["show", "--scene", "square-1", "--html", str(tmp_path / "no" / "x.html")], "x.html"),
+                         (["plan", "--example", "square-1", "--seed", "3"], "--scene")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], err

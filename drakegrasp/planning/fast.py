@@ -42,6 +42,9 @@ JOINT = np.array([u for u in MOTIONS if sum(x != 1 for x in u) > 1])
 #: Candidate words per block and motion; bounds the temporaries to about
 #: 20 motions x 8 bytes x BLOCK_WORDS (a few MB).
 BLOCK_WORDS = 1 << 14
+#: Segment pairs with at least this many point pairs get their tables by broadcasting;
+#: smaller ones are computed together on gathered arrays (fewer, larger numpy calls).
+BROADCAST_MIN_ENTRIES = 1024
 #: Survivors of step 3 gathered before step 4 and the metrics run on them (bounds memory).
 SURVIVOR_CHUNK = 1 << 18
 
@@ -59,6 +62,38 @@ def _length_xy(p: list, q: list) -> np.ndarray:
     """|p - q| from coordinate arrays; the same operations as ``vectorized.lengths``."""
     dx, dy = p[0] - q[0], p[1] - q[1]
     return np.sqrt(dx * dx + dy * dy)
+
+
+class _FlatTables:
+    """Per-entry arrays being filled: stretch, side length, step-3 test points, normal turn."""
+
+    def __init__(self, n: int):
+        self.stretch = np.zeros((3, 3, n), dtype=bool)
+        self.base = np.empty(n)
+        self.tests = np.empty((n, 2, 2))
+        self.turn = np.empty((2, n), dtype=bool)
+
+    def fill(self, ctx: PlanningContext, sigma: int, where: slice, X: list, Y: list) -> None:
+        """Entries ``where`` from points X (first segment) against Y: [motion or normal][axis]."""
+        base = _length_xy(X[1], Y[1])
+        for ux in range(3):
+            for uy in range(3):
+                if ux == 1 and uy == 1:
+                    continue  # no motion: no change
+                change = _length_xy(X[ux], Y[uy]) - base
+                self.stretch[ux, uy, where] = (sigma * change > ctx.length_tolerance).ravel()
+        self.base[where] = base.ravel()
+        # step 3: test points moved from both ends towards each other (apart for inside-out)
+        d = ctx.false_minimum_offset * sigma
+        with np.errstate(invalid="ignore", divide="ignore"):
+            for k in range(2):
+                unit = (Y[1][k] - X[1][k]) / base
+                self.tests[where, 0, k] = (X[1][k] + d * unit).ravel()
+                self.tests[where, 1, k] = (Y[1][k] - d * unit).ravel()
+        nx, ny = X[3], Y[3]
+        cross = nx[0] * ny[1] - nx[1] * ny[0]  # as in vectorized.step4_mask
+        self.turn[0, where] = (cross > 0).ravel()
+        self.turn[1, where] = (cross < 0).ravel()
 
 
 @dataclass
@@ -83,41 +118,41 @@ class PairTables:
 
 def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed_pairs: list[tuple[int, int]],
                       sigma: int, words: int) -> PairTables:
-    """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too."""
+    """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too.
+
+    Small pairs are computed together on gathered point arrays, large ones one by one by
+    broadcasting their two segments against each other (no gathers); both use the same
+    operations as :func:`drakegrasp.planning.vectorized.lengths`.
+    """
     pts, counts = ctx.points, ctx.points.counts()
-    offset, row0, rx, ry = {}, {}, [], []
+    small = [p for p in pairs if counts[p[0]] * counts[p[1]] < BROADCAST_MIN_ENTRIES]
+    large = [p for p in pairs if counts[p[0]] * counts[p[1]] >= BROADCAST_MIN_ENTRIES]
+    offset, row0 = {}, {}
     e = r = 0
-    for x, y in pairs:
+    for x, y in small + large:
         offset[(x, y)] = e
-        rx.append(np.repeat(pts.rows(x), counts[y]))
-        ry.append(np.tile(pts.rows(y), counts[x]))
         e += counts[x] * counts[y]
     for x, y in packed_pairs:
         row0[(x, y)] = r
         r += counts[x]
-    rx, ry = np.concatenate(rx), np.concatenate(ry)
-    # coordinates as separate contiguous arrays: [motion][axis][entry]
-    moved = [pts.g_minus, pts.g, pts.g_plus]
-    mx = [[np.ascontiguousarray(m[:, k])[rx] for k in range(2)] for m in moved]
-    my = [[np.ascontiguousarray(m[:, k])[ry] for k in range(2)] for m in moved]
-    gx, gy = pts.g[rx], pts.g[ry]
-    base = _length_xy(mx[1], my[1])
-    stretch = np.zeros((3, 3, len(rx)), dtype=bool)
-    for ux in range(3):
-        for uy in range(3):
-            if ux == 1 and uy == 1:
-                continue  # no motion: no change
-            change = _length_xy(mx[ux], my[uy]) - base
-            stretch[ux, uy] = sigma * change > ctx.length_tolerance
-    # step 3: test points moved from both ends towards each other (apart for inside-out)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = (gy - gx) / base[:, None]
-    d = ctx.false_minimum_offset * sigma
-    tests = np.nan_to_num(np.stack([gx + d * unit, gy - d * unit], axis=1)).reshape(-1, 2)
-    valid = (base > 0) & ctx.grown.contains(tests).reshape(-1, 2).all(axis=1)
-    nx, ny = pts.normals[rx], pts.normals[ry]
-    cross = nx[:, 0] * ny[:, 1] - nx[:, 1] * ny[:, 0]  # as in vectorized.step4_mask
-    turn = np.stack([cross > 0, cross < 0])
+    tables = _FlatTables(e)
+    # coordinates as separate contiguous arrays: [motion -1, 0, +1][axis], then the normals
+    coords = [[np.ascontiguousarray(m[:, k]) for k in range(2)] for m in (pts.g_minus, pts.g, pts.g_plus)]
+    coords.append([np.ascontiguousarray(pts.normals[:, k]) for k in range(2)])
+    if small:
+        rx = np.concatenate([np.repeat(pts.rows(x), counts[y]) for x, y in small])
+        ry = np.concatenate([np.tile(pts.rows(y), counts[x]) for x, y in small])
+        tables.fill(ctx, sigma, slice(0, len(rx)), [[c[k][rx] for k in range(2)] for c in coords],
+                    [[c[k][ry] for k in range(2)] for c in coords])
+    for x, y in large:
+        o = offset[(x, y)]
+        sx, sy = slice(pts.starts[x], pts.starts[x + 1]), slice(pts.starts[y], pts.starts[y + 1])
+        tables.fill(ctx, sigma, slice(o, o + counts[x] * counts[y]),
+                    [[c[k][sx][:, None] for k in range(2)] for c in coords],
+                    [[c[k][sy][None, :] for k in range(2)] for c in coords])
+    np.nan_to_num(tables.tests, copy=False)
+    stretch, turn = tables.stretch, tables.turn
+    valid = (tables.base > 0) & ctx.grown.contains(tables.tests.reshape(-1, 2)).reshape(-1, 2).all(axis=1)
     packed_s, packed_v, packed_t = [], [], []
     for x, y in packed_pairs:
         o, n = offset[(x, y)], counts[x] * counts[y]
@@ -140,9 +175,13 @@ def _clauses(tables: PairTables, motions: np.ndarray, ab: np.ndarray, bc: np.nda
 
 
 def packing_roles(combo, counts) -> tuple[int, ...]:
-    """Positions of the combination taking the roles (A, B, C): the segment with the most
-    points is packed into words (C), so that words are as full as they can be."""
-    c = max(range(3), key=lambda i: (int(counts[combo[i]]), i))
+    """Positions of the combination taking the roles (A, B, C): the segment packed into words
+    (C) is the one that leaves the fewest words, n_A n_B ceil(n_C / 64), to process."""
+    def words(c: int) -> tuple:
+        a, b = (int(counts[combo[i]]) for i in range(3) if i != c)
+        return (a * b * -(-int(counts[combo[c]]) // WORD_BITS), c)
+
+    c = min(range(3), key=words)
     return tuple(i for i in range(3) if i != c) + (c,)
 
 

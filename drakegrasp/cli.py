@@ -199,6 +199,8 @@ def _base_params(args):
 
     from drakegrasp.config import PlannerParams
 
+    if args.mu is not None and args.equilibrium != "friction":
+        raise InvalidParameterError(f"--mu {args.mu} applies to --equilibrium friction only")
     base = PlannerParams()
     changes = {"weights": _weights(args), "segment_mode": args.mode, "equilibrium_test": args.equilibrium,
                "friction_coefficient": args.mu}
@@ -219,14 +221,12 @@ def _run_plan(args) -> int:
         raise InvalidParameterError("--pose, --seed, --fingertip, --scenario and --save-image go with --scene")
     if args.scene is not None:
         return _run_scene_plan(args)
-    weights = _weights(args)
     intrinsics = tuple(args.intrinsics) if args.intrinsics else None
     inp = load_planning_input(
         image=args.image, example=args.example, pixel_size=args.pixel_size, intrinsics=intrinsics,
         camera_height=args.camera_height, depth=args.depth, finger_radius=args.finger_radius,
-        spacing=args.spacing, path_displacement=args.delta_g, n_fingers=args.fingers, weights=weights,
-        scale=args.scale, segment_mode=args.mode, threshold_level=args.threshold,
-        planner_params=_base_params(args))
+        spacing=args.spacing, path_displacement=args.delta_g, n_fingers=args.fingers, scale=args.scale,
+        threshold_level=args.threshold, planner_params=_base_params(args))
     result = plan(inp.model, inp.planner_params, planner=args.planner)
     name = args.example or os.path.basename(args.image)
     stage = "vision" if args.image is not None else "edge_model"
@@ -242,7 +242,11 @@ def _scenario(args):
     get_example(args.scene)  # unknown names fail here, before Drake loads anything heavy
     if args.scenario is not None and not os.path.isfile(args.scenario):
         raise InvalidParameterError(f"scenario file not found: {args.scenario!r}")
-    scenario = load_scenario(filename=args.scenario) if args.scenario else Scenario()
+    try:
+        scenario = load_scenario(filename=args.scenario) if args.scenario else Scenario()
+    except (RuntimeError, ValueError) as error:  # Drake's YAML loader names the bad key
+        first_line = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise InvalidParameterError(f"scenario file {args.scenario!r}: {first_line}") from None
     scenario.part = args.scene
     if args.pose is not None:
         scenario.pose = PlanarPose(*args.pose)
@@ -350,6 +354,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     except DrakeGraspError as error:
         print(f"drakegrasp: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

@@ -103,6 +103,8 @@ def _bad_inputs(tmp_path):
         (["plan", "--example", "square-1", "--plot", str(tmp_path / "plot.jpg")], "plot.jpg"),
         (["plan", "--example", "square-1", "--plot", str(tmp_path / "no" / "dir.png")], "dir.png"),
         (["plan"], "IMAGE"),
+        (["plan", "--example", "square-1", "--mu", "0.4"], "--mu 0.4"),
+        (["plan", "--example", "square-1", "--equilibrium", "magic"], "magic"),
         (["frobnicate"], "frobnicate"),
     ]
 

@@ -32,20 +32,25 @@ class VisionParams:
     """Radius (pixels) of the opening then closing that removes speckle; 0 = none."""
     min_region_area_px: int = 25
     """Parts and holes smaller than this many pixels are ignored as specks."""
+    subpixel_edges: bool = True
+    """Trace edges at half coverage of the grey levels (a pixel at an edge is part grey and
+    part table), not at the binary mask's pixel steps."""
     image_smoothing_px: float = 0.7
     """Gaussian sigma (pixels) applied to the binary mask before sub-pixel edge tracing."""
     contour_smoothing_px: float = 1.0
     """Gaussian sigma along the traced edge before resampling, pixels (the tracer's noise scale)."""
-    tangent_window: int = 1
-    """Integer window delta of the tangent estimate theta_j (method.md 1.4)."""
+    tangent_window: Optional[int] = None
+    """Integer window delta of the tangent estimate theta_j (method.md 1.4). None = 1 plus the
+    pixel footprint in units of s, rounded (1 when pixels are much finer than s): the window
+    must span a few pixels, or pixel noise dominates the curvature."""
     concave_curvature_threshold: Optional[float] = None
     """epsilon, 1/m: concave where kappa > epsilon. None = 0.02 / s (radius below 50 s)."""
     corner_curvature_threshold: Optional[float] = None
     """kappa_corner, 1/m: non-concave runs split where kappa < -kappa_corner. None = 0.15 / s."""
     corner_margin_points: Optional[int] = None
     """Points on either side of a corner also dropped (their tangent window straddles the
-    corner). None = 0: with tangent_window 1 the flagged corner points already cover
-    every point whose tangent straddles the corner."""
+    corner). None = tangent window - 1: with a window of 1 the flagged corner points already
+    cover every point whose tangent straddles the corner."""
     curvature_smoothing_points: float = 0.0
     """Gaussian sigma (points) of the curvature used to tell concave from non-concave; keeps
     pixel noise from splitting a shallow bay (0 = off). Corners are found on the unsmoothed
@@ -59,8 +64,14 @@ class VisionParams:
     def kappa_corner(self) -> float:
         return self.corner_curvature_threshold if self.corner_curvature_threshold is not None else 0.15 / self.spacing
 
-    def corner_margin(self) -> int:
-        return 0 if self.corner_margin_points is None else int(self.corner_margin_points)
+    def window(self, pixel_size: float) -> int:
+        """The tangent window delta for images of ``pixel_size`` metres per pixel."""
+        if self.tangent_window is not None:
+            return int(self.tangent_window)
+        return 1 + int(round(pixel_size / self.spacing))
+
+    def corner_margin(self, window: int) -> int:
+        return window - 1 if self.corner_margin_points is None else int(self.corner_margin_points)
 
     def __post_init__(self):
         _positive(self, "spacing", "depth_threshold")
@@ -70,8 +81,9 @@ class VisionParams:
         if self.threshold_level is not None and not 0 <= self.threshold_level <= 255:
             raise InvalidParameterError(f"threshold_level must be in [0, 255], got {self.threshold_level!r}")
         for name in ("tangent_window", "min_segment_points"):
-            if int(getattr(self, name)) < 1:
-                raise InvalidParameterError(f"{name} must be >= 1, got {getattr(self, name)!r}")
+            value = getattr(self, name)
+            if value is not None and int(value) < 1:
+                raise InvalidParameterError(f"{name} must be >= 1, got {value!r}")
 
 
 @dataclass(frozen=True)

@@ -51,8 +51,10 @@ PART_RENDER_PIXEL_SIZE = 0.25 * MM
 STEEL_DENSITY = 7850.0
 ALUMINIUM_DENSITY = 2700.0
 #: Chord error of polygonized arcs in the 3D body, as a fraction of the arc
-#: radius (1e-3: 70 vertices per circle, 15 um on a 15 mm hole).
-BODY_CHORD_ERROR_FRACTION = 1e-3
+#: radius (1e-4: 222 vertices per circle, facets of 0.85 mm on a 30 mm bay).
+#: Facets must not be much longer than the edge point spacing s, or the palm
+#: camera sees a polygon whose vertices the curvature estimate takes for corners.
+BODY_CHORD_ERROR_FRACTION = 1e-4
 #: Pieces of a prism decomposition smaller than this area (m^2) are dropped
 #: (slivers left by polygon set operations).
 MIN_PRISM_AREA = 1e-9

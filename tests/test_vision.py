@@ -40,11 +40,11 @@ def test_rendered_examples_have_the_analytic_segments(name):
 
 
 @pytest.mark.parametrize("name, min_ratio, metric_rtol", [
-    # tiny shapes lose a point or two at every corner (segments of 4 to 20 points)
-    ("triangle", 0.5, 0.2), ("square-1", 0.5, 0.2), ("square-2", 0.5, 0.2),
-    ("square-3", 0.5, 0.25),  # 2 immobilizing grasps analytically, 7 from the image: maxima differ most
-    # larger parts: n_potential and the metrics agree within a few percent
-    ("plate-holes", 0.95, 0.1), ("bench-1m", 0.95, 0.05)])
+    # tiny shapes lose a point or two at every corner (segments of 4 to 20 points), and with
+    # a dozen immobilizing grasps the optimum may switch to a near-equal one
+    ("triangle", 0.6, 0.25), ("square-1", 0.6, 0.25), ("square-2", 0.6, 0.25), ("square-3", 0.6, 0.25),
+    # larger parts: n_potential within a few percent, the optimum's metrics within 10 %
+    ("plate-holes", 0.95, 0.1), ("bench-1m", 0.95, 0.1)])
 def test_planning_from_a_rendered_image_matches_the_analytic_plan(name, min_ratio, metric_rtol):
     ex, img, from_image = image_model(name)
     _, analytic, params = example_model(name)

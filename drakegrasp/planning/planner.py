@@ -66,6 +66,8 @@ def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "
         edge_summary=model.summary(),
         immobilizing=evaluation.found,
         planner=planner,
+        segments_used={"concave": int(ctx.points.is_concave.sum()),
+                       "non-concave": int((~ctx.points.is_concave).sum())},
     )
 
 

@@ -87,6 +87,8 @@ class PlanResult:
     edge_summary: dict
     immobilizing: Optional[ImmobilizingSet] = None
     planner: str = ""
+    segments_used: dict = field(default_factory=dict)
+    """Segments that kept a reachable contact, by kind: the ones grasps are made of."""
 
     @property
     def message(self) -> str:
@@ -113,6 +115,7 @@ class PlanResult:
             "timings_s": self.timings_s,
             "frame": self.frame,
             "edges": self.edge_summary,
+            "segments_used": self.segments_used,
             "planner": self.planner,
             "message": self.message,
             "best": None if self.best is None else self.best.to_dict(),

@@ -144,11 +144,29 @@ def render_palm_camera(scene, context=None) -> CameraImage:
     plant_context = cell.plant.GetMyContextFromRoot(context)
     X_TC = cell.plant.CalcRelativeTransform(plant_context, cell.table_frame, cell.camera_frame)
     info = cell.camera.default_color_render_camera().core().intrinsics()
-    intrinsics = PinholeIntrinsics(info.width(), info.height(), info.focal_x(), info.focal_y(),
-                                   info.center_x(), info.center_y())
-    return CameraImage(np.array(color.data[:, :, :3], dtype=np.uint8, copy=True),
-                       np.array(depth.data[:, :, 0], dtype=np.float32, copy=True),
-                       intrinsics, X_TC.GetAsMatrix4())
+    k = cell.scenario.camera.supersampling
+    colour = _pixel_means(np.asarray(color.data[:, :, :3], dtype=np.float64), k)
+    # depth: the sample at each pixel's centre (k odd), or the block's nearest (k even)
+    depth_k = np.asarray(depth.data[:, :, 0], dtype=np.float32)
+    depth_px = depth_k[k // 2::k, k // 2::k] if k % 2 else _block_min(depth_k, k)
+    # the k x k samples of pixel (u, v) have centres k u + (k - 1) / 2: cx = (cx_k - (k - 1) / 2) / k
+    intrinsics = PinholeIntrinsics(info.width() // k, info.height() // k, info.focal_x() / k, info.focal_y() / k,
+                                   (info.center_x() - (k - 1) / 2) / k, (info.center_y() - (k - 1) / 2) / k)
+    return CameraImage(np.clip(np.rint(colour), 0, 255).astype(np.uint8),
+                       np.array(depth_px, dtype=np.float32, copy=True), intrinsics, X_TC.GetAsMatrix4())
+
+
+def _pixel_means(image: np.ndarray, k: int) -> np.ndarray:
+    """Mean of every k x k block (H k x W k x C -> H x W x C)."""
+    if k == 1:
+        return image
+    h, w = image.shape[0] // k, image.shape[1] // k
+    return image[:h * k, :w * k].reshape(h, k, w, k, -1).mean(axis=(1, 3))
+
+
+def _block_min(image: np.ndarray, k: int) -> np.ndarray:
+    h, w = image.shape[0] // k, image.shape[1] // k
+    return image[:h * k, :w * k].reshape(h, k, w, k).min(axis=(1, 3))
 
 
 @dataclass(frozen=True)

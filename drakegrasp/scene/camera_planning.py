@@ -112,6 +112,7 @@ def compare_plans(camera, outline, pixel_footprint: float) -> dict:
                                                                             "n_non_concave_segments")},
                         "outline": {k: outline.edge_summary.get(k) for k in ("n_concave_segments",
                                                                               "n_non_concave_segments")}},
+           "segments_used": {"camera": camera.segments_used, "outline": outline.segments_used},
            "n_potential_ratio": camera.n_potential / outline.n_potential if outline.n_potential else None,
            "n_immobilizing": {"camera": camera.n_immobilizing, "outline": outline.n_immobilizing}}
     if camera.best is None or outline.best is None:

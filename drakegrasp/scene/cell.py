@@ -275,7 +275,8 @@ def _add_camera(builder, plant, scene_graph, hand_model, scenario: Scenario):
         scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams(
             default_clear_color=[0.0, 0.0, 0.0], lights=_lights())))
     intrinsics = scenario.camera
-    core = RenderCameraCore(RENDERER, CameraInfo(intrinsics.width, intrinsics.height, intrinsics.fov_y),
+    k = intrinsics.supersampling  # rendered samples per pixel and axis, averaged in render_palm_camera
+    core = RenderCameraCore(RENDERER, CameraInfo(k * intrinsics.width, k * intrinsics.height, intrinsics.fov_y),
                             ClippingRange(intrinsics.near, intrinsics.far), RigidTransform())
     palm = plant.GetBodyByName(hand.PALM_BODY, hand_model)
     X_HC = plant.GetFrameByName(hand.CAMERA_FRAME, hand_model).GetFixedPoseInBodyFrame()

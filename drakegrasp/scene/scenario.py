@@ -41,19 +41,30 @@ RANDOM_YAW_RANGE = math.pi
 
 @dataclass
 class CameraIntrinsics:
-    """The palm camera: image size (pixels), vertical field of view (rad), clipping range (m)."""
+    """The palm camera: image size (pixels), vertical field of view (rad), clipping range (m).
+
+    The default field of view matches the hand's workspace from the first image's
+    1.3 m, as in the paper: 18 deg covers about 550 x 410 mm of table (a 280 x
+    180 mm part at any yaw), 0.42 mm per pixel. ``supersampling`` k renders k x k
+    samples per pixel and averages them, as a CCD pixel integrates the light over
+    its area: edges come out anti-aliased, with the sub-pixel information the
+    vision stage uses.
+    """
 
     width: int = 1280
     height: int = 960
-    fov_y: float = math.radians(45.0)
+    fov_y: float = math.radians(18.0)
     near: float = 0.005
     far: float = 5.0
+    supersampling: int = 3
 
     def validate(self) -> None:
         if self.width <= 0 or self.height <= 0:
             raise InvalidParameterError(f"camera size must be positive, got {self.width} x {self.height}")
         if not 0 < self.fov_y < math.pi:
             raise InvalidParameterError(f"camera fov_y must be in (0, pi) rad, got {self.fov_y!r}")
+        if not isinstance(self.supersampling, int) or self.supersampling < 1:
+            raise InvalidParameterError(f"camera supersampling must be an integer >= 1, got {self.supersampling!r}")
         if not 0 < self.near < self.far:
             raise InvalidParameterError(f"camera clipping needs 0 < near < far, got {self.near}, {self.far}")
 

@@ -11,7 +11,7 @@ from drakegrasp.config import VisionParams
 from drakegrasp.edges import EdgeModel
 from drakegrasp.vision.camera import ImageScale
 from drakegrasp.vision.edges_from_mask import edge_model_from_mask
-from drakegrasp.vision.mask import depth_mask, grey_mask, load_image
+from drakegrasp.vision.mask import coverage, depth_mask, grey_mask, load_image
 
 
 def edge_model_from_image(image: np.ndarray | str, scale: ImageScale, params: VisionParams | None = None,
@@ -26,8 +26,11 @@ def edge_model_from_image(image: np.ndarray | str, scale: ImageScale, params: Vi
     params = params or VisionParams()
     if isinstance(image, str):
         image = load_image(image, depth=depth)
-    mask = depth_mask(image, params, table_depth) if depth else grey_mask(image, params)
-    return edge_model_from_mask(mask, scale, params, frame=frame)
+    if depth:
+        return edge_model_from_mask(depth_mask(image, params, table_depth), scale, params, frame=frame)
+    mask = grey_mask(image, params)
+    cover = coverage(image, mask) if params.subpixel_edges else None
+    return edge_model_from_mask(mask, scale, params, frame=frame, cover=cover)
 
 
 __all__ = ["edge_model_from_image", "ImageScale", "VisionParams", "load_image"]

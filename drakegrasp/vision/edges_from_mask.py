@@ -26,12 +26,13 @@ SIDE_PROBE_PX = 1.0
 MIN_EDGE_POINTS = 8
 
 
-def trace_borders(mask: np.ndarray, params: VisionParams) -> list[np.ndarray]:
-    """Closed sub-pixel borders of the mask as (u, v) pixel arrays (first point not repeated)."""
+def trace_borders(mask: np.ndarray, params: VisionParams, cover: np.ndarray | None = None) -> list[np.ndarray]:
+    """Closed sub-pixel borders (level 1/2 of the pixel coverage, or of the mask) as (u, v)
+    pixel arrays (first point not repeated)."""
     from scipy.ndimage import gaussian_filter
     from skimage.measure import find_contours
 
-    padded = np.pad(mask.astype(float), PAD_PX)
+    padded = np.pad(mask.astype(float) if cover is None else cover, PAD_PX)
     if params.image_smoothing_px > 0:
         padded = gaussian_filter(padded, params.image_smoothing_px)
     borders = []
@@ -103,18 +104,24 @@ def edge_geometry(points: np.ndarray, tangent_window: int):
     return tangents, normals, curvature
 
 
-def split_segments(curvature: np.ndarray, params: VisionParams) -> list[tuple[str, np.ndarray]]:
+def split_segments(curvature: np.ndarray, params: VisionParams, window: int = 1) -> list[tuple[str, np.ndarray]]:
     """Maximal cyclic runs: concave (kappa > epsilon) and non-concave, the latter split at
     sharp convex corners (kappa < -kappa_corner) whose points are dropped."""
     from scipy.ndimage import gaussian_filter1d
 
+    corner = curvature < -params.kappa_corner()
+    for shift in range(1, params.corner_margin(window) + 1):
+        corner = corner | np.roll(corner, shift) | np.roll(corner, -shift)
     smooth = curvature
     if params.curvature_smoothing_points > 0:
-        smooth = gaussian_filter1d(curvature, params.curvature_smoothing_points, mode="wrap")
+        # normalized convolution over the points that are not corners, so that a corner's
+        # large negative curvature does not leak into the concave run beside it
+        weight = (~corner).astype(float)
+        sigma = params.curvature_smoothing_points
+        with np.errstate(invalid="ignore", divide="ignore"):
+            smooth = (gaussian_filter1d(curvature * weight, sigma, mode="wrap")
+                      / gaussian_filter1d(weight, sigma, mode="wrap"))
     label = np.where(smooth > params.epsilon(), 1, 0)
-    corner = curvature < -params.kappa_corner()
-    for shift in range(1, params.corner_margin() + 1):
-        corner = corner | np.roll(corner, shift) | np.roll(corner, -shift)
     label[corner & (label == 0)] = -1
     n = len(label)
     changes = np.flatnonzero(label != np.roll(label, 1))
@@ -133,11 +140,12 @@ def split_segments(curvature: np.ndarray, params: VisionParams) -> list[tuple[st
 
 
 def edge_model_from_mask(mask: np.ndarray, scale: ImageScale, params: VisionParams,
-                         frame: str = "C") -> EdgeModel:
-    """The edge model of the part in ``mask``, in table-plane coordinates of ``frame``."""
+                         frame: str = "C", cover: np.ndarray | None = None) -> EdgeModel:
+    """The edge model of the part in ``mask``, in table-plane coordinates of ``frame``;
+    ``cover`` (pixel coverage in [0, 1], see :func:`..mask.coverage`) places edges between pixels."""
     import shapely
 
-    borders = trace_borders(mask, params)
+    borders = trace_borders(mask, params, cover)
     if not borders:
         raise ImageError("no closed border found in the part mask")
     oriented = []
@@ -157,11 +165,12 @@ def edge_model_from_mask(mask: np.ndarray, scale: ImageScale, params: VisionPara
         p = scale.to_table(oriented[i], mask.shape)
         rings.append(p)
         points = resample_closed(p, params.spacing, params.contour_smoothing_px * scale.pixel_size)
-        tangents, normals, curvature = edge_geometry(points, params.tangent_window)
+        window = params.window(scale.pixel_size)
+        tangents, normals, curvature = edge_geometry(points, window)
         kind = OUTSIDE if rank == 0 else HOLE
         edge_index = len(edges)
         edges.append(Edge(kind, points, tangents, normals, curvature))
-        for seg_kind, idx in split_segments(curvature, params):
+        for seg_kind, idx in split_segments(curvature, params, window):
             segments.append(Segment(kind=seg_kind, edge_index=edge_index, edge_kind=kind,
                                     contacts=points[idx], tangents=tangents[idx], normals=normals[idx],
                                     curvature=curvature[idx], point_indices=idx))

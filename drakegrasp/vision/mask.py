@@ -105,3 +105,30 @@ def _clean(mask: np.ndarray, params: VisionParams) -> np.ndarray:
         if label != background and stats[label, cv2.CC_STAT_AREA] < params.min_region_area_px:
             part[labels == label] = True
     return part
+
+
+def coverage(image: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """How much of each pixel the part covers, in [0, 1], for sub-pixel edge tracing.
+
+    A camera pixel integrates light over its area, so at an edge its grey level lies
+    between the table's and the part's: (grey - table) / (part - table), with the two
+    levels the medians away from the edge. Only the one-pixel band around the cleaned
+    mask keeps its grey value; inside it is 1 and outside 0, so specks stay removed.
+    """
+    import cv2
+
+    grey = np.asarray(image, float)
+    if grey.ndim == 3:
+        grey = grey[..., :3].mean(axis=2)
+    m = mask.astype(np.uint8)
+    kernel = np.ones((3, 3), np.uint8)
+    inner, outer = cv2.erode(m, kernel).astype(bool), cv2.dilate(m, kernel).astype(bool)
+    far_in = cv2.erode(m, kernel, iterations=2).astype(bool)
+    far_out = ~cv2.dilate(m, kernel, iterations=2).astype(bool)
+    if not far_in.any() or not far_out.any():
+        return mask.astype(float)
+    table, part = float(np.median(grey[far_out])), float(np.median(grey[far_in]))
+    if part - table <= 0:
+        return mask.astype(float)
+    soft = np.clip((grey - table) / (part - table), 0.0, 1.0)
+    return np.where(inner, 1.0, np.where(outer, soft, 0.0))

@@ -129,8 +129,8 @@ def edge_model_from_shape(shape: Shape, spacing: float) -> EdgeModel:
         nonempty = [seg for seg in loop_segments if seg.n_points > 0]
         segments.extend(nonempty)
         if nonempty:
-            cat = lambda name: np.concatenate([getattr(seg, name) for seg in nonempty])
-            edges.append(Edge(edge_kind, cat("contacts"), cat("tangents"), cat("normals"), cat("curvature")))
+            edges.append(Edge(edge_kind, *(np.concatenate([getattr(seg, name) for seg in nonempty])
+                                           for name in ("contacts", "tangents", "normals", "curvature"))))
         else:
             empty = np.zeros((0, 2))
             edges.append(Edge(edge_kind, empty, empty, empty, np.zeros(0)))

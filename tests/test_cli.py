@@ -1,7 +1,6 @@
 """The command line: JSON schema, summary, plot, exit status 2 with one line for bad input."""
 
 import json
-import os
 import subprocess
 import sys
 

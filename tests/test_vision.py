@@ -9,7 +9,7 @@ from hypothesis import given, strategies as st
 
 from core_support import example_model
 from drakegrasp.config import PlannerParams, VisionParams
-from drakegrasp.edges import CONCAVE, HOLE, NON_CONCAVE
+from drakegrasp.edges import HOLE
 from drakegrasp.errors import ImageError
 from drakegrasp.examples import get_example
 from drakegrasp.planning import plan

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakegrasp.planning.evaluation import Evaluation, PlanningContext
-from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths
+from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized
 
 WORD_BITS = 64
 ALL_ONES = np.uint64(0xFFFFFFFFFFFFFFFF)

@@ -25,7 +25,6 @@ fingertip is a cylinder of radius 6.4 mm.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 

@@ -164,8 +164,9 @@ def _summary(result, name: str) -> str:
         for i, f in enumerate(b.fingers):
             lines.append(f"  finger {i + 1}: contact ({f.contact[0] * 1e3:.2f}, {f.contact[1] * 1e3:.2f}) mm "
                          f"on segment {f.segment_index} ({f.segment_kind}, {f.edge_kind} edge)")
-    total = sum(result.timings_s.values())
-    lines.append(f"time: {total * 1e3:.1f} ms")
+    planning = sum(v for k, v in result.timings_s.items() if k != "plot")
+    plot = f", plot {result.timings_s['plot'] * 1e3:.0f} ms" if "plot" in result.timings_s else ""
+    lines.append(f"time: {planning * 1e3:.1f} ms{plot}")
     return "\n".join(lines)
 
 

@@ -97,16 +97,20 @@ def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarr
                                     ctx.params.min_push_fraction)
     if g.shape[1] != 3 or test == "none":
         return np.ones(len(g), dtype=bool)
-    dot = lambda a, b: a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
-    l1, l2, l3 = g[:, 1] - g[:, 0], g[:, 2] - g[:, 1], g[:, 0] - g[:, 2]
-    p1 = dot(l1, t[:, 0]) * dot(l2, t[:, 1]) * dot(l3, t[:, 2])
-    p2 = dot(l3, t[:, 0]) * dot(l1, t[:, 1]) * dot(l2, t[:, 2])
+    # [axis][finger] rows of contiguous arrays over the grasps (same arithmetic as the reference)
+    G, T, N = (np.ascontiguousarray(a.transpose(2, 1, 0)) for a in (g, t, nrm))
+    l1 = (G[0][1] - G[0][0], G[1][1] - G[1][0])
+    l2 = (G[0][2] - G[0][1], G[1][2] - G[1][1])
+    l3 = (G[0][0] - G[0][2], G[1][0] - G[1][2])
+    dot = lambda a, i: a[0] * T[0][i] + a[1] * T[1][i]
+    p1 = dot(l1, 0) * dot(l2, 1) * dot(l3, 2)
+    p2 = dot(l3, 0) * dot(l1, 1) * dot(l2, 2)
     scale = np.maximum(np.abs(p1), np.abs(p2))
     with np.errstate(invalid="ignore", divide="ignore"):
         residual = np.where(scale > 0, np.abs(p1 - p2) / scale, 0.0)
-    cross = lambda a, b: a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    c = np.stack([cross(nrm[:, 0], nrm[:, 1]), cross(nrm[:, 1], nrm[:, 2]), cross(nrm[:, 2], nrm[:, 0])], axis=1)
-    spans = np.all(c > 0, axis=1) | np.all(c < 0, axis=1)
+    cross = lambda i, j: N[0][i] * N[1][j] - N[1][i] * N[0][j]
+    c01, c12, c20 = cross(0, 1), cross(1, 2), cross(2, 0)
+    spans = ((c01 > 0) & (c12 > 0) & (c20 > 0)) | ((c01 < 0) & (c12 < 0) & (c20 < 0))
     return (residual <= ctx.params.ceva_tolerance) & spans
 
 

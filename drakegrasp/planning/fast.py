@@ -114,6 +114,25 @@ class PairTables:
     turn: np.ndarray
     """int8[2, e]: [0] n_x x n_y > 0, [1] n_x x n_y < 0 (step 4's positive spanning, per side)."""
     turn_packed: np.ndarray
+    tests: np.ndarray
+    """float[e, 2, 2]: step 3's two test points of every entry."""
+    base: np.ndarray
+    """float[e]: side length of every entry."""
+    packed_pairs: list
+    words: int
+    needed: np.ndarray
+    """bool[e]: entries some candidate that passed steps 1 and 2 uses (step 3 is decided
+    only for these; ``valid`` is False elsewhere, where no live candidate looks)."""
+
+    def settle_step3(self, ctx: PlanningContext, counts: np.ndarray) -> None:
+        """Step 3 for the needed entries, then its packed tables."""
+        valid = np.zeros(len(self.base), dtype=bool)
+        need = np.flatnonzero(self.needed & (self.base > 0))
+        valid[need] = ctx.grown.contains(self.tests[need].reshape(-1, 2)).reshape(-1, 2).all(axis=1)
+        packed = [_pack(valid[self.offset[(x, y)]:self.offset[(x, y)] + counts[x] * counts[y]]
+                        .reshape(counts[x], counts[y]), self.words) for x, y in self.packed_pairs]
+        self.valid = valid
+        self.valid_packed = np.concatenate(packed, axis=0)
 
 
 def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed_pairs: list[tuple[int, int]],
@@ -152,15 +171,14 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
                     [[c[k][sy][None, :] for k in range(2)] for c in coords])
     np.nan_to_num(tables.tests, copy=False)
     stretch, turn = tables.stretch, tables.turn
-    valid = (tables.base > 0) & ctx.grown.contains(tables.tests.reshape(-1, 2)).reshape(-1, 2).all(axis=1)
-    packed_s, packed_v, packed_t = [], [], []
+    packed_s, packed_t = [], []
     for x, y in packed_pairs:
         o, n = offset[(x, y)], counts[x] * counts[y]
         packed_s.append(_pack(stretch[:, :, o:o + n].reshape(3, 3, counts[x], counts[y]), words))
-        packed_v.append(_pack(valid[o:o + n].reshape(counts[x], counts[y]), words))
         packed_t.append(_pack(turn[:, o:o + n].reshape(2, counts[x], counts[y]), words))
-    return PairTables(offset, row0, stretch, valid, np.concatenate(packed_s, axis=2),
-                      np.concatenate(packed_v, axis=0), turn, np.concatenate(packed_t, axis=1))
+    return PairTables(offset, row0, stretch, None, np.concatenate(packed_s, axis=2), None,
+                      turn, np.concatenate(packed_t, axis=1), tables.tests, tables.base,
+                      packed_pairs, words, np.zeros(e, dtype=bool))
 
 
 def _clauses(tables: PairTables, motions: np.ndarray, ab: np.ndarray, bc: np.ndarray, ac: np.ndarray,
@@ -185,35 +203,42 @@ def packing_roles(combo, counts) -> tuple[int, ...]:
     return tuple(i for i in range(3) if i != c) + (c,)
 
 
-def _evaluate_combo(ctx: PlanningContext, tables: PairTables, combo, first: int, io: bool,
-                    passed: list, survivors: list, keys: list) -> int:
-    """Steps 1 to 3 for one combination, in blocks of rows of A; returns its number of candidates.
+@dataclass
+class _Live:
+    """Candidate bits of a block of rows of one combination that passed steps 1 and 2."""
 
-    The motions are symmetric under relabelling the fingers, so the segments may take the
-    roles A, B, C in any order; survivors are mapped back to the enumeration order.
-    """
-    pts, counts = ctx.points, ctx.points.counts()
+    combo: tuple
+    first: int
+    lo: int
+    bits: np.ndarray
+
+
+def _combination_views(tables: PairTables, combo, counts):
+    """Roles, sizes and the slices of the pair tables one combination reads."""
     roles = packing_roles(combo, counts)
     A, B, C = (combo[i] for i in roles)
     n_a, n_b, n_c = int(counts[A]), int(counts[B]), int(counts[C])
     n_words = -(-n_c // WORD_BITS)
-    o = tables.offset[(A, B)]
+    return roles, (A, B, C), (n_a, n_b, n_c), n_words, tables.offset[(A, B)], tables.row0[(B, C)], \
+        tables.row0[(A, C)]
+
+
+def _steps_1_and_2(ctx: PlanningContext, tables: PairTables, combo, first: int, passed: list, live: list) -> int:
+    """Steps 1 and 2 for one combination, in blocks of rows of A; keeps the blocks with live
+    candidates and marks the table entries they use. Returns the number of candidates.
+
+    The motions are symmetric under relabelling the fingers, so the segments may take the
+    roles A, B, C in any order; survivors are mapped back to the enumeration order later.
+    """
+    counts = ctx.points.counts()
+    roles, (A, B, C), (n_a, n_b, n_c), n_words, o, r_bc, r_ac = _combination_views(tables, combo, counts)
     ab = tables.stretch[:, :, o:o + n_a * n_b].reshape(3, 3, n_a, n_b)
-    valid_ab = tables.valid[o:o + n_a * n_b].reshape(n_a, n_b)
-    r_bc, r_ac = tables.row0[(B, C)], tables.row0[(A, C)]
     bc = tables.stretch_packed[:, :, r_bc:r_bc + n_b, :n_words]
     ac = tables.stretch_packed[:, :, r_ac:r_ac + n_a, :n_words]
-    valid_bc = tables.valid_packed[r_bc:r_bc + n_b, :n_words]
-    valid_ac = tables.valid_packed[r_ac:r_ac + n_a, :n_words]
-    spanning = ctx.params.equilibrium_test == "ceva"
-    turn_ab = tables.turn[:, o:o + n_a * n_b].reshape(2, n_a, n_b)
-    turn_bc = tables.turn_packed[:, r_bc:r_bc + n_b, :n_words]
-    turn_ac = tables.turn_packed[:, r_ac:r_ac + n_a, :n_words]
     tail = np.full(n_words, ALL_ONES)
     if n_c % WORD_BITS:
         tail[-1] = np.uint64((1 << (n_c % WORD_BITS)) - 1)
-    counts_in_order = [int(counts[s]) for s in combo]
-    starts_in_order = [int(pts.starts[s]) for s in combo]
+    o_bc, o_ac = tables.offset[(B, C)], tables.offset[(A, C)]
     block = max(1, BLOCK_WORDS // (n_b * n_words))
     for lo in range(0, n_a, block):
         a = slice(lo, min(lo + block, n_a))
@@ -223,29 +248,59 @@ def _evaluate_combo(ctx: PlanningContext, tables: PairTables, combo, first: int,
         if not bits.any():
             continue
         _clauses(tables, JOINT, ab[:, :, a], bc, ac[:, :, a], bits)
-        passed[1] += int(np.bitwise_count(bits).sum())
-        bits &= np.where(valid_ab[a], ALL_ONES, ZERO)[..., None] & valid_bc[None] & valid_ac[a][:, None]
-        passed[2] += int(np.bitwise_count(bits).sum())
-        if spanning:
-            # step 4's positive spanning: n_A x n_B, n_B x n_C, n_C x n_A all of one sign
-            # (n_C x n_A > 0 is n_A x n_C < 0); Ceva's condition follows on the survivors
-            pos_ab = np.where(turn_ab[0, a], ALL_ONES, ZERO)[..., None]
-            neg_ab = np.where(turn_ab[1, a], ALL_ONES, ZERO)[..., None]
-            bits &= ((pos_ab & turn_bc[0][None] & turn_ac[1, a][:, None])
-                     | (neg_ab & turn_bc[1][None] & turn_ac[0, a][:, None]))
-        ia, ib, iw = np.nonzero(bits)
-        if len(ia) == 0:
+        count = int(np.bitwise_count(bits).sum())
+        passed[1] += count
+        if count == 0:
             continue
-        unpacked = np.unpackbits(bits[ia, ib, iw].astype("<u8").view(np.uint8).reshape(-1, 8), axis=1,
-                                 bitorder="little")
-        k, bit = np.nonzero(unpacked)
-        local = [None, None, None]
-        for role, index in zip(roles, (ia[k] + lo, ib[k], iw[k] * WORD_BITS + bit)):
-            local[role] = index
-        survivors.append(np.column_stack([starts_in_order[i] + local[i] for i in range(3)]))
-        keys.append(2 * (first + (local[0] * counts_in_order[1] + local[1]) * counts_in_order[2] + local[2])
-                    + int(io))
+        live.append(_Live(combo, first, lo, bits))
+        ia, ib = np.nonzero(bits.any(axis=2))
+        tables.needed[o + (ia + lo) * n_b + ib] = True
+        for entries_offset, words_by_row in ((o_bc, np.bitwise_or.reduce(bits, axis=0)),
+                                              (o_ac + lo * n_c, np.bitwise_or.reduce(bits, axis=1))):
+            row, c = np.nonzero(_unpack(words_by_row, n_c))
+            tables.needed[entries_offset + row * n_c + c] = True
     return n_a * n_b * n_c
+
+
+def _unpack(words: np.ndarray, n: int) -> np.ndarray:
+    """uint64[..., W] -> bool[..., n] (the inverse of ``_pack``)."""
+    bits = np.unpackbits(np.ascontiguousarray(words).astype("<u8").view(np.uint8), axis=-1, bitorder="little")
+    return bits[..., :n].astype(bool)
+
+
+def _step_3_and_spanning(ctx: PlanningContext, tables: PairTables, block: _Live, io: bool, passed: list,
+                         survivors: list, keys: list) -> None:
+    """Step 3 and step 4's positive spanning on a live block; its survivors in enumeration order."""
+    pts, counts = ctx.points, ctx.points.counts()
+    roles, (A, B, C), (n_a, n_b, n_c), n_words, o, r_bc, r_ac = _combination_views(tables, block.combo, counts)
+    bits, lo = block.bits, block.lo
+    a = slice(lo, lo + bits.shape[0])
+    valid_ab = tables.valid[o:o + n_a * n_b].reshape(n_a, n_b)
+    bits &= (np.where(valid_ab[a], ALL_ONES, ZERO)[..., None] & tables.valid_packed[r_bc:r_bc + n_b, :n_words][None]
+             & tables.valid_packed[r_ac:r_ac + n_a, :n_words][a][:, None])
+    passed[2] += int(np.bitwise_count(bits).sum())
+    if ctx.params.equilibrium_test == "ceva":
+        # step 4's positive spanning: n_A x n_B, n_B x n_C, n_C x n_A all of one sign
+        # (n_C x n_A > 0 is n_A x n_C < 0); Ceva's condition follows on the survivors
+        turn_ab = tables.turn[:, o:o + n_a * n_b].reshape(2, n_a, n_b)
+        turn_bc = tables.turn_packed[:, r_bc:r_bc + n_b, :n_words]
+        turn_ac = tables.turn_packed[:, r_ac:r_ac + n_a, :n_words]
+        pos_ab = np.where(turn_ab[0, a], ALL_ONES, ZERO)[..., None]
+        neg_ab = np.where(turn_ab[1, a], ALL_ONES, ZERO)[..., None]
+        bits &= ((pos_ab & turn_bc[0][None] & turn_ac[1, a][:, None])
+                 | (neg_ab & turn_bc[1][None] & turn_ac[0, a][:, None]))
+    ia, ib, iw = np.nonzero(bits)
+    if len(ia) == 0:
+        return
+    unpacked = np.unpackbits(bits[ia, ib, iw].astype("<u8").view(np.uint8).reshape(-1, 8), axis=1,
+                             bitorder="little")
+    k, bit = np.nonzero(unpacked)
+    local = [None, None, None]
+    for role, index in zip(roles, (ia[k] + lo, ib[k], iw[k] * WORD_BITS + bit)):
+        local[role] = index
+    in_order = [int(counts[s]) for s in block.combo]
+    survivors.append(np.column_stack([int(pts.starts[s]) + local[i] for i, s in enumerate(block.combo)]))
+    keys.append(2 * (block.first + (local[0] * in_order[1] + local[1]) * in_order[2] + local[2]) + int(io))
 
 
 def evaluate_fast(ctx: PlanningContext) -> Evaluation:
@@ -270,11 +325,14 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
         packed_pairs = sorted({p for A, B, C in in_roles for p in ((B, C), (A, C))})
         words = max(1, -(-int(max(counts[C] for _, _, C in in_roles)) // WORD_BITS))
         tables = build_pair_tables(ctx, pairs, packed_pairs, sigma, words)
-        passed, survivors, keys = [0, 0, 0], [], []
-        total = n_found = 0
-        for i in chosen:
-            total += _evaluate_combo(ctx, tables, combos[i], int(firsts[i]), sigma < 0, passed, survivors, keys)
-            if sum(len(k) for k in keys) >= SURVIVOR_CHUNK or i == chosen[-1]:
+        passed, live = [0, 0, 0], []
+        total = sum(_steps_1_and_2(ctx, tables, combos[i], int(firsts[i]), passed, live) for i in chosen)
+        tables.settle_step3(ctx, counts)
+        survivors, keys = [], []
+        n_found = 0
+        for j, block in enumerate(live):
+            _step_3_and_spanning(ctx, tables, block, sigma < 0, passed, survivors, keys)
+            if sum(len(k) for k in keys) >= SURVIVOR_CHUNK or j == len(live) - 1:
                 if keys:  # step 4 and the metrics, a bounded batch at a time
                     rows, batch_keys = np.concatenate(survivors), np.concatenate(keys)
                     n_found += len(batch_keys)

@@ -9,6 +9,9 @@ from core_support import SMALL_EXAMPLES, example_model
 
 settings.register_profile("default", deadline=None, max_examples=25,
                           suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+#: HYPOTHESIS_PROFILE=thorough: many fresh random examples (for a long check by hand)
+settings.register_profile("thorough", deadline=None, max_examples=300,
+                          suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 

@@ -1,6 +1,6 @@
 """Limited Mobility Grasping: potential grasps, immobilization tests, quality, optimum.
 
-Core layer: imports numpy, scipy and shapely only (never pydrake).
+Core layer: imports numpy, scipy and shapely only, never Drake.
 """
 
 from drakegrasp.planning.planner import PLANNER_NAMES, plan, prepare

@@ -1,6 +1,6 @@
 """Vision: a top-down image of a light part on a dark table -> an EdgeModel (method.md section 1).
 
-Core layer: numpy, scipy, OpenCV, scikit-image and shapely only (never pydrake).
+Core layer: numpy, scipy, OpenCV, scikit-image and shapely only, never Drake.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ too far in, H the camera height).
 
 The reference plan is the part's analytic outline, planned in P and moved to
 T with the part's true pose X_TP. :func:`compare_plans` reports how far the
-two agree (issue: same segments, n_potential and best-grasp metrics within a
+two agree (the goal: same segments, n_potential and best-grasp metrics within a
 few percent, contacts within about one pixel's footprint).
 """
 

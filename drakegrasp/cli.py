@@ -187,13 +187,6 @@ def emit_plan(args, model, result, name: str, extra_timings: dict) -> None:
             print(f"plot: {args.plot}")
 
 
-def _weights(args):
-    weights = tuple(args.weights) if args.weights else None
-    if weights is not None and (min(weights) < 0 or abs(sum(weights) - 1) > 1e-9):
-        raise InvalidParameterError(f"--weights must be non-negative and sum to 1, got {list(weights)}")
-    return weights
-
-
 def _base_params(args):
     """PlannerParams of the flags that are not lengths (those depend on the input)."""
     from dataclasses import replace
@@ -203,7 +196,7 @@ def _base_params(args):
     if args.mu is not None and args.equilibrium != "friction":
         raise InvalidParameterError(f"--mu {args.mu} applies to --equilibrium friction only")
     base = PlannerParams()
-    changes = {"weights": _weights(args), "segment_mode": args.mode, "equilibrium_test": args.equilibrium,
+    changes = {"weights": tuple(args.weights) if args.weights else None, "segment_mode": args.mode, "equilibrium_test": args.equilibrium,
                "friction_coefficient": args.mu}
     return replace(base, **{k: v for k, v in changes.items() if v is not None})
 

@@ -6,9 +6,10 @@ two ends move by u_a, u_b in {-1, 0, +1} x dg. So for every pair of segments
 (X, Y) a table S_XY[u_x, u_y][x, y] ("this side stretches") is computed once
 over the two segments' points; a candidate (a, b, c) passes the clause of the
 joint motion u when S_AB[a, b] | S_BC[b, c] | S_AC[a, c]. Step 3 is a property
-of each side as well (its two test points lie in the grown object), and so is
-the positive-spanning half of step 4 (the sign of n_x x n_y): pair tables
-joined with AND. The pair tables cost O(n^2) against the O(n^3) candidates.
+of each side as well (its two test points lie in the grown object; decided
+only for the entries that candidates alive after step 2 use), and so is the
+positive-spanning half of step 4 (the sign of n_x x n_y): pair tables joined
+with AND. The pair tables cost O(n^2) against the O(n^3) candidates.
 
 For each combination the candidates are rows (a, b), each a bitset over the
 points c of the third segment, 64 to a machine word, evaluated in blocks of
@@ -103,6 +104,7 @@ class PairTables:
     ``stretch[ux, uy, e]`` and ``valid[e]`` are flat over entries e = offset + x n_y + y;
     ``stretch_packed[ux, uy, r, w]`` and ``valid_packed[r, w]`` have one row r = row0 + x
     per point of the pair's first segment, the second segment packed into words.
+    ``valid`` and ``valid_packed`` are None until :meth:`settle_step3`.
     """
 
     offset: dict
@@ -112,7 +114,7 @@ class PairTables:
     stretch_packed: np.ndarray
     valid_packed: np.ndarray
     turn: np.ndarray
-    """int8[2, e]: [0] n_x x n_y > 0, [1] n_x x n_y < 0 (step 4's positive spanning, per side)."""
+    """bool[2, e]: [0] n_x x n_y > 0, [1] n_x x n_y < 0 (step 4's positive spanning, per side)."""
     turn_packed: np.ndarray
     tests: np.ndarray
     """float[e, 2, 2]: step 3's two test points of every entry."""

@@ -5,21 +5,29 @@ each clause of steps 1 and 2 compares one side's length before and after its
 two ends move by u_a, u_b in {-1, 0, +1} x dg. So for every pair of segments
 (X, Y) a table S_XY[u_x, u_y][x, y] ("this side stretches") is computed once
 over the two segments' points; a candidate (a, b, c) passes the clause of the
-joint motion u when S_AB[a, b] | S_BC[b, c] | S_AC[a, c]. Step 3 is a property
-of each side as well (its two test points lie in the grown object; decided
-only for the entries that candidates alive after step 2 use), and so is the
-positive-spanning half of step 4 (the sign of n_x x n_y): pair tables joined
-with AND. The pair tables cost O(n^2) against the O(n^3) candidates.
+joint motion u when S_AB[a, b] | S_BC[b, c] | S_AC[a, c]. The pair tables cost
+O(n^2) against the O(n^3) candidates.
 
-For each combination the candidates are rows (a, b), each a bitset over the
-points c of the third segment, 64 to a machine word, evaluated in blocks of
-rows by broadcasting, with the motions as an array axis. Ceva's condition
-(which needs all three fingers) and the metrics run on the survivors with the
-vectorized planner's array code. Other finger counts use the vectorized
-planner.
+Candidates are packed 64 to a machine word along the third segment C: a *unit*
+is one word of one row (a, b) of one combination. All combinations are laid
+out as one sequence of units, processed in chunks of ``UNIT_CHUNK`` with the
+same few numpy calls whatever the number of combinations:
 
-The tables use the same length formula, operands and tolerance as the other
-planners, so the three agree exactly, not just approximately.
+1. step 1 (the six single-finger motions) on every unit, by gathering its
+   rows of the tables;
+2. step 2 (the other twenty motions) only on the units with a candidate left,
+   which after step 1 are a few percent;
+3. the surviving bits become explicit candidates; step 3 is a property of each
+   side too (its two test points lie in the grown object) and is decided once
+   per table entry, the first time a surviving candidate uses it;
+4. step 4 and the metrics run on the survivors with the vectorized planner's
+   array code.
+
+Every temporary is bounded by the chunk sizes below, small enough to stay in
+cache and out of the allocator's page-mapping path. The tables use the same
+length formula, operands and tolerance as the other planners, so the three
+agree exactly, not just approximately. Other finger counts use the
+vectorized planner.
 """
 
 from __future__ import annotations
@@ -30,33 +38,39 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakegrasp.planning.evaluation import Evaluation, PlanningContext
-from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized
+from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths
 
 WORD_BITS = 64
-ALL_ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
-ZERO = np.uint64(0)
+#: Little-endian words, so that bit k of a word is bit k % 8 of its byte k // 8 (``packbits``).
+WORD = np.dtype("<u8")
+ALL_ONES = np.array(0xFFFFFFFFFFFFFFFF, dtype=WORD)[()]
+ZERO = np.array(0, dtype=WORD)[()]
 #: The 26 joint motions of step 2 as indices 0, 1, 2 for u = -1, 0, +1.
 MOTIONS = [u for u in itertools.product((0, 1, 2), repeat=3) if u != (1, 1, 1)]
-#: Step 1's six single-finger motions (one non-zero entry); step 2 adds the other 20.
-SINGLE = np.array([u for u in MOTIONS if sum(x != 1 for x in u) == 1])
-JOINT = np.array([u for u in MOTIONS if sum(x != 1 for x in u) > 1])
-#: Candidate words per block and motion; bounds the temporaries to about
-#: 20 motions x 8 bytes x BLOCK_WORDS (a few MB).
-BLOCK_WORDS = 1 << 14
-#: Segment pairs with at least this many point pairs get their tables by broadcasting;
-#: smaller ones are computed together on gathered arrays (fewer, larger numpy calls).
+#: Step 2's twenty motions of two or three fingers (step 1 has the six of one finger).
+JOINT = [u for u in MOTIONS if sum(x != 1 for x in u) > 1]
+#: Table planes: plane 3 u_x + u_y holds "the side stretches when its ends move by u_x, u_y";
+#: plane 4 (no motion) stays False.
+PLANES = [(ux, uy) for ux in range(3) for uy in range(3) if (ux, uy) != (1, 1)]
+#: Table entries computed per block: 64 KB float temporaries stay in cache.
+TABLE_BLOCK_ENTRIES = 8192
+#: Segment pairs with at least this many point pairs are computed by broadcasting their two
+#: segments (no gathers); smaller ones are computed together on gathered point arrays.
 BROADCAST_MIN_ENTRIES = 1024
+#: Units (candidate words) per chunk of steps 1 and 2: the gathered (9, chunk) word arrays
+#: are 9 x 8 x 4096 = 288 KB.
+UNIT_CHUNK = 1 << 16
 #: Survivors of step 3 gathered before step 4 and the metrics run on them (bounds memory).
 SURVIVOR_CHUNK = 1 << 18
 
 
-def _pack(table: np.ndarray, words: int) -> np.ndarray:
-    """bool[..., n] -> uint64[..., words]; bit k of word w is entry 64 w + k."""
-    n = table.shape[-1]
-    padded = np.zeros(table.shape[:-1] + (words * WORD_BITS,), dtype=bool)
-    padded[..., :n] = table
-    bits = np.packbits(padded, axis=-1, bitorder="little")
-    return np.ascontiguousarray(bits).view("<u8").astype(np.uint64, copy=False)
+def _planes(motions: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each motion (u_a, u_b, u_c): the table planes of sides AB, BC and AC."""
+    m = np.array(motions)
+    return m[:, 0] * 3 + m[:, 1], m[:, 1] * 3 + m[:, 2], m[:, 0] * 3 + m[:, 2]
+
+
+JOINT_PLANES = _planes(JOINT)
 
 
 def _length_xy(p: list, q: list) -> np.ndarray:
@@ -65,244 +79,251 @@ def _length_xy(p: list, q: list) -> np.ndarray:
     return np.sqrt(dx * dx + dy * dy)
 
 
-class _FlatTables:
-    """Per-entry arrays being filled: stretch, side length, step-3 test points, normal turn."""
-
-    def __init__(self, n: int):
-        self.stretch = np.zeros((3, 3, n), dtype=bool)
-        self.base = np.empty(n)
-        self.tests = np.empty((n, 2, 2))
-        self.turn = np.empty((2, n), dtype=bool)
-
-    def fill(self, ctx: PlanningContext, sigma: int, where: slice, X: list, Y: list) -> None:
-        """Entries ``where`` from points X (first segment) against Y: [motion or normal][axis]."""
-        base = _length_xy(X[1], Y[1])
-        for ux in range(3):
-            for uy in range(3):
-                if ux == 1 and uy == 1:
-                    continue  # no motion: no change
-                change = _length_xy(X[ux], Y[uy]) - base
-                self.stretch[ux, uy, where] = (sigma * change > ctx.length_tolerance).ravel()
-        self.base[where] = base.ravel()
-        # step 3: test points moved from both ends towards each other (apart for inside-out)
-        d = ctx.false_minimum_offset * sigma
-        with np.errstate(invalid="ignore", divide="ignore"):
-            for k in range(2):
-                unit = (Y[1][k] - X[1][k]) / base
-                self.tests[where, 0, k] = (X[1][k] + d * unit).ravel()
-                self.tests[where, 1, k] = (Y[1][k] - d * unit).ravel()
-        nx, ny = X[3], Y[3]
-        cross = nx[0] * ny[1] - nx[1] * ny[0]  # as in vectorized.step4_mask
-        self.turn[0, where] = (cross > 0).ravel()
-        self.turn[1, where] = (cross < 0).ravel()
+def _fill_stretch(out: np.ndarray, lo: int, hi: int, shape: tuple, sigma: int, tolerance: float,
+                  X: list, Y: list) -> None:
+    """Planes of entries lo..hi-1 of ``out`` (bool[9, E]) from points X against Y, given as
+    [motion -1, 0, +1][axis] arrays broadcasting to ``shape``."""
+    base = _length_xy(X[1], Y[1])
+    for ux, uy in PLANES:
+        change = _length_xy(X[ux], Y[uy])
+        change -= base
+        target = out[3 * ux + uy, lo:hi].reshape(shape)
+        if sigma > 0:  # sigma * change > tolerance, without the product
+            np.greater(change, tolerance, out=target)
+        else:
+            np.less(change, -tolerance, out=target)
 
 
 @dataclass
 class PairTables:
-    """Tables of every segment pair used with one sign sigma, stacked.
+    """Tables of every segment pair used with one sign sigma.
 
-    ``stretch[ux, uy, e]`` and ``valid[e]`` are flat over entries e = offset + x n_y + y;
-    ``stretch_packed[ux, uy, r, w]`` and ``valid_packed[r, w]`` have one row r = row0 + x
-    per point of the pair's first segment, the second segment packed into words.
-    ``valid`` and ``valid_packed`` are None until :meth:`settle_step3`.
+    ``stretch[plane, e]`` is flat over entries e = offset[p] + x n_y + y of pair p = (X, Y);
+    ``packed[plane, r * words + w]`` has one row r = row0[(X, Y)] + x per point of a packed
+    pair's first segment, its second segment packed into words.
     """
 
-    offset: dict
+    index: dict
+    """(X, Y) -> pair number p."""
+    offset: np.ndarray
+    """int64[P + 1]: entries of pair p are offset[p] .. offset[p + 1] - 1."""
+    first: np.ndarray
+    """int64[P]: first segment X of each pair."""
+    second: np.ndarray
+    """int64[P]: second segment Y of each pair."""
     row0: dict
     stretch: np.ndarray
-    valid: np.ndarray
-    stretch_packed: np.ndarray
-    valid_packed: np.ndarray
-    turn: np.ndarray
-    """bool[2, e]: [0] n_x x n_y > 0, [1] n_x x n_y < 0 (step 4's positive spanning, per side)."""
-    turn_packed: np.ndarray
-    tests: np.ndarray
-    """float[e, 2, 2]: step 3's two test points of every entry."""
-    base: np.ndarray
-    """float[e]: side length of every entry."""
-    packed_pairs: list
+    packed: np.ndarray
     words: int
-    needed: np.ndarray
-    """bool[e]: entries some candidate that passed steps 1 and 2 uses (step 3 is decided
-    only for these; ``valid`` is False elsewhere, where no live candidate looks)."""
-
-    def settle_step3(self, ctx: PlanningContext, counts: np.ndarray) -> None:
-        """Step 3 for the needed entries, then its packed tables."""
-        valid = np.zeros(len(self.base), dtype=bool)
-        need = np.flatnonzero(self.needed & (self.base > 0))
-        valid[need] = ctx.grown.contains(self.tests[need].reshape(-1, 2)).reshape(-1, 2).all(axis=1)
-        packed = [_pack(valid[self.offset[(x, y)]:self.offset[(x, y)] + counts[x] * counts[y]]
-                        .reshape(counts[x], counts[y]), self.words) for x, y in self.packed_pairs]
-        self.valid = valid
-        self.valid_packed = np.concatenate(packed, axis=0)
 
 
 def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed_pairs: list[tuple[int, int]],
                       sigma: int, words: int) -> PairTables:
-    """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too.
-
-    Small pairs are computed together on gathered point arrays, large ones one by one by
-    broadcasting their two segments against each other (no gathers); both use the same
-    operations as :func:`drakegrasp.planning.vectorized.lengths`.
-    """
-    pts, counts = ctx.points, ctx.points.counts()
+    """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too."""
+    pts, counts, starts = ctx.points, ctx.points.counts(), ctx.points.starts
     small = [p for p in pairs if counts[p[0]] * counts[p[1]] < BROADCAST_MIN_ENTRIES]
     large = [p for p in pairs if counts[p[0]] * counts[p[1]] >= BROADCAST_MIN_ENTRIES]
-    offset, row0 = {}, {}
-    e = r = 0
-    for x, y in small + large:
-        offset[(x, y)] = e
-        e += counts[x] * counts[y]
+    ordered = small + large
+    first = np.array([x for x, _ in ordered], dtype=np.int64)
+    second = np.array([y for _, y in ordered], dtype=np.int64)
+    offset = np.concatenate([[0], np.cumsum(counts[first] * counts[second])]).astype(np.int64)
+    stretch = np.zeros((9, int(offset[-1])), dtype=bool)
+    tol = ctx.length_tolerance
+    coords = [[np.ascontiguousarray(m[:, k]) for k in range(2)] for m in (pts.g_minus, pts.g, pts.g_plus)]
+    n_small = int(offset[len(small)])
+    for lo in range(0, n_small, TABLE_BLOCK_ENTRIES):
+        hi = min(lo + TABLE_BLOCK_ENTRIES, n_small)
+        rx, ry = entry_points(np.arange(lo, hi), offset, first, second, counts, starts)
+        _fill_stretch(stretch, lo, hi, (hi - lo,), sigma, tol, [[c[k][rx] for k in range(2)] for c in coords],
+                      [[c[k][ry] for k in range(2)] for c in coords])
+    for p in range(len(small), len(ordered)):
+        x, y = ordered[p]
+        n_x, n_y, o = int(counts[x]), int(counts[y]), int(offset[p])
+        sy = slice(starts[y], starts[y + 1])
+        Y = [[c[k][sy][None, :] for k in range(2)] for c in coords]
+        step = max(1, TABLE_BLOCK_ENTRIES // n_y)
+        for r in range(0, n_x, step):
+            r1 = min(r + step, n_x)
+            sx = slice(starts[x] + r, starts[x] + r1)
+            _fill_stretch(stretch, o + r * n_y, o + r1 * n_y, (r1 - r, n_y), sigma, tol,
+                          [[c[k][sx][:, None] for k in range(2)] for c in coords], Y)
+    index = {pair: p for p, pair in enumerate(ordered)}
+    row0, r = {}, 0
     for x, y in packed_pairs:
         row0[(x, y)] = r
-        r += counts[x]
-    tables = _FlatTables(e)
-    # coordinates as separate contiguous arrays: [motion -1, 0, +1][axis], then the normals
-    coords = [[np.ascontiguousarray(m[:, k]) for k in range(2)] for m in (pts.g_minus, pts.g, pts.g_plus)]
-    coords.append([np.ascontiguousarray(pts.normals[:, k]) for k in range(2)])
-    if small:
-        rx = np.concatenate([np.repeat(pts.rows(x), counts[y]) for x, y in small])
-        ry = np.concatenate([np.tile(pts.rows(y), counts[x]) for x, y in small])
-        tables.fill(ctx, sigma, slice(0, len(rx)), [[c[k][rx] for k in range(2)] for c in coords],
-                    [[c[k][ry] for k in range(2)] for c in coords])
-    for x, y in large:
-        o = offset[(x, y)]
-        sx, sy = slice(pts.starts[x], pts.starts[x + 1]), slice(pts.starts[y], pts.starts[y + 1])
-        tables.fill(ctx, sigma, slice(o, o + counts[x] * counts[y]),
-                    [[c[k][sx][:, None] for k in range(2)] for c in coords],
-                    [[c[k][sy][None, :] for k in range(2)] for c in coords])
-    np.nan_to_num(tables.tests, copy=False)
-    stretch, turn = tables.stretch, tables.turn
-    packed_s, packed_t = [], []
+        r += int(counts[x])
+    packed = np.zeros((9, r, words), dtype=WORD)
+    as_bytes = packed.view(np.uint8)
     for x, y in packed_pairs:
-        o, n = offset[(x, y)], counts[x] * counts[y]
-        packed_s.append(_pack(stretch[:, :, o:o + n].reshape(3, 3, counts[x], counts[y]), words))
-        packed_t.append(_pack(turn[:, o:o + n].reshape(2, counts[x], counts[y]), words))
-    return PairTables(offset, row0, stretch, None, np.concatenate(packed_s, axis=2), None,
-                      turn, np.concatenate(packed_t, axis=1), tables.tests, tables.base,
-                      packed_pairs, words, np.zeros(e, dtype=bool))
+        n_x, n_y, o = int(counts[x]), int(counts[y]), int(offset[index[(x, y)]])
+        bits = np.packbits(stretch[:, o:o + n_x * n_y].reshape(9, n_x, n_y), axis=-1, bitorder="little")
+        as_bytes[:, row0[(x, y)]:row0[(x, y)] + n_x, :bits.shape[-1]] = bits
+    return PairTables(index, offset, first, second, row0, stretch, packed.reshape(9, r * words), words)
 
 
-def _clauses(tables: PairTables, motions: np.ndarray, ab: np.ndarray, bc: np.ndarray, ac: np.ndarray,
-             words: np.ndarray) -> None:
-    """words &= AND over the motions of S_AB | S_BC | S_AC, by broadcasting (a, b, word) blocks.
-
-    ``ab`` is bool[3, 3, n_a, n_b]; ``bc`` uint64[3, 3, n_b, W]; ``ac`` uint64[3, 3, n_a, W].
-    """
-    ua, ub, uc = motions[:, 0], motions[:, 1], motions[:, 2]
-    side_ab = np.where(ab[ua, ub], ALL_ONES, ZERO)[..., None]
-    words &= np.bitwise_and.reduce(side_ab | bc[ub, uc][:, None] | ac[ua, uc][:, :, None], axis=0)
+def entry_points(entries: np.ndarray, offset: np.ndarray, first: np.ndarray, second: np.ndarray,
+                 counts: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Point rows (x, y) of flat table entries."""
+    p = np.searchsorted(offset, entries, side="right") - 1
+    local = entries - offset[p]
+    n_y = counts[second[p]]
+    return starts[first[p]] + local // n_y, starts[second[p]] + local % n_y
 
 
-def packing_roles(combo, counts) -> tuple[int, ...]:
-    """Positions of the combination taking the roles (A, B, C): the segment packed into words
-    (C) is the one that leaves the fewest words, n_A n_B ceil(n_C / 64), to process."""
-    def words(c: int) -> tuple:
-        a, b = (int(counts[combo[i]]) for i in range(3) if i != c)
-        return (a * b * -(-int(counts[combo[c]]) // WORD_BITS), c)
+def packing_roles(combos: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """roles[k, r]: position in combination k of role r = A, B, C. The segment packed into
+    words (C) is the one that leaves the fewest words, n_A n_B ceil(n_C / 64), to process
+    (the first such position on ties); A and B keep their order."""
+    n = counts[combos]
+    words = np.stack([np.prod(np.delete(n, c, axis=1), axis=1) * -(-n[:, c] // WORD_BITS)
+                      for c in range(3)], axis=1)
+    c = np.argmin(words, axis=1)
+    return np.stack([np.where(c == 0, 1, 0), np.where(c == 2, 1, 2), c], axis=1)
 
-    c = min(range(3), key=words)
-    return tuple(i for i in range(3) if i != c) + (c,)
+
+class _Layout:
+    """Per-combination arrays (index k) of one group of combinations in the roles (A, B, C),
+    and the units: unit_start[k] .. unit_start[k + 1] - 1 are the n_a n_b W_k words of k."""
+
+    def __init__(self, ctx: PlanningContext, segs: np.ndarray, roles: np.ndarray, firsts: np.ndarray,
+                 tables: PairTables):
+        counts, starts = ctx.points.counts(), ctx.points.starts
+        A, B, C = (np.take_along_axis(segs, roles[:, r:r + 1], axis=1)[:, 0] for r in range(3))
+        self.n_a, self.n_b, self.n_c = counts[A], counts[B], counts[C]
+        self.n_words = -(-self.n_c // WORD_BITS)
+        self.unit_start = np.concatenate([[0], np.cumsum(self.n_a * self.n_b * self.n_words)]).astype(np.int64)
+        pair = lambda X, Y: tables.offset[[tables.index[(x, y)] for x, y in zip(X.tolist(), Y.tolist())]]
+        self.off_ab, self.off_bc, self.off_ac = pair(A, B), pair(B, C), pair(A, C)
+        self.row_bc = np.array([tables.row0[p] for p in zip(B.tolist(), C.tolist())], dtype=np.int64)
+        self.row_ac = np.array([tables.row0[p] for p in zip(A.tolist(), C.tolist())], dtype=np.int64)
+        rem = (self.n_c % WORD_BITS).astype(np.uint64)
+        self.last_word = np.where(rem > 0, (np.uint64(1) << rem) - np.uint64(1), ALL_ONES).astype(WORD)
+        self.roles = roles
+        """roles[k, r]: position in the combination of role r (0 = A, 1 = B, 2 = C)."""
+        self.first = firsts
+        self.counts_in_order = counts[segs]
+        self.starts_in_order = starts[segs]
+        self.total = int(np.sum(self.n_a * self.n_b * self.n_c))
 
 
 @dataclass
-class _Live:
-    """Candidate bits of a block of rows of one combination that passed steps 1 and 2."""
+class _Units:
+    """A set of units: combination k, row (a, b), word w, and their candidate bits."""
 
-    combo: tuple
-    first: int
-    lo: int
+    k: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    w: np.ndarray
     bits: np.ndarray
 
-
-def _combination_views(tables: PairTables, combo, counts):
-    """Roles, sizes and the slices of the pair tables one combination reads."""
-    roles = packing_roles(combo, counts)
-    A, B, C = (combo[i] for i in roles)
-    n_a, n_b, n_c = int(counts[A]), int(counts[B]), int(counts[C])
-    n_words = -(-n_c // WORD_BITS)
-    return roles, (A, B, C), (n_a, n_b, n_c), n_words, tables.offset[(A, B)], tables.row0[(B, C)], \
-        tables.row0[(A, C)]
+    def take(self, i: np.ndarray) -> "_Units":
+        return _Units(self.k[i], self.a[i], self.b[i], self.w[i], self.bits[i])
 
 
-def _steps_1_and_2(ctx: PlanningContext, tables: PairTables, combo, first: int, passed: list, live: list) -> int:
-    """Steps 1 and 2 for one combination, in blocks of rows of A; keeps the blocks with live
-    candidates and marks the table entries they use. Returns the number of candidates.
+def _clauses(planes: tuple, ab: np.ndarray, bc: np.ndarray, ac: np.ndarray) -> np.ndarray:
+    """AND over the motions of S_AB | S_BC | S_AC, from the units' gathered table planes."""
+    p_ab, p_bc, p_ac = planes
+    return np.bitwise_and.reduce(ab[p_ab] | bc[p_bc] | ac[p_ac], axis=0)
 
-    The motions are symmetric under relabelling the fingers, so the segments may take the
-    roles A, B, C in any order; survivors are mapped back to the enumeration order later.
+
+#: Step 1's planes: 3 u_x + u_y with one end moved (u = -1 or +1) and the other fixed.
+STEP1_PLANES = (1, 7, 3, 5)
+
+
+def _steps_1_and_2(lay: _Layout, tables: PairTables, lo: int, hi: int, passed: list) -> _Units | None:
+    """Steps 1 and 2 on units lo..hi-1; the units with candidates left, or None.
+
+    Step 1 reads only the four one-end planes of each table; the other planes are gathered
+    for step 2 on the few units that step 1 leaves.
     """
-    counts = ctx.points.counts()
-    roles, (A, B, C), (n_a, n_b, n_c), n_words, o, r_bc, r_ac = _combination_views(tables, combo, counts)
-    ab = tables.stretch[:, :, o:o + n_a * n_b].reshape(3, 3, n_a, n_b)
-    bc = tables.stretch_packed[:, :, r_bc:r_bc + n_b, :n_words]
-    ac = tables.stretch_packed[:, :, r_ac:r_ac + n_a, :n_words]
-    tail = np.full(n_words, ALL_ONES)
-    if n_c % WORD_BITS:
-        tail[-1] = np.uint64((1 << (n_c % WORD_BITS)) - 1)
-    o_bc, o_ac = tables.offset[(B, C)], tables.offset[(A, C)]
-    block = max(1, BLOCK_WORDS // (n_b * n_words))
-    for lo in range(0, n_a, block):
-        a = slice(lo, min(lo + block, n_a))
-        bits = np.broadcast_to(tail, (a.stop - lo, n_b, n_words)).copy()
-        _clauses(tables, SINGLE, ab[:, :, a], bc, ac[:, :, a], bits)
-        passed[0] += int(np.bitwise_count(bits).sum())
-        if not bits.any():
-            continue
-        _clauses(tables, JOINT, ab[:, :, a], bc, ac[:, :, a], bits)
-        count = int(np.bitwise_count(bits).sum())
-        passed[1] += count
-        if count == 0:
-            continue
-        live.append(_Live(combo, first, lo, bits))
-        ia, ib = np.nonzero(bits.any(axis=2))
-        tables.needed[o + (ia + lo) * n_b + ib] = True
-        for entries_offset, words_by_row in ((o_bc, np.bitwise_or.reduce(bits, axis=0)),
-                                              (o_ac + lo * n_c, np.bitwise_or.reduce(bits, axis=1))):
-            row, c = np.nonzero(_unpack(words_by_row, n_c))
-            tables.needed[entries_offset + row * n_c + c] = True
-    return n_a * n_b * n_c
+    u = np.arange(lo, hi, dtype=np.int64)
+    k = np.searchsorted(lay.unit_start, u, side="right") - 1
+    local = u - lay.unit_start[k]
+    n_words = lay.n_words[k]
+    w, row = local % n_words, local // n_words
+    a, b = row // lay.n_b[k], row % lay.n_b[k]
+    e_ab = lay.off_ab[k] + row
+    i_bc = (lay.row_bc[k] + b) * tables.words + w
+    i_ac = (lay.row_ac[k] + a) * tables.words + w
+    ab = [np.where(tables.stretch[p][e_ab], ALL_ONES, ZERO) for p in STEP1_PLANES]
+    bc = [tables.packed[p][i_bc] for p in STEP1_PLANES]
+    ac = [tables.packed[p][i_ac] for p in STEP1_PLANES]
+    # planes (u_x, u_y): 1 = (-1, 0), 7 = (+1, 0), 3 = (0, -1), 5 = (0, +1); each finger
+    # moved either way must stretch one of its two sides
+    bits = np.where(w == n_words - 1, lay.last_word[k], ALL_ONES)
+    for move_a in range(2):  # A moves: side AB (A first) or AC (A first)
+        bits &= ab[move_a] | ac[move_a]
+    for move in range(2):  # B moves: AB (B second) or BC (B first); C moves: BC or AC (C second)
+        bits &= ab[2 + move] | bc[move]
+        bits &= bc[2 + move] | ac[2 + move]
+    passed[0] += int(np.bitwise_count(bits).sum())
+    alive = np.flatnonzero(bits)
+    if len(alive) == 0:
+        return None
+    e_ab, i_bc, i_ac = e_ab[alive], i_bc[alive], i_ac[alive]
+    bits = bits[alive] & _clauses(JOINT_PLANES, np.where(tables.stretch[:, e_ab], ALL_ONES, ZERO),
+                                  tables.packed[:, i_bc], tables.packed[:, i_ac])
+    passed[1] += int(np.bitwise_count(bits).sum())
+    keep = np.flatnonzero(bits)
+    if len(keep) == 0:
+        return None
+    alive = alive[keep]
+    return _Units(k[alive], a[alive], b[alive], w[alive], bits[keep])
 
 
-def _unpack(words: np.ndarray, n: int) -> np.ndarray:
-    """uint64[..., W] -> bool[..., n] (the inverse of ``_pack``)."""
-    bits = np.unpackbits(np.ascontiguousarray(words).astype("<u8").view(np.uint8), axis=-1, bitorder="little")
-    return bits[..., :n].astype(bool)
+class _Step3:
+    """Step 3 per table entry (both test points of the side inside the grown object), decided
+    once, the first time a surviving candidate uses the entry."""
+
+    UNKNOWN, VALID, INVALID, PENDING = 0, 1, 2, 3
+
+    def __init__(self, ctx: PlanningContext, tables: PairTables, sigma: int):
+        self.ctx, self.tables, self.sigma = ctx, tables, sigma
+        self.state = np.zeros(int(tables.offset[-1]), dtype=np.int8)
+
+    def valid(self, entries: np.ndarray) -> np.ndarray:
+        """Whether each entry passes step 3 (entries may repeat)."""
+        unknown = entries[self.state[entries] == self.UNKNOWN]
+        if len(unknown):
+            self.state[unknown] = self.PENDING
+            todo = np.flatnonzero(self.state == self.PENDING)
+            pts, t = self.ctx.points, self.tables
+            rx, ry = entry_points(todo, t.offset, t.first, t.second, pts.counts(), pts.starts)
+            g, nxt = pts.g[rx], pts.g[ry]  # the same operations as ``vectorized.step3_mask``
+            side = lengths(g, nxt)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                e = (nxt - g) / side[..., None]
+            d = self.ctx.false_minimum_offset * self.sigma
+            tests = np.nan_to_num(np.concatenate([g + d * e, nxt - d * e]))
+            inside = self.ctx.grown.contains(tests)
+            ok = (side > 0) & inside[:len(todo)] & inside[len(todo):]
+            self.state[todo] = np.where(ok, self.VALID, self.INVALID)
+        return self.state[entries] == self.VALID
 
 
-def _step_3_and_spanning(ctx: PlanningContext, tables: PairTables, block: _Live, io: bool, passed: list,
-                         survivors: list, keys: list) -> None:
-    """Step 3 and step 4's positive spanning on a live block; its survivors in enumeration order."""
-    pts, counts = ctx.points, ctx.points.counts()
-    roles, (A, B, C), (n_a, n_b, n_c), n_words, o, r_bc, r_ac = _combination_views(tables, block.combo, counts)
-    bits, lo = block.bits, block.lo
-    a = slice(lo, lo + bits.shape[0])
-    valid_ab = tables.valid[o:o + n_a * n_b].reshape(n_a, n_b)
-    bits &= (np.where(valid_ab[a], ALL_ONES, ZERO)[..., None] & tables.valid_packed[r_bc:r_bc + n_b, :n_words][None]
-             & tables.valid_packed[r_ac:r_ac + n_a, :n_words][a][:, None])
-    passed[2] += int(np.bitwise_count(bits).sum())
-    if ctx.params.equilibrium_test == "ceva":
-        # step 4's positive spanning: n_A x n_B, n_B x n_C, n_C x n_A all of one sign
-        # (n_C x n_A > 0 is n_A x n_C < 0); Ceva's condition follows on the survivors
-        turn_ab = tables.turn[:, o:o + n_a * n_b].reshape(2, n_a, n_b)
-        turn_bc = tables.turn_packed[:, r_bc:r_bc + n_b, :n_words]
-        turn_ac = tables.turn_packed[:, r_ac:r_ac + n_a, :n_words]
-        pos_ab = np.where(turn_ab[0, a], ALL_ONES, ZERO)[..., None]
-        neg_ab = np.where(turn_ab[1, a], ALL_ONES, ZERO)[..., None]
-        bits &= ((pos_ab & turn_bc[0][None] & turn_ac[1, a][:, None])
-                 | (neg_ab & turn_bc[1][None] & turn_ac[0, a][:, None]))
-    ia, ib, iw = np.nonzero(bits)
-    if len(ia) == 0:
-        return
-    unpacked = np.unpackbits(bits[ia, ib, iw].astype("<u8").view(np.uint8).reshape(-1, 8), axis=1,
-                             bitorder="little")
-    k, bit = np.nonzero(unpacked)
-    local = [None, None, None]
-    for role, index in zip(roles, (ia[k] + lo, ib[k], iw[k] * WORD_BITS + bit)):
-        local[role] = index
-    in_order = [int(counts[s]) for s in block.combo]
-    survivors.append(np.column_stack([int(pts.starts[s]) + local[i] for i, s in enumerate(block.combo)]))
-    keys.append(2 * (block.first + (local[0] * in_order[1] + local[1]) * in_order[2] + local[2]) + int(io))
+def _candidates(units: _Units, lay: _Layout) -> tuple[np.ndarray, ...]:
+    """The set bits of the units as candidates: combination k and role indices a, b, c."""
+    unpacked = np.unpackbits(units.bits.view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
+    j, bit = np.nonzero(unpacked)
+    return units.k[j], units.a[j], units.b[j], units.w[j] * WORD_BITS + bit
+
+
+def _step_3(units: _Units, lay: _Layout, step3: _Step3, io: bool, passed: list) -> tuple[np.ndarray, np.ndarray]:
+    """Step 3 on the candidates of ``units``; survivors as point rows and keys in enumeration order."""
+    k, a, b, c = _candidates(units, lay)
+    n_b, n_c = lay.n_b[k], lay.n_c[k]
+    sides = step3.valid(np.concatenate([lay.off_ab[k] + a * n_b + b, lay.off_bc[k] + b * n_c + c,
+                                        lay.off_ac[k] + a * n_c + c])).reshape(3, -1)
+    ok = sides[0] & sides[1] & sides[2]
+    passed[2] += int(np.count_nonzero(ok))
+    k, a, b, c = k[ok], a[ok], b[ok], c[ok]
+    local = np.empty((len(k), 3), dtype=np.int64)
+    rows = np.arange(len(k))
+    for role, index in enumerate((a, b, c)):
+        local[rows, lay.roles[k, role]] = index
+    n = lay.counts_in_order[k]
+    keys = 2 * (lay.first[k] + (local[:, 0] * n[:, 1] + local[:, 1]) * n[:, 2] + local[:, 2]) + int(io)
+    return lay.starts_in_order[k] + local, keys
 
 
 def evaluate_fast(ctx: PlanningContext) -> Evaluation:
@@ -311,38 +332,39 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
         return evaluate_vectorized(ctx)
     pts, counts = ctx.points, ctx.points.counts()
     out = FoundCollector(3)
-    combos = [tuple(c) for c in ctx.combinations]
-    totals = [int(np.prod([int(counts[i]) for i in c], dtype=np.int64)) for c in combos]
-    firsts = np.concatenate([[0], np.cumsum(totals, dtype=np.int64)])[:-1]
-    n_potential = int(sum(totals))
+    segs = np.array(ctx.combinations, dtype=np.int64).reshape(-1, 3)
+    totals = np.prod(counts[segs], axis=1)
+    firsts = np.concatenate([[0], np.cumsum(totals)])[:-1].astype(np.int64)
+    all_holes = np.all(pts.is_hole[segs], axis=1)
     for sigma in (+1, -1):
-        chosen = [i for i, c in enumerate(combos)
-                  if sigma > 0 or (ctx.params.inside_out and bool(np.all(pts.is_hole[list(c)])))]
-        if not chosen:
+        chosen = np.ones(len(segs), bool) if sigma > 0 else (all_holes & ctx.params.inside_out)
+        if not chosen.any():
             continue
-        out.n_trials += sum(totals[i] for i in chosen)
-        group = [combos[i] for i in chosen]
-        in_roles = [tuple(c[i] for i in packing_roles(c, counts)) for c in group]
-        pairs = sorted({p for A, B, C in in_roles for p in ((A, B), (B, C), (A, C))})
-        packed_pairs = sorted({p for A, B, C in in_roles for p in ((B, C), (A, C))})
-        words = max(1, -(-int(max(counts[C] for _, _, C in in_roles)) // WORD_BITS))
+        group = segs[chosen]
+        roles = packing_roles(group, counts)
+        A, B, C = (np.take_along_axis(group, roles[:, r:r + 1], axis=1)[:, 0].tolist() for r in range(3))
+        packed_pairs = sorted(set(zip(B, C)) | set(zip(A, C)))
+        pairs = sorted(set(zip(A, B)) | set(packed_pairs))
+        words = max(1, -(-int(counts[C].max()) // WORD_BITS))
         tables = build_pair_tables(ctx, pairs, packed_pairs, sigma, words)
-        passed, live = [0, 0, 0], []
-        total = sum(_steps_1_and_2(ctx, tables, combos[i], int(firsts[i]), passed, live) for i in chosen)
-        tables.settle_step3(ctx, counts)
+        lay = _Layout(ctx, group, roles, firsts[chosen], tables)
+        step3 = _Step3(ctx, tables, sigma)
+        out.n_trials += lay.total
+        passed = [0, 0, 0]
         survivors, keys = [], []
-        n_found = 0
-        for j, block in enumerate(live):
-            _step_3_and_spanning(ctx, tables, block, sigma < 0, passed, survivors, keys)
-            if sum(len(k) for k in keys) >= SURVIVOR_CHUNK or j == len(live) - 1:
-                if keys:  # step 4 and the metrics, a bounded batch at a time
-                    rows, batch_keys = np.concatenate(survivors), np.concatenate(keys)
-                    n_found += len(batch_keys)
-                    out.finish_after_step3(ctx, rows, batch_keys, sigma)
+        n_units = int(lay.unit_start[-1])
+        for lo in range(0, n_units, UNIT_CHUNK):
+            units = _steps_1_and_2(lay, tables, lo, min(lo + UNIT_CHUNK, n_units), passed)
+            if units is not None:
+                rows, batch_keys = _step_3(units, lay, step3, sigma < 0, passed)
+                survivors.append(rows)
+                keys.append(batch_keys)
+            last = lo + UNIT_CHUNK >= n_units
+            if keys and (last or sum(len(x) for x in keys) >= SURVIVOR_CHUNK):
+                out.finish_after_step3(ctx, np.concatenate(survivors), np.concatenate(keys), sigma)
                 survivors, keys = [], []
-        out.rejected["step1"] += total - passed[0]
+        out.rejected["step1"] += lay.total - passed[0]
         out.rejected["step2"] += passed[0] - passed[1]
         out.rejected["step3"] += passed[1] - passed[2]
-        out.rejected["step4"] += passed[2] - n_found  # not positively spanning; Ceva counted after
-    return Evaluation(n_potential=n_potential, n_trials=out.n_trials, rejected=out.rejected,
+    return Evaluation(n_potential=int(totals.sum()), n_trials=out.n_trials, rejected=out.rejected,
                       found=out.immobilizing_set())

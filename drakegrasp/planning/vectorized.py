@@ -97,8 +97,25 @@ def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarr
                                     ctx.params.min_push_fraction)
     if g.shape[1] != 3 or test == "none":
         return np.ones(len(g), dtype=bool)
-    # [axis][finger] rows of contiguous arrays over the grasps (same arithmetic as the reference)
     G, T, N = (np.ascontiguousarray(a.transpose(2, 1, 0)) for a in (g, t, nrm))
+    return frictionless_three_finger(G, T, N, ctx.params.ceva_tolerance)
+
+
+def step4_rows(ctx: PlanningContext, rows: np.ndarray) -> np.ndarray:
+    """:func:`step4_mask` of grasps given as point rows; for three frictionless fingers the
+    coordinates are gathered axis by axis, without the (M, 3, 2) arrays."""
+    pts = ctx.points
+    if rows.shape[1] != 3 or ctx.params.equilibrium_test != "ceva":
+        return step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows])
+    columns = [np.ascontiguousarray(rows[:, i]) for i in range(3)]
+    G, T, N = ([[np.ascontiguousarray(a[:, k])[c] for c in columns] for k in range(2)]
+               for a in (pts.g, pts.tangents, pts.normals))
+    return frictionless_three_finger(G, T, N, ctx.params.ceva_tolerance)
+
+
+def frictionless_three_finger(G, T, N, ceva_tolerance: float) -> np.ndarray:
+    """Ceva concurrency and positive spanning from grasp points G, tangents T and normals N,
+    each indexed [axis][finger] by arrays over the grasps (the reference's arithmetic)."""
     l1 = (G[0][1] - G[0][0], G[1][1] - G[1][0])
     l2 = (G[0][2] - G[0][1], G[1][2] - G[1][1])
     l3 = (G[0][0] - G[0][2], G[1][0] - G[1][2])
@@ -111,21 +128,29 @@ def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarr
     cross = lambda i, j: N[0][i] * N[1][j] - N[1][i] * N[0][j]
     c01, c12, c20 = cross(0, 1), cross(1, 2), cross(2, 0)
     spans = ((c01 > 0) & (c12 > 0) & (c20 > 0)) | ((c01 < 0) & (c12 < 0) & (c20 < 0))
-    return (residual <= ctx.params.ceva_tolerance) & spans
+    return (residual <= ceva_tolerance) & spans
 
 
 def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[np.ndarray, np.ndarray]:
-    """lambda_mean and grasp polygon area of grasps given as cyclically ordered point rows."""
+    """lambda_mean and grasp polygon area of grasps given as cyclically ordered point rows.
+
+    lambda_mean averages, over every finger i, its two neighbours and both motions, the
+    length gradients that stretch (sigma = +1) or shrink (sigma = -1) the side; the 4 n
+    terms are computed as columns and summed in the reference's order.
+    """
     pts, dg = ctx.points, ctx.params.path_displacement
     n = rows.shape[1]
+    finger = np.repeat(np.arange(n), 4)
+    other = np.stack([(np.arange(n) + 1) % n] * 2 + [(np.arange(n) - 1) % n] * 2, axis=1).ravel()
     g = pts.g[rows]
+    moved = np.stack([pts.g_plus[rows], pts.g_minus[rows]], axis=2)  # (M, n, 2 motions, 2)
+    moved = moved[:, finger, np.tile([0, 1], 2 * n)]
+    base = lengths(g[:, finger], g[:, other])
+    grad = (lengths(moved, g[:, other]) - base) / dg
+    terms = np.where(sigma * grad > 0, np.abs(grad), 0.0)
     total = np.zeros(len(rows))
-    for i in range(n):
-        for other in ((i + 1) % n, (i - 1) % n):
-            base = lengths(g[:, i], g[:, other])
-            for moved in (pts.g_plus[rows[:, i]], pts.g_minus[rows[:, i]]):
-                grad = (lengths(moved, g[:, other]) - base) / dg
-                total += np.where(sigma * grad > 0, np.abs(grad), 0.0)
+    for j in range(4 * n):
+        total += terms[:, j]
     nxt = np.roll(g, -1, axis=1)
     twice = np.sum(g[..., 0] * nxt[..., 1] - nxt[..., 0] * g[..., 1], axis=1)
     return total / (4 * n), np.abs(0.5 * twice)
@@ -148,8 +173,7 @@ class FoundCollector:
 
     def finish_after_step3(self, ctx, rows, keys, sigma):
         """Step 4 and the metrics on the survivors of steps 1 to 3."""
-        pts = ctx.points
-        ok4 = step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows])
+        ok4 = step4_rows(ctx, rows)
         self.rejected["step4"] += int(np.count_nonzero(~ok4))
         rows, keys = rows[ok4], keys[ok4]
         if len(rows):

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakegrasp.planning.evaluation import Evaluation, PlanningContext
-from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths
+from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths, lengths_xy
 
 WORD_BITS = 64
 #: Little-endian words, so that bit k of a word is bit k % 8 of its byte k // 8 (``packbits``).
@@ -57,9 +57,8 @@ TABLE_BLOCK_ENTRIES = 8192
 #: Segment pairs with at least this many point pairs are computed by broadcasting their two
 #: segments (no gathers); smaller ones are computed together on gathered point arrays.
 BROADCAST_MIN_ENTRIES = 1024
-#: Units (candidate words) per chunk of steps 1 and 2: the gathered (9, chunk) word arrays
-#: are 9 x 8 x 4096 = 288 KB.
-UNIT_CHUNK = 1 << 16
+#: Units (candidate words) per chunk of steps 1 and 2: about twenty 256 KB arrays at a time.
+UNIT_CHUNK = 1 << 15
 #: Survivors of step 3 gathered before step 4 and the metrics run on them (bounds memory).
 SURVIVOR_CHUNK = 1 << 18
 
@@ -73,19 +72,13 @@ def _planes(motions: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 JOINT_PLANES = _planes(JOINT)
 
 
-def _length_xy(p: list, q: list) -> np.ndarray:
-    """|p - q| from coordinate arrays; the same operations as ``vectorized.lengths``."""
-    dx, dy = p[0] - q[0], p[1] - q[1]
-    return np.sqrt(dx * dx + dy * dy)
-
-
 def _fill_stretch(out: np.ndarray, lo: int, hi: int, shape: tuple, sigma: int, tolerance: float,
                   X: list, Y: list) -> None:
     """Planes of entries lo..hi-1 of ``out`` (bool[9, E]) from points X against Y, given as
     [motion -1, 0, +1][axis] arrays broadcasting to ``shape``."""
-    base = _length_xy(X[1], Y[1])
+    base = lengths_xy(X[1], Y[1])
     for ux, uy in PLANES:
-        change = _length_xy(X[ux], Y[uy])
+        change = lengths_xy(X[ux], Y[uy])
         change -= base
         target = out[3 * ux + uy, lo:hi].reshape(shape)
         if sigma > 0:  # sigma * change > tolerance, without the product
@@ -216,8 +209,6 @@ class _Units:
     w: np.ndarray
     bits: np.ndarray
 
-    def take(self, i: np.ndarray) -> "_Units":
-        return _Units(self.k[i], self.a[i], self.b[i], self.w[i], self.bits[i])
 
 
 def _clauses(planes: tuple, ab: np.ndarray, bc: np.ndarray, ac: np.ndarray) -> np.ndarray:
@@ -301,16 +292,17 @@ class _Step3:
         return self.state[entries] == self.VALID
 
 
-def _candidates(units: _Units, lay: _Layout) -> tuple[np.ndarray, ...]:
+def _candidates(units: _Units) -> tuple[np.ndarray, ...]:
     """The set bits of the units as candidates: combination k and role indices a, b, c."""
-    unpacked = np.unpackbits(units.bits.view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
-    j, bit = np.nonzero(unpacked)
+    unpacked = np.unpackbits(units.bits.view(np.uint8), bitorder="little").view(bool)
+    where = np.flatnonzero(unpacked)  # 1-D: much faster than np.nonzero on (n, 64)
+    j, bit = where // WORD_BITS, where % WORD_BITS
     return units.k[j], units.a[j], units.b[j], units.w[j] * WORD_BITS + bit
 
 
 def _step_3(units: _Units, lay: _Layout, step3: _Step3, io: bool, passed: list) -> tuple[np.ndarray, np.ndarray]:
     """Step 3 on the candidates of ``units``; survivors as point rows and keys in enumeration order."""
-    k, a, b, c = _candidates(units, lay)
+    k, a, b, c = _candidates(units)
     n_b, n_c = lay.n_b[k], lay.n_c[k]
     sides = step3.valid(np.concatenate([lay.off_ab[k] + a * n_b + b, lay.off_bc[k] + b * n_c + c,
                                         lay.off_ac[k] + a * n_c + c])).reshape(3, -1)

@@ -135,25 +135,34 @@ def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[n
     """lambda_mean and grasp polygon area of grasps given as cyclically ordered point rows.
 
     lambda_mean averages, over every finger i, its two neighbours and both motions, the
-    length gradients that stretch (sigma = +1) or shrink (sigma = -1) the side; the 4 n
-    terms are computed as columns and summed in the reference's order.
+    length gradients that stretch (sigma = +1) or shrink (sigma = -1) the side. Coordinates
+    are gathered axis by axis (1-D arrays); the arithmetic is the reference's.
     """
     pts, dg = ctx.points, ctx.params.path_displacement
     n = rows.shape[1]
-    finger = np.repeat(np.arange(n), 4)
-    other = np.stack([(np.arange(n) + 1) % n] * 2 + [(np.arange(n) - 1) % n] * 2, axis=1).ravel()
-    g = pts.g[rows]
-    moved = np.stack([pts.g_plus[rows], pts.g_minus[rows]], axis=2)  # (M, n, 2 motions, 2)
-    moved = moved[:, finger, np.tile([0, 1], 2 * n)]
-    base = lengths(g[:, finger], g[:, other])
-    grad = (lengths(moved, g[:, other]) - base) / dg
-    terms = np.where(sigma * grad > 0, np.abs(grad), 0.0)
+    axes = lambda a: [np.ascontiguousarray(a[:, k]) for k in range(2)]
+    g, g_plus, g_minus = axes(pts.g), axes(pts.g_plus), axes(pts.g_minus)
+    at = lambda coords, i: [c[rows[:, i]] for c in coords]
+    G = [at(g, i) for i in range(n)]
     total = np.zeros(len(rows))
-    for j in range(4 * n):
-        total += terms[:, j]
-    nxt = np.roll(g, -1, axis=1)
-    twice = np.sum(g[..., 0] * nxt[..., 1] - nxt[..., 0] * g[..., 1], axis=1)
+    for i in range(n):
+        moved = (at(g_plus, i), at(g_minus, i))
+        for other in ((i + 1) % n, (i - 1) % n):
+            base = lengths_xy(G[i], G[other])
+            for m in moved:
+                grad = (lengths_xy(m, G[other]) - base) / dg
+                total += np.where(sigma * grad > 0, np.abs(grad), 0.0)
+    twice = np.zeros(len(rows))
+    for i in range(n):
+        j = (i + 1) % n
+        twice += G[i][0] * G[j][1] - G[j][0] * G[i][1]
     return total / (4 * n), np.abs(0.5 * twice)
+
+
+def lengths_xy(p: list, q: list) -> np.ndarray:
+    """:func:`lengths` of points given as [x, y] coordinate arrays (the same operations)."""
+    dx, dy = p[0] - q[0], p[1] - q[1]
+    return np.sqrt(dx * dx + dy * dy)
 
 
 class FoundCollector:

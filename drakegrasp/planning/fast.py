@@ -72,28 +72,30 @@ def _planes(motions: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 JOINT_PLANES = _planes(JOINT)
 
 
-def _fill_stretch(out: np.ndarray, lo: int, hi: int, shape: tuple, sigma: int, tolerance: float,
-                  X: list, Y: list) -> None:
-    """Planes of entries lo..hi-1 of ``out`` (bool[9, E]) from points X against Y, given as
-    [motion -1, 0, +1][axis] arrays broadcasting to ``shape``."""
+def _fill_stretch(tables: dict, lo: int, hi: int, shape: tuple, tolerance: float, X: list, Y: list) -> None:
+    """Planes of entries lo..hi-1 of the tables (sigma -> bool[9, E]) from points X against Y,
+    given as [motion -1, 0, +1][axis] arrays broadcasting to ``shape``; each length change is
+    computed once for both signs."""
     base = lengths_xy(X[1], Y[1])
     for ux, uy in PLANES:
         change = lengths_xy(X[ux], Y[uy])
         change -= base
-        target = out[3 * ux + uy, lo:hi].reshape(shape)
-        if sigma > 0:  # sigma * change > tolerance, without the product
-            np.greater(change, tolerance, out=target)
-        else:
-            np.less(change, -tolerance, out=target)
+        for sigma, out in tables.items():
+            target = out[3 * ux + uy, lo:hi].reshape(shape)
+            if sigma > 0:  # sigma * change > tolerance, without the product
+                np.greater(change, tolerance, out=target)
+            else:
+                np.less(change, -tolerance, out=target)
 
 
 @dataclass
 class PairTables:
-    """Tables of every segment pair used with one sign sigma.
+    """Tables of every segment pair used, for each sign sigma in use.
 
-    ``stretch[plane, e]`` is flat over entries e = offset[p] + x n_y + y of pair p = (X, Y);
-    ``packed[plane, r * words + w]`` has one row r = row0[(X, Y)] + x per point of a packed
-    pair's first segment, its second segment packed into words.
+    ``stretch[sigma][plane, e]`` is flat over entries e = offset[p] + x n_y + y of pair
+    p = (X, Y); ``packed[sigma][plane, r * words + w]`` has one row r = row0[(X, Y)] + x per
+    point of a packed pair's first segment, its second segment packed into words. Pairs that
+    only outside-in grasps use have no sigma = -1 planes (they stay False).
     """
 
     index: dict
@@ -105,14 +107,15 @@ class PairTables:
     second: np.ndarray
     """int64[P]: second segment Y of each pair."""
     row0: dict
-    stretch: np.ndarray
-    packed: np.ndarray
+    stretch: dict
+    packed: dict
     words: int
 
 
 def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed_pairs: list[tuple[int, int]],
-                      sigma: int, words: int) -> PairTables:
-    """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too."""
+                      words: int, inside_out_pairs: set) -> PairTables:
+    """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too; the
+    sigma = -1 planes of ``inside_out_pairs`` as well when there are any."""
     pts, counts, starts = ctx.points, ctx.points.counts(), ctx.points.starts
     small = [p for p in pairs if counts[p[0]] * counts[p[1]] < BROADCAST_MIN_ENTRIES]
     large = [p for p in pairs if counts[p[0]] * counts[p[1]] >= BROADCAST_MIN_ENTRIES]
@@ -120,38 +123,46 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
     first = np.array([x for x, _ in ordered], dtype=np.int64)
     second = np.array([y for _, y in ordered], dtype=np.int64)
     offset = np.concatenate([[0], np.cumsum(counts[first] * counts[second])]).astype(np.int64)
-    stretch = np.zeros((9, int(offset[-1])), dtype=bool)
+    sigmas = (+1, -1) if inside_out_pairs else (+1,)
+    stretch = {sigma: np.zeros((9, int(offset[-1])), dtype=bool) for sigma in sigmas}
     tol = ctx.length_tolerance
     coords = [[np.ascontiguousarray(m[:, k]) for k in range(2)] for m in (pts.g_minus, pts.g, pts.g_plus)]
     n_small = int(offset[len(small)])
-    for lo in range(0, n_small, TABLE_BLOCK_ENTRIES):
+    for lo in range(0, n_small, TABLE_BLOCK_ENTRIES):  # both signs: cheap beside the lengths
         hi = min(lo + TABLE_BLOCK_ENTRIES, n_small)
         rx, ry = entry_points(np.arange(lo, hi), offset, first, second, counts, starts)
-        _fill_stretch(stretch, lo, hi, (hi - lo,), sigma, tol, [[c[k][rx] for k in range(2)] for c in coords],
+        _fill_stretch(stretch, lo, hi, (hi - lo,), tol, [[c[k][rx] for k in range(2)] for c in coords],
                       [[c[k][ry] for k in range(2)] for c in coords])
     for p in range(len(small), len(ordered)):
         x, y = ordered[p]
         n_x, n_y, o = int(counts[x]), int(counts[y]), int(offset[p])
         sy = slice(starts[y], starts[y + 1])
         Y = [[c[k][sy][None, :] for k in range(2)] for c in coords]
+        signs = stretch if (x, y) in inside_out_pairs else {+1: stretch[+1]}
         step = max(1, TABLE_BLOCK_ENTRIES // n_y)
         for r in range(0, n_x, step):
             r1 = min(r + step, n_x)
             sx = slice(starts[x] + r, starts[x] + r1)
-            _fill_stretch(stretch, o + r * n_y, o + r1 * n_y, (r1 - r, n_y), sigma, tol,
+            _fill_stretch(signs, o + r * n_y, o + r1 * n_y, (r1 - r, n_y), tol,
                           [[c[k][sx][:, None] for k in range(2)] for c in coords], Y)
     index = {pair: p for p, pair in enumerate(ordered)}
     row0, r = {}, 0
     for x, y in packed_pairs:
         row0[(x, y)] = r
         r += int(counts[x])
-    packed = np.zeros((9, r, words), dtype=WORD)
-    as_bytes = packed.view(np.uint8)
-    for x, y in packed_pairs:
-        n_x, n_y, o = int(counts[x]), int(counts[y]), int(offset[index[(x, y)]])
-        bits = np.packbits(stretch[:, o:o + n_x * n_y].reshape(9, n_x, n_y), axis=-1, bitorder="little")
-        as_bytes[:, row0[(x, y)]:row0[(x, y)] + n_x, :bits.shape[-1]] = bits
-    return PairTables(index, offset, first, second, row0, stretch, packed.reshape(9, r * words), words)
+    packed = {}
+    for sigma in sigmas:
+        words_of = np.zeros((9, r, words), dtype=WORD)
+        as_bytes = words_of.view(np.uint8)
+        for x, y in packed_pairs:
+            if sigma < 0 and (x, y) not in inside_out_pairs:
+                continue
+            n_x, n_y, o = int(counts[x]), int(counts[y]), int(offset[index[(x, y)]])
+            bits = np.packbits(stretch[sigma][:, o:o + n_x * n_y].reshape(9, n_x, n_y), axis=-1,
+                               bitorder="little")
+            as_bytes[:, row0[(x, y)]:row0[(x, y)] + n_x, :bits.shape[-1]] = bits
+        packed[sigma] = words_of.reshape(9, r * words)
+    return PairTables(index, offset, first, second, row0, stretch, packed, words)
 
 
 def entry_points(entries: np.ndarray, offset: np.ndarray, first: np.ndarray, second: np.ndarray,
@@ -221,7 +232,7 @@ def _clauses(planes: tuple, ab: np.ndarray, bc: np.ndarray, ac: np.ndarray) -> n
 STEP1_PLANES = (1, 7, 3, 5)
 
 
-def _steps_1_and_2(lay: _Layout, tables: PairTables, lo: int, hi: int, passed: list) -> _Units | None:
+def _steps_1_and_2(lay: _Layout, tables: PairTables, sigma: int, lo: int, hi: int, passed: list) -> _Units | None:
     """Steps 1 and 2 on units lo..hi-1; the units with candidates left, or None.
 
     Step 1 reads only the four one-end planes of each table; the other planes are gathered
@@ -233,12 +244,13 @@ def _steps_1_and_2(lay: _Layout, tables: PairTables, lo: int, hi: int, passed: l
     n_words = lay.n_words[k]
     w, row = local % n_words, local // n_words
     a, b = row // lay.n_b[k], row % lay.n_b[k]
+    stretch, packed = tables.stretch[sigma], tables.packed[sigma]
     e_ab = lay.off_ab[k] + row
     i_bc = (lay.row_bc[k] + b) * tables.words + w
     i_ac = (lay.row_ac[k] + a) * tables.words + w
-    ab = [np.where(tables.stretch[p][e_ab], ALL_ONES, ZERO) for p in STEP1_PLANES]
-    bc = [tables.packed[p][i_bc] for p in STEP1_PLANES]
-    ac = [tables.packed[p][i_ac] for p in STEP1_PLANES]
+    ab = [np.where(stretch[p][e_ab], ALL_ONES, ZERO) for p in STEP1_PLANES]
+    bc = [packed[p][i_bc] for p in STEP1_PLANES]
+    ac = [packed[p][i_ac] for p in STEP1_PLANES]
     # planes (u_x, u_y): 1 = (-1, 0), 7 = (+1, 0), 3 = (0, -1), 5 = (0, +1); each finger
     # moved either way must stretch one of its two sides
     bits = np.where(w == n_words - 1, lay.last_word[k], ALL_ONES)
@@ -252,8 +264,8 @@ def _steps_1_and_2(lay: _Layout, tables: PairTables, lo: int, hi: int, passed: l
     if len(alive) == 0:
         return None
     e_ab, i_bc, i_ac = e_ab[alive], i_bc[alive], i_ac[alive]
-    bits = bits[alive] & _clauses(JOINT_PLANES, np.where(tables.stretch[:, e_ab], ALL_ONES, ZERO),
-                                  tables.packed[:, i_bc], tables.packed[:, i_ac])
+    bits = bits[alive] & _clauses(JOINT_PLANES, np.where(stretch[:, e_ab], ALL_ONES, ZERO),
+                                  packed[:, i_bc], packed[:, i_ac])
     passed[1] += int(np.bitwise_count(bits).sum())
     keep = np.flatnonzero(bits)
     if len(keep) == 0:
@@ -325,28 +337,30 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
     pts, counts = ctx.points, ctx.points.counts()
     out = FoundCollector(3)
     segs = np.array(ctx.combinations, dtype=np.int64).reshape(-1, 3)
+    if len(segs) == 0:
+        return Evaluation(n_potential=0, n_trials=0, rejected=out.rejected, found=out.immobilizing_set())
     totals = np.prod(counts[segs], axis=1)
     firsts = np.concatenate([[0], np.cumsum(totals)])[:-1].astype(np.int64)
-    all_holes = np.all(pts.is_hole[segs], axis=1)
-    for sigma in (+1, -1):
-        chosen = np.ones(len(segs), bool) if sigma > 0 else (all_holes & ctx.params.inside_out)
+    inside_out = np.all(pts.is_hole[segs], axis=1) & ctx.params.inside_out
+    roles = packing_roles(segs, counts)
+    A, B, C = (np.take_along_axis(segs, roles[:, r:r + 1], axis=1)[:, 0].tolist() for r in range(3))
+    sides = [((a, b), (b, c), (a, c)) for a, b, c in zip(A, B, C)]
+    packed_pairs = sorted({p for s in sides for p in s[1:]})
+    pairs = sorted({p for s in sides for p in s})
+    inside_out_pairs = {p for s, io in zip(sides, inside_out) if io for p in s}
+    words = max(1, -(-int(counts[C].max()) // WORD_BITS))
+    tables = build_pair_tables(ctx, pairs, packed_pairs, words, inside_out_pairs)
+    for sigma, chosen in ((+1, np.ones(len(segs), bool)), (-1, inside_out)):
         if not chosen.any():
             continue
-        group = segs[chosen]
-        roles = packing_roles(group, counts)
-        A, B, C = (np.take_along_axis(group, roles[:, r:r + 1], axis=1)[:, 0].tolist() for r in range(3))
-        packed_pairs = sorted(set(zip(B, C)) | set(zip(A, C)))
-        pairs = sorted(set(zip(A, B)) | set(packed_pairs))
-        words = max(1, -(-int(counts[C].max()) // WORD_BITS))
-        tables = build_pair_tables(ctx, pairs, packed_pairs, sigma, words)
-        lay = _Layout(ctx, group, roles, firsts[chosen], tables)
+        lay = _Layout(ctx, segs[chosen], roles[chosen], firsts[chosen], tables)
         step3 = _Step3(ctx, tables, sigma)
         out.n_trials += lay.total
         passed = [0, 0, 0]
         survivors, keys = [], []
         n_units = int(lay.unit_start[-1])
         for lo in range(0, n_units, UNIT_CHUNK):
-            units = _steps_1_and_2(lay, tables, lo, min(lo + UNIT_CHUNK, n_units), passed)
+            units = _steps_1_and_2(lay, tables, sigma, lo, min(lo + UNIT_CHUNK, n_units), passed)
             if units is not None:
                 rows, batch_keys = _step_3(units, lay, step3, sigma < 0, passed)
                 survivors.append(rows)

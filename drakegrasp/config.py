@@ -45,6 +45,16 @@ class VisionParams:
     must span a few pixels, or pixel noise dominates the curvature."""
     concave_curvature_threshold: Optional[float] = None
     """epsilon, 1/m: concave where kappa > epsilon. None = 0.02 / s (radius below 50 s)."""
+    concave_exit_curvature_threshold: Optional[float] = None
+    """epsilon_exit, 1/m (hysteresis of the concave test): a concave run continues while
+    kappa > epsilon_exit, once some point of it exceeds epsilon. None = epsilon / 2. Pixel noise
+    on a bay whose curvature is near epsilon would otherwise cut it into several concave runs;
+    straight sides, whose noise stays well below epsilon / 2, are unaffected."""
+    min_concave_run: Optional[float] = None
+    """Shortest concave run, metres of edge (n points cover n s); shorter runs are non-concave.
+    None = 2 (delta + 1) s, the length over which the curvature estimate spreads a corner: a
+    run no longer than that is a kink of the border (a concave corner, or the step where two
+    height levels of a part meet in a camera image), with no defined normal for a finger."""
     corner_curvature_threshold: Optional[float] = None
     """kappa_corner, 1/m: non-concave runs split where kappa < -kappa_corner. None = 0.15 / s."""
     corner_margin_points: Optional[int] = None
@@ -60,6 +70,15 @@ class VisionParams:
 
     def epsilon(self) -> float:
         return self.concave_curvature_threshold if self.concave_curvature_threshold is not None else 0.02 / self.spacing
+
+    def concave_exit_epsilon(self) -> float:
+        if self.concave_exit_curvature_threshold is not None:
+            return self.concave_exit_curvature_threshold
+        return 0.5 * self.epsilon()
+
+    def min_concave_run_length(self, window: int) -> float:
+        """The shortest concave run (m) for a tangent window of ``window`` points."""
+        return 2 * (window + 1) * self.spacing if self.min_concave_run is None else self.min_concave_run
 
     def kappa_corner(self) -> float:
         return self.corner_curvature_threshold if self.corner_curvature_threshold is not None else 0.15 / self.spacing
@@ -80,6 +99,12 @@ class VisionParams:
                 raise InvalidParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if self.threshold_level is not None and not 0 <= self.threshold_level <= 255:
             raise InvalidParameterError(f"threshold_level must be in [0, 255], got {self.threshold_level!r}")
+        if not 0 <= self.concave_exit_epsilon() <= self.epsilon():
+            raise InvalidParameterError(
+                f"concave_exit_curvature_threshold must be in [0, epsilon = {self.epsilon()!r}] 1/m, "
+                f"got {self.concave_exit_curvature_threshold!r}")
+        if self.min_concave_run is not None and not self.min_concave_run >= 0:
+            raise InvalidParameterError(f"min_concave_run must be >= 0, got {self.min_concave_run!r}")
         for name in ("tangent_window", "min_segment_points"):
             value = getattr(self, name)
             if value is not None and int(value) < 1:

@@ -10,11 +10,12 @@ from hypothesis import given, strategies as st
 from core_support import example_model
 from drakegrasp.config import PlannerParams, VisionParams
 from drakegrasp.edges import HOLE
-from drakegrasp.errors import ImageError
+from drakegrasp.errors import ImageError, InvalidParameterError
 from drakegrasp.examples import get_example
 from drakegrasp.planning import plan
 from drakegrasp.shapes import Shape, circle_loop, polygon_loop
 from drakegrasp.vision import ImageScale, edge_model_from_image
+from drakegrasp.vision.edges_from_mask import split_segments
 from drakegrasp.vision.render import render_shape
 
 MM = 1e-3
@@ -146,3 +147,49 @@ def test_random_rendered_parts_never_crash(w, h, hole_r, noise, angle):
     model = edge_model_from_image(img.image, img.scale, VisionParams(spacing=1 * MM))
     result = plan(model, PlannerParams())
     assert result.n_trials == sum(result.rejected.values()) + result.n_immobilizing
+
+
+def _runs(curvature, params, window=2):
+    return [(kind, len(idx)) for kind, idx in split_segments(np.asarray(curvature, float), params, window)]
+
+
+def test_concave_hysteresis_keeps_a_noisy_bay_in_one_piece():
+    """A bay whose curvature (35 /m) is near epsilon (25 /m at s = 0.8 mm) dips below epsilon in
+    places; with hysteresis it stays one concave segment, with a plain threshold it splits."""
+    s = 0.8 * MM
+    rng = np.random.default_rng(3)
+    side = rng.normal(0.0, 2.0, 60)  # straight sides: noise well below epsilon / 2
+    bay = 35.0 + rng.normal(0.0, 3.0, 80)
+    bay[[20, 21, 50, 70]] = [20.0, 22.0, 18.0, 21.0]
+    curvature = np.concatenate([side, bay, side])
+    params = VisionParams(spacing=s)
+    assert params.concave_exit_epsilon() == pytest.approx(0.5 * params.epsilon())
+    # one closed edge: the two sides join into one non-concave run across the wrap
+    assert _runs(curvature, params) == [("concave", 80), ("non-concave", 120)]
+    plain = VisionParams(spacing=s, concave_exit_curvature_threshold=params.epsilon())
+    assert [kind for kind, _ in _runs(curvature, plain)].count("concave") == 4
+
+
+def test_a_concave_kink_shorter_than_the_curvature_support_is_not_concave():
+    """A kink of the border (a few points of strong positive curvature on a straight side) is
+    not a concavity: the side stays one non-concave segment. A longer run is concave."""
+    s = 0.8 * MM
+    params = VisionParams(spacing=s)
+    assert params.min_concave_run_length(2) == pytest.approx(6 * s)
+    kink = np.zeros(200)
+    kink[100:105] = 90.0
+    assert _runs(kink, params) == [("non-concave", 200)]
+    assert sorted(_runs(kink, VisionParams(spacing=s, min_concave_run=0.0))) == [
+        ("concave", 5), ("non-concave", 195)]
+    bay = np.zeros(200)
+    bay[100:106] = 90.0
+    assert sorted(_runs(bay, params)) == [("concave", 6), ("non-concave", 194)]
+    # a hole's edge is one concave run all round, however few points it has
+    assert _runs(np.full(5, 1 / MM), VisionParams(spacing=1 * MM), window=1) == [("concave", 5)]
+
+
+def test_concave_hysteresis_parameters_are_checked():
+    with pytest.raises(InvalidParameterError, match="concave_exit_curvature_threshold"):
+        VisionParams(spacing=1 * MM, concave_exit_curvature_threshold=30.0)
+    with pytest.raises(InvalidParameterError, match="min_concave_run"):
+        VisionParams(min_concave_run=-1e-3)

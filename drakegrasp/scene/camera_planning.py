@@ -12,7 +12,8 @@ too far in, H the camera height).
 The reference plan is the part's analytic outline, planned in P and moved to
 T with the part's true pose X_TP. :func:`compare_plans` reports how far the
 two agree (the goal: same segments, n_potential and best-grasp metrics within a
-few percent, contacts within about one pixel's footprint).
+few percent, contacts within about one pixel's footprint); :func:`match_segments`
+says whether the segments are the same ones, in the same places.
 """
 
 from __future__ import annotations
@@ -105,7 +106,86 @@ def plan_outline(view: FirstView, planner_params, spacing: float, planner: str =
     return _moved(result, view.X_TP[:2, :2].copy(), view.X_TP[:2, 3].copy(), "T"), model
 
 
-def compare_plans(camera, outline, pixel_footprint: float) -> dict:
+def reachable_contacts(model, planner_params, R: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, list]:
+    """The planner's feasible contacts of ``model`` moved to T by p -> R p + t, the model segment
+    of each, and the kind of every model segment."""
+    from drakegrasp.planning import prepare
+
+    points = prepare(model, planner_params).points
+    segment = np.asarray(points.segments, dtype=np.int64)[points.segment_of_point]
+    return points.contacts @ R.T + t, segment, [seg.kind for seg in model.segments]
+
+
+def _nearest(p: np.ndarray, q: np.ndarray, tolerance: float) -> np.ndarray:
+    """Index of the nearest point of ``q`` to each point of ``p``; -1 where none lies within
+    ``tolerance``."""
+    from scipy.spatial import cKDTree
+
+    if len(q) == 0:
+        return np.full(len(p), -1, dtype=np.int64)
+    distance, nearest = cKDTree(q).query(p)
+    return np.where(distance <= tolerance, nearest, -1)
+
+
+def _match_onto(a: tuple, b: tuple, tolerance: float) -> dict:
+    """For each segment of ``a`` (a :func:`reachable_contacts` triple): its kind, whether most of
+    its contacts have as nearest contact of ``b`` one of a segment of the same kind, and how
+    many segments of ``b`` of that kind are nearest to its contacts."""
+    points_a, seg_a, kinds_a = a
+    points_b, seg_b, kinds_b = b
+    nearest = _nearest(points_a, points_b, tolerance)
+    out = {}
+    for i in np.unique(seg_a):
+        hit = nearest[seg_a == i]
+        hit = seg_b[hit[hit >= 0]]
+        same = np.array([kinds_b[j] == kinds_a[i] for j in hit], dtype=bool)
+        out[int(i)] = (kinds_a[i], bool(same.sum() * 2 > np.count_nonzero(seg_a == i)),
+                       len(np.unique(hit[same])))
+    return out
+
+
+def match_segments(camera: tuple, outline: tuple, tolerance: float) -> dict:
+    """Segments of the camera and outline models matched by position (both in T).
+
+    ``camera`` and ``outline`` are :func:`reachable_contacts` triples: only segments that
+    keep a feasible contact take part, as in the planner. A segment is matched when most of
+    its contacts have, as their nearest contact of the other model (within ``tolerance``), one
+    of a segment of the same kind; an outline segment is split when the camera contacts
+    nearest to it belong to more than one camera segment of its kind. Counting segments
+    alone hides a bay split in two that makes up for a bay missed; matching by position
+    does not. Consecutive outline segments (a side, its fillet, the next side) may match one
+    camera segment, so only a split outline segment counts against the camera.
+    """
+    from drakegrasp.edges import CONCAVE, NON_CONCAVE
+
+    cam, out = _match_onto(camera, outline, tolerance), _match_onto(outline, camera, tolerance)
+    summary = {}
+    for kind in (CONCAVE, NON_CONCAVE):
+        summary[kind] = {
+            "outline": sum(k == kind for k, _, _ in out.values()),
+            "outline_matched": sum(k == kind and ok for k, ok, _ in out.values()),
+            "outline_split": sum(k == kind and n > 1 for k, _, n in out.values()),
+            "camera": sum(k == kind for k, _, _ in cam.values()),
+            "camera_unmatched": sum(k == kind and not ok for k, ok, _ in cam.values())}
+    summary["tolerance"] = tolerance
+    summary["outline_unmatched_segments"] = sorted(i for i, (_, ok, _) in out.items() if not ok)
+    summary["camera_unmatched_segments"] = sorted(i for i, (_, ok, _) in cam.items() if not ok)
+    return summary
+
+
+def match_tolerance(view: FirstView, spacing: float, outline_T: np.ndarray) -> float:
+    """How far (m) a camera contact may lie from the outline contact it stands for: the edge
+    point spacing plus the parallax bound of an edge on the table seen in the plane of the
+    part's top (part height over camera height, times the outline's largest distance from the
+    optical axis). A solid part's walls that face the axis, and a stepped part's lower levels,
+    are seen that far out of place."""
+    height = view.image.X_TC[2, 3]
+    axis = view.image.X_TC[:2, 3]
+    reach = float(np.linalg.norm(outline_T - axis, axis=1).max()) if len(outline_T) else 0.0
+    return spacing + view.part_height / height * reach
+
+
+def compare_plans(camera, outline, pixel_footprint: float, segment_match: Optional[dict] = None) -> dict:
     """How a plan through the camera agrees with the plan from the outline (both in T)."""
     out = {"pixel_footprint": pixel_footprint,
            "segments": {"camera": {k: camera.edge_summary.get(k) for k in ("n_concave_segments",
@@ -115,6 +195,8 @@ def compare_plans(camera, outline, pixel_footprint: float) -> dict:
            "segments_used": {"camera": camera.segments_used, "outline": outline.segments_used},
            "n_potential_ratio": camera.n_potential / outline.n_potential if outline.n_potential else None,
            "n_immobilizing": {"camera": camera.n_immobilizing, "outline": outline.n_immobilizing}}
+    if segment_match is not None:
+        out["segment_match"] = segment_match
     if camera.best is None or outline.best is None:
         out["best"] = None
         return out
@@ -140,5 +222,9 @@ def plan_through_camera(scenario, planner_params=None, vision_params=None, plann
     params, spacing = planner_params_for(view, planner_params, **overrides)
     camera, camera_model = plan_camera_image(view, params, spacing, vision_params, planner)
     outline, outline_model = plan_outline(view, params, spacing, planner)
-    comparison = compare_plans(camera, outline, view.image.pixel_footprint(view.part_height))
+    camera_contacts = reachable_contacts(camera_model, params, np.eye(2), view.image.X_TC[:2, 3])
+    outline_contacts = reachable_contacts(outline_model, params, view.X_TP[:2, :2], view.X_TP[:2, 3])
+    matched = match_segments(camera_contacts, outline_contacts,
+                             match_tolerance(view, spacing, outline_contacts[0]))
+    comparison = compare_plans(camera, outline, view.image.pixel_footprint(view.part_height), matched)
     return CameraPlan(view, camera, outline, comparison, camera_model, outline_model)

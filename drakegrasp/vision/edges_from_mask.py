@@ -4,7 +4,9 @@ Edges are traced at sub-pixel precision (marching squares at level 1/2 of the
 lightly smoothed mask), oriented so that the material lies to the left (decided
 from the mask itself, not from the tracer's orientation), smoothed, resampled
 at the spacing s in table coordinates, and split into concave and non-concave
-segments by the sign of the curvature.
+segments by the curvature: concave above epsilon, with hysteresis (a concave
+run ends only below epsilon_exit) and a minimum concave run length, so that
+pixel noise neither splits a bay nor makes a kink of the border concave.
 """
 
 from __future__ import annotations
@@ -104,9 +106,41 @@ def edge_geometry(points: np.ndarray, tangent_window: int):
     return tangents, normals, curvature
 
 
+def cyclic_runs(label: np.ndarray) -> list[np.ndarray]:
+    """Maximal runs of equal labels along a closed edge, as index arrays (a run may wrap past 0)."""
+    n = len(label)
+    changes = np.flatnonzero(label != np.roll(label, 1))
+    if len(changes) == 0:
+        return [np.arange(n)]
+    bounds = list(changes) + [changes[0] + n]
+    return [np.arange(a, b) % n for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def concave_mask(curvature: np.ndarray, params: VisionParams, window: int = 1) -> np.ndarray:
+    """Which points of a closed edge are concave (method.md 1.6, with hysteresis).
+
+    A point is concave when it lies in a run of kappa > epsilon_exit that reaches
+    kappa > epsilon somewhere: pixel noise on a true bay then cannot dip it below
+    the test and split it, while a straight side, whose noise stays under
+    epsilon, never becomes concave. A concave run shorter than the minimum
+    concave run length is a corner or a kink of the traced border (its extent
+    is that of the curvature estimator, not of a concavity with a defined
+    normal), and is not concave. A run that closes the whole edge (a hole) is
+    kept whatever its length.
+    """
+    low = curvature > params.concave_exit_epsilon()
+    concave = np.zeros(len(curvature), dtype=bool)
+    min_points = math.ceil(params.min_concave_run_length(window) / params.spacing - 1e-9)
+    for run in cyclic_runs(low):
+        whole_edge = len(run) == len(curvature)
+        if low[run[0]] and (curvature[run] > params.epsilon()).any() and (whole_edge or len(run) >= min_points):
+            concave[run] = True
+    return concave
+
+
 def split_segments(curvature: np.ndarray, params: VisionParams, window: int = 1) -> list[tuple[str, np.ndarray]]:
-    """Maximal cyclic runs: concave (kappa > epsilon) and non-concave, the latter split at
-    sharp convex corners (kappa < -kappa_corner) whose points are dropped."""
+    """Maximal cyclic runs: concave (see :func:`concave_mask`) and non-concave, the latter split
+    at sharp convex corners (kappa < -kappa_corner) whose points are dropped."""
     from scipy.ndimage import gaussian_filter1d
 
     corner = curvature < -params.kappa_corner()
@@ -121,17 +155,10 @@ def split_segments(curvature: np.ndarray, params: VisionParams, window: int = 1)
         with np.errstate(invalid="ignore", divide="ignore"):
             smooth = (gaussian_filter1d(curvature * weight, sigma, mode="wrap")
                       / gaussian_filter1d(weight, sigma, mode="wrap"))
-    label = np.where(smooth > params.epsilon(), 1, 0)
+    label = np.where(concave_mask(smooth, params, window), 1, 0)
     label[corner & (label == 0)] = -1
-    n = len(label)
-    changes = np.flatnonzero(label != np.roll(label, 1))
-    if len(changes) == 0:
-        runs = [np.arange(n)]
-    else:
-        bounds = list(changes) + [changes[0] + n]
-        runs = [np.arange(a, b) % n for a, b in zip(bounds[:-1], bounds[1:])]
     out = []
-    for run in runs:
+    for run in cyclic_runs(label):
         kind = label[run[0]]
         if kind == -1 or len(run) < params.min_segment_points:
             continue

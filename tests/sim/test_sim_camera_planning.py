@@ -36,19 +36,51 @@ def test_camera_plan_sees_the_outline_segments_and_its_contacts_lie_on_the_outli
     assert result.to_dict()["camera"]["frame"] == "T"
 
 
-def test_real_part_through_the_camera_plans_like_its_outline():
-    """part3 (solid, 40 mm): what the camera plan already matches, and a guard on what does not yet.
-
-    Measured: best lambda_mean and area within 2.2 % and 0.1 %, n_potential 0.78 of the
-    outline's; the camera still splits some bays (25 concave segments against 14).
-    """
+@pytest.mark.parametrize("name, min_potential_ratio, max_unmatched_non_concave", [
+    # measured (seed 1): n_potential 0.90, 0.86, 0.75 of the outline's; every bay lies one to
+    # three points shorter at each end, where the camera's curvature estimate straddles the
+    # convex corner beside it. part3's walls that face the optical axis are seen beside three
+    # bay entries as short non-concave runs the outline does not have.
+    ("part1", 0.85, 0), ("part2", 0.8, 0), ("part3", 0.7, 3)])
+def test_real_part_through_the_camera_plans_like_its_outline(name, min_potential_ratio,
+                                                              max_unmatched_non_concave):
+    """The camera sees each bay and hole of the outline as one concave segment, in its place,
+    and the best grasp's metrics within 3 % (measured: 2.2 % at most)."""
     from drakegrasp.scene.camera_planning import plan_through_camera
 
-    result = plan_through_camera(Scenario(part="part3", seed=1))
+    result = plan_through_camera(Scenario(part=name, seed=1))
     c = result.comparison
-    assert c["best"] is not None
-    assert abs(c["best"]["lambda_mean"]["relative_difference"]) < 0.05
-    assert abs(c["best"]["area"]["relative_difference"]) < 0.05
-    assert 0.7 < c["n_potential_ratio"] < 1.05
     used = c["segments_used"]
-    assert used["camera"]["concave"] <= 4 * used["outline"]["concave"]  # was 20x before pixel integration
+    assert used["camera"]["concave"] == used["outline"]["concave"]
+    concave, non_concave = c["segment_match"]["concave"], c["segment_match"]["non-concave"]
+    assert concave["outline"] == used["outline"]["concave"] and concave["camera"] == used["camera"]["concave"]
+    assert concave["outline_matched"] == concave["outline"]
+    assert concave["outline_split"] == 0 and concave["camera_unmatched"] == 0
+    assert non_concave["outline_matched"] == non_concave["outline"] and non_concave["outline_split"] == 0
+    assert non_concave["camera_unmatched"] <= max_unmatched_non_concave
+    assert min_potential_ratio < c["n_potential_ratio"] < 1.05
+    assert c["best"] is not None
+    assert abs(c["best"]["lambda_mean"]["relative_difference"]) < 0.03
+    assert abs(c["best"]["area"]["relative_difference"]) < 0.03
+
+
+def test_segment_matching_finds_a_split_bay_and_a_concave_run_on_a_side():
+    """Position matching counts what segment counts hide: here the camera has as many concave
+    segments as the outline, but splits the bay and has a concave run on the straight side."""
+    from drakegrasp.edges import CONCAVE, NON_CONCAVE
+    from drakegrasp.scene.camera_planning import match_segments
+
+    x = np.arange(40) * 1e-3
+    points = np.column_stack([x, np.zeros_like(x)])
+    # outline: a straight side (points 0-19), then a bay (20-39)
+    outline = (points, np.repeat([0, 1], 20), [NON_CONCAVE, CONCAVE])
+    # camera: side with a concave run in it (5-7), bay split in two (20-29, 30-39)
+    segment = np.array([0] * 5 + [1] * 3 + [2] * 12 + [3] * 10 + [4] * 10)
+    camera = (points + [0.0, 2e-4], segment, [NON_CONCAVE, CONCAVE, NON_CONCAVE, CONCAVE, CONCAVE])
+    m = match_segments(camera, outline, tolerance=1e-3)
+    assert m["concave"] == {"outline": 1, "outline_matched": 1, "outline_split": 1, "camera": 3,
+                            "camera_unmatched": 1}
+    assert m["non-concave"]["outline_split"] == 1 and m["camera_unmatched_segments"] == [1]
+    # too far apart: nothing matches
+    far = match_segments((points + [0.0, 5e-3], *camera[1:]), outline, tolerance=1e-3)
+    assert far["concave"]["outline_matched"] == 0 and far["outline_unmatched_segments"] == [0, 1]

@@ -179,8 +179,9 @@ def packing_roles(combos: np.ndarray, counts: np.ndarray) -> np.ndarray:
     words (C) is the one that leaves the fewest words, n_A n_B ceil(n_C / 64), to process
     (the first such position on ties); A and B keep their order."""
     n = counts[combos]
-    words = np.stack([np.prod(np.delete(n, c, axis=1), axis=1) * -(-n[:, c] // WORD_BITS)
-                      for c in range(3)], axis=1)
+    n_words = -(-n // WORD_BITS)
+    words = np.stack([n[:, 1] * n[:, 2] * n_words[:, 0], n[:, 0] * n[:, 2] * n_words[:, 1],
+                      n[:, 0] * n[:, 1] * n_words[:, 2]], axis=1)
     c = np.argmin(words, axis=1)
     return np.stack([np.where(c == 0, 1, 0), np.where(c == 2, 1, 2), c], axis=1)
 
@@ -189,10 +190,10 @@ class _Layout:
     """Per-combination arrays (index k) of one group of combinations in the roles (A, B, C),
     and the units: unit_start[k] .. unit_start[k + 1] - 1 are the n_a n_b W_k words of k."""
 
-    def __init__(self, ctx: PlanningContext, segs: np.ndarray, roles: np.ndarray, firsts: np.ndarray,
-                 tables: PairTables):
+    def __init__(self, ctx: PlanningContext, segs: np.ndarray, roles: np.ndarray, role_segs: np.ndarray,
+                 firsts: np.ndarray, tables: PairTables):
         counts, starts = ctx.points.counts(), ctx.points.starts
-        A, B, C = (np.take_along_axis(segs, roles[:, r:r + 1], axis=1)[:, 0] for r in range(3))
+        A, B, C = role_segs.T
         self.n_a, self.n_b, self.n_c = counts[A], counts[B], counts[C]
         self.n_words = -(-self.n_c // WORD_BITS)
         self.unit_start = np.concatenate([[0], np.cumsum(self.n_a * self.n_b * self.n_words)]).astype(np.int64)
@@ -294,12 +295,12 @@ class _Step3:
             rx, ry = entry_points(todo, t.offset, t.first, t.second, pts.counts(), pts.starts)
             g, nxt = pts.g[rx], pts.g[ry]  # the same operations as ``vectorized.step3_mask``
             side = lengths(g, nxt)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                e = (nxt - g) / side[..., None]
+            nonzero = side > 0  # a side of length 0 fails; its test points are not used
+            e = (nxt - g) / np.where(nonzero, side, 1.0)[..., None]
             d = self.ctx.false_minimum_offset * self.sigma
-            tests = np.nan_to_num(np.concatenate([g + d * e, nxt - d * e]))
+            tests = np.concatenate([g + d * e, nxt - d * e])
             inside = self.ctx.grown.contains(tests)
-            ok = (side > 0) & inside[:len(todo)] & inside[len(todo):]
+            ok = nonzero & inside[:len(todo)] & inside[len(todo):]
             self.state[todo] = np.where(ok, self.VALID, self.INVALID)
         return self.state[entries] == self.VALID
 
@@ -343,7 +344,8 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
     firsts = np.concatenate([[0], np.cumsum(totals)])[:-1].astype(np.int64)
     inside_out = np.all(pts.is_hole[segs], axis=1) & ctx.params.inside_out
     roles = packing_roles(segs, counts)
-    A, B, C = (np.take_along_axis(segs, roles[:, r:r + 1], axis=1)[:, 0].tolist() for r in range(3))
+    role_segs = np.take_along_axis(segs, roles, axis=1)  # columns: segments A, B, C
+    A, B, C = role_segs.T.tolist()
     sides = [((a, b), (b, c), (a, c)) for a, b, c in zip(A, B, C)]
     packed_pairs = sorted({p for s in sides for p in s[1:]})
     pairs = sorted({p for s in sides for p in s})
@@ -353,7 +355,7 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
     for sigma, chosen in ((+1, np.ones(len(segs), bool)), (-1, inside_out)):
         if not chosen.any():
             continue
-        lay = _Layout(ctx, segs[chosen], roles[chosen], firsts[chosen], tables)
+        lay = _Layout(ctx, segs[chosen], roles[chosen], role_segs[chosen], firsts[chosen], tables)
         step3 = _Step3(ctx, tables, sigma)
         out.n_trials += lay.total
         passed = [0, 0, 0]

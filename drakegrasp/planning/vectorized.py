@@ -103,12 +103,12 @@ def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarr
 
 def step4_rows(ctx: PlanningContext, rows: np.ndarray) -> np.ndarray:
     """:func:`step4_mask` of grasps given as point rows; for three frictionless fingers the
-    coordinates are gathered axis by axis, without the (M, 3, 2) arrays."""
+    coordinates are gathered as (finger, grasp) arrays per axis, without (M, 3, 2) arrays."""
     pts = ctx.points
     if rows.shape[1] != 3 or ctx.params.equilibrium_test != "ceva":
         return step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows])
-    columns = [np.ascontiguousarray(rows[:, i]) for i in range(3)]
-    G, T, N = ([[np.ascontiguousarray(a[:, k])[c] for c in columns] for k in range(2)]
+    by_finger = rows.T
+    G, T, N = ([np.ascontiguousarray(a[:, k])[by_finger] for k in range(2)]
                for a in (pts.g, pts.tangents, pts.normals))
     return frictionless_three_finger(G, T, N, ctx.params.ceva_tolerance)
 
@@ -136,7 +136,8 @@ def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[n
 
     lambda_mean averages, over every finger i, its two neighbours and both motions, the
     length gradients that stretch (sigma = +1) or shrink (sigma = -1) the side. Coordinates
-    are gathered axis by axis (1-D arrays); the arithmetic is the reference's.
+    are gathered axis by axis (1-D arrays); the arithmetic and the order of the sum are the
+    reference's.
     """
     pts, dg = ctx.points, ctx.params.path_displacement
     n = rows.shape[1]
@@ -151,7 +152,7 @@ def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[n
             base = lengths_xy(G[i], G[other])
             for m in moved:
                 grad = (lengths_xy(m, G[other]) - base) / dg
-                total += np.where(sigma * grad > 0, np.abs(grad), 0.0)
+                total += np.maximum(sigma * grad, 0.0)  # |grad| where sigma grad > 0, else 0
     twice = np.zeros(len(rows))
     for i in range(n):
         j = (i + 1) % n

@@ -205,9 +205,12 @@ class _Layout:
         self.last_word = np.where(rem > 0, (np.uint64(1) << rem) - np.uint64(1), ALL_ONES).astype(WORD)
         self.roles = roles
         """roles[k, r]: position in the combination of role r (0 = A, 1 = B, 2 = C)."""
+        n = counts[segs]
+        in_order = np.stack([n[:, 1] * n[:, 2], n[:, 2], np.ones_like(n[:, 2])], axis=1)
+        self.stride = np.take_along_axis(in_order, roles, axis=1)
+        """stride[k, r]: weight of role r's point index in the enumeration index (key // 2)."""
         self.first = firsts
-        self.counts_in_order = counts[segs]
-        self.starts_in_order = starts[segs]
+        self.starts_of_roles = starts[role_segs]
         self.total = int(np.sum(self.n_a * self.n_b * self.n_c))
 
 
@@ -305,30 +308,39 @@ class _Step3:
         return self.state[entries] == self.VALID
 
 
-def _candidates(units: _Units) -> tuple[np.ndarray, ...]:
-    """The set bits of the units as candidates: combination k and role indices a, b, c."""
+def _candidates(units: _Units) -> tuple[np.ndarray, np.ndarray]:
+    """The set bits of the units as candidates: the unit of each and its point index c."""
     unpacked = np.unpackbits(units.bits.view(np.uint8), bitorder="little").view(bool)
     where = np.flatnonzero(unpacked)  # 1-D: much faster than np.nonzero on (n, 64)
-    j, bit = where // WORD_BITS, where % WORD_BITS
-    return units.k[j], units.a[j], units.b[j], units.w[j] * WORD_BITS + bit
+    j = where // WORD_BITS
+    return j, units.w[j] * WORD_BITS + where % WORD_BITS
 
 
 def _step_3(units: _Units, lay: _Layout, step3: _Step3, io: bool, passed: list) -> tuple[np.ndarray, np.ndarray]:
-    """Step 3 on the candidates of ``units``; survivors as point rows and keys in enumeration order."""
-    k, a, b, c = _candidates(units)
-    n_b, n_c = lay.n_b[k], lay.n_c[k]
-    sides = step3.valid(np.concatenate([lay.off_ab[k] + a * n_b + b, lay.off_bc[k] + b * n_c + c,
-                                        lay.off_ac[k] + a * n_c + c])).reshape(3, -1)
+    """Step 3 on the candidates of ``units``; survivors as point rows and keys in enumeration order.
+
+    Table entries, keys and rows are linear in the point index c, so the parts that do not
+    depend on c are computed once per unit.
+    """
+    k, a, b = units.k, units.a, units.b
+    j, c = _candidates(units)
+    n_c = lay.n_c[k]
+    e_ab = lay.off_ab[k] + a * lay.n_b[k] + b
+    e_bc, e_ac = lay.off_bc[k] + b * n_c, lay.off_ac[k] + a * n_c  # + c
+    sides = step3.valid(np.concatenate([e_ab[j], e_bc[j] + c, e_ac[j] + c])).reshape(3, -1)
     ok = sides[0] & sides[1] & sides[2]
     passed[2] += int(np.count_nonzero(ok))
-    k, a, b, c = k[ok], a[ok], b[ok], c[ok]
-    local = np.empty((len(k), 3), dtype=np.int64)
-    rows = np.arange(len(k))
-    for role, index in enumerate((a, b, c)):
-        local[rows, lay.roles[k, role]] = index
-    n = lay.counts_in_order[k]
-    keys = 2 * (lay.first[k] + (local[:, 0] * n[:, 1] + local[:, 1]) * n[:, 2] + local[:, 2]) + int(io)
-    return lay.starts_in_order[k] + local, keys
+    j, c = j[ok], c[ok]
+    stride = lay.stride[k]
+    keys = (2 * (lay.first[k] + a * stride[:, 0] + b * stride[:, 1]) + int(io))[j] + (2 * stride[:, 2])[j] * c
+    rows = np.empty((len(k), 3), dtype=np.int64)  # in the combination's order; C's column without c
+    units_index = np.arange(len(k))
+    starts = lay.starts_of_roles[k]
+    for role, index in enumerate((a, b, 0)):
+        rows[units_index, lay.roles[k, role]] = starts[:, role] + index
+    rows = rows[j]
+    rows[np.arange(len(j)), lay.roles[k, 2][j]] += c
+    return rows, keys
 
 
 def evaluate_fast(ctx: PlanningContext) -> Evaluation:

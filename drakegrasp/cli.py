@@ -127,6 +127,8 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--plot", metavar="FILE.png", help="log-log plot of time against n_potential")
     bench.add_argument("--repeats", type=int, default=7, help="repeats per case (median reported)")
     bench.add_argument("--quick", action="store_true", help="small sweep (for smoke tests)")
+    bench.add_argument("--default-heap", action="store_true",
+                       help="leave the allocator's settings as they are (see drakegrasp.heap)")
     bench.set_defaults(run=_run_bench)
     show = sub.add_parser("show", help="draw a Drake cell and its plan in Meshcat (live, or as static HTML)")
     show.add_argument("--scene", metavar="NAME", required=True, help="part or built-in example on the table")
@@ -341,6 +343,10 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser = _build_parser()
     try:
         args = parser.parse_args(argv)
+        if not getattr(args, "default_heap", False):
+            from drakegrasp.heap import keep_freed_memory
+
+            args.freed_memory_kept = keep_freed_memory()
         return int(args.run(args) or 0)
     except _UsageError as error:
         print(str(error), file=sys.stderr)

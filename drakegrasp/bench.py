@@ -1,7 +1,9 @@
 """Benchmark: the fast planner against the reference (and the vectorized) planner, side by side.
 
-Every case is planned by each implementation in the same process, alternating
-repeats so that machine noise hits all of them alike; medians are reported.
+Every case is planned by each implementation in the same process, in rounds
+that alternate the implementations so that machine noise hits all of them
+alike; within a round each runs a few times in a row, and medians of those
+warm runs are reported beside the median of each round's first (cold) run.
 "Planning core" is the immobilization tests, metrics and ranking on a prepared
 edge model (``prepare`` once: grasp points, feasibility, grown object), which is
 the part that grows with n_potential; preparation is timed separately.
@@ -28,6 +30,8 @@ CASES = ("bench-1m", "triangle", "square-1", "square-2", "square-3", "square-pla
 #: from about 1e3 (8 mm) to 1e8 (0.17 mm).
 SWEEP_SPACINGS = (8e-3, 5.5e-3, 3.7e-3, 2.5e-3, 1.7e-3, 1.15e-3, 0.8e-3, 0.55e-3, 0.37e-3, 0.25e-3, 0.172e-3)
 QUICK_SWEEP_SPACINGS = (8e-3, 4e-3, 2e-3)
+#: Consecutive runs of one planner per round (the first of them is reported as "cold").
+RUNS_PER_ROUND = 3
 #: Largest n_potential on which the reference planner is still run in the sweep.
 REFERENCE_SWEEP_LIMIT = 30_000
 #: Largest n_potential on which the vectorized planner is still run in the sweep.
@@ -68,20 +72,32 @@ def _same(a, b) -> bool:
             and np.allclose(ea.found.area, eb.found.area, rtol=1e-12, atol=0))
 
 
-def time_case(ctx, planners: list[str], repeats: dict) -> dict:
-    """Median seconds per planner over interleaved repeats, and whether all results agree."""
+def time_case(ctx, planners: list[str], repeats: dict, runs_per_round: dict | None = None) -> dict:
+    """Median seconds per planner and whether all results agree.
+
+    Rounds alternate the planners (so that drift of a shared machine hits all alike); in each
+    round a planner runs ``runs_per_round[p]`` times in a row. Its first run of a round starts
+    with the caches and heap the other planners left ("cold"); the following ones are "warm",
+    as when a cell plans part after part. ``medians`` are of the warm runs where there are
+    any, ``cold_medians`` of the first runs.
+    """
     impls = implementations()
-    seconds = {p: [] for p in planners}
+    runs_per_round = runs_per_round or {}
+    cold = {p: [] for p in planners}
+    warm = {p: [] for p in planners}
     results = {}
     for i in range(max(repeats.values())):
         for p in planners:
-            if i < repeats[p]:
+            if i >= repeats[p]:
+                continue
+            for j in range(runs_per_round.get(p, 1)):
                 dt, evaluation, best = _run(ctx, impls[p])
-                seconds[p].append(dt)
+                (warm if j else cold)[p].append(dt)
                 results[p] = (evaluation, best)
-    medians = {p: statistics.median(v) for p, v in seconds.items()}
+    medians = {p: statistics.median(warm[p] or cold[p]) for p in planners}
     identical = all(_same(results[planners[0]], results[p]) for p in planners[1:])
-    return {"medians": medians, "identical": identical, "evaluation": results[planners[0]][0]}
+    return {"medians": medians, "cold_medians": {p: statistics.median(cold[p]) for p in planners},
+            "identical": identical, "evaluation": results[planners[0]][0]}
 
 
 def run_bench(args) -> int:
@@ -90,17 +106,20 @@ def run_bench(args) -> int:
     for name in (CASES[1:] if args.quick else CASES):
         ctx, prep_s = _context(name)
         big = ctx.n_potential() > 1_000_000
-        r = time_case(ctx, ["fast", "vectorized", "reference"],
-                      {"fast": repeats, "vectorized": repeats, "reference": 3 if big else repeats})
+        rounds = {"fast": repeats, "vectorized": repeats, "reference": 3 if big else repeats}
+        runs = {"fast": RUNS_PER_ROUND, "vectorized": 1 if big else RUNS_PER_ROUND, "reference": 1}
+        r = time_case(ctx, ["fast", "vectorized", "reference"], rounds, runs)
         m = r["medians"]
         case = {"name": name, "n_potential": r["evaluation"].n_potential, "n_trials": r["evaluation"].n_trials,
                 "n_immobilizing": len(r["evaluation"].found), "fast_s": m["fast"], "reference_s": m["reference"],
                 "ratio": m["reference"] / m["fast"], "vectorized_s": m["vectorized"],
-                "ratio_vectorized": m["vectorized"] / m["fast"], "prepare_s": prep_s,
-                "identical": r["identical"], "repeats": {"fast": repeats, "reference": 3 if big else repeats}}
+                "ratio_vectorized": m["vectorized"] / m["fast"], "fast_cold_s": r["cold_medians"]["fast"],
+                "prepare_s": prep_s, "identical": r["identical"],
+                "rounds": rounds, "runs_per_round": runs}
         cases.append(case)
         if not args.json:
-            print(f"{name:13s} n_pg {case['n_potential']:>10,d}  fast {m['fast'] * 1e3:8.2f} ms  "
+            print(f"{name:13s} n_pg {case['n_potential']:>10,d}  fast {m['fast'] * 1e3:8.2f} ms "
+                  f"(cold {case['fast_cold_s'] * 1e3:6.2f})  "
                   f"vectorized {m['vectorized'] * 1e3:9.2f} ms  reference {m['reference'] * 1e3:10.1f} ms  "
                   f"ratio {case['ratio']:7.0f}x  identical {case['identical']}", flush=True)
     sweep = []
@@ -109,7 +128,7 @@ def run_bench(args) -> int:
         n = ctx.n_potential()
         planners = ["fast"] + (["vectorized"] if n <= VECTORIZED_SWEEP_LIMIT else []) + \
                    (["reference"] if n <= REFERENCE_SWEEP_LIMIT else [])
-        r = time_case(ctx, planners, {p: (3 if p == "fast" else 1) for p in planners})
+        r = time_case(ctx, planners, {p: (3 if p == "fast" else 1) for p in planners}, {"fast": RUNS_PER_ROUND})
         point = {"spacing": k, "n_potential": n, "prepare_s": prep_s, "identical": r["identical"],
                  "peak_rss_mb": _peak_rss_mb(),
                  **{f"{p}_s": s for p, s in r["medians"].items()}}
@@ -120,7 +139,8 @@ def run_bench(args) -> int:
                   flush=True)
     report = {"cases": cases, "sweep": sweep,
               "machine": {"python": platform.python_version(), "processor": platform.machine(),
-                          "numpy": np.__version__}}
+                          "numpy": np.__version__},
+              "freed_memory_kept": bool(getattr(args, "freed_memory_kept", False))}
     if args.plot:
         from drakegrasp.cli import write_atomically
 

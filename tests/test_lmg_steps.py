@@ -34,6 +34,8 @@ def make_context(fingers, example="square-plain", sigma_offset=None):
     n = np.array([f[2] for f in fingers], float)
     pts = SimpleNamespace(g=g, g_plus=g + DG * t, g_minus=g - DG * t, tangents=t, normals=n,
                           contacts=g - R_F * n)
+    pts.by_axis = {name: (getattr(pts, name)[:, 0].copy(), getattr(pts, name)[:, 1].copy())
+                   for name in ("g", "g_plus", "g_minus", "tangents", "normals")}
     return SimpleNamespace(points=pts, params=params, length_tolerance=1e-9 * DG,
                            false_minimum_offset=2 * MM if sigma_offset is None else sigma_offset,
                            grown=GrownObject(model, params))

@@ -126,7 +126,7 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
     sigmas = (+1, -1) if inside_out_pairs else (+1,)
     stretch = {sigma: np.zeros((9, int(offset[-1])), dtype=bool) for sigma in sigmas}
     tol = ctx.length_tolerance
-    coords = [[np.ascontiguousarray(m[:, k]) for k in range(2)] for m in (pts.g_minus, pts.g, pts.g_plus)]
+    coords = [pts.by_axis[name] for name in ("g_minus", "g", "g_plus")]  # [motion -1, 0, +1][axis]
     n_small = int(offset[len(small)])
     for lo in range(0, n_small, TABLE_BLOCK_ENTRIES):  # both signs: cheap beside the lengths
         hi = min(lo + TABLE_BLOCK_ENTRIES, n_small)
@@ -174,16 +174,17 @@ def entry_points(entries: np.ndarray, offset: np.ndarray, first: np.ndarray, sec
     return starts[first[p]] + local // n_y, starts[second[p]] + local % n_y
 
 
+#: roles[c]: positions of A, B, C when position c is packed (A and B keep their order).
+ROLES_WITH_C_AT = np.array([[1, 2, 0], [0, 2, 1], [0, 1, 2]])
+
+
 def packing_roles(combos: np.ndarray, counts: np.ndarray) -> np.ndarray:
     """roles[k, r]: position in combination k of role r = A, B, C. The segment packed into
     words (C) is the one that leaves the fewest words, n_A n_B ceil(n_C / 64), to process
-    (the first such position on ties); A and B keep their order."""
+    (the first such position on ties)."""
     n = counts[combos]
-    n_words = -(-n // WORD_BITS)
-    words = np.stack([n[:, 1] * n[:, 2] * n_words[:, 0], n[:, 0] * n[:, 2] * n_words[:, 1],
-                      n[:, 0] * n[:, 1] * n_words[:, 2]], axis=1)
-    c = np.argmin(words, axis=1)
-    return np.stack([np.where(c == 0, 1, 0), np.where(c == 2, 1, 2), c], axis=1)
+    words = n[:, [1, 0, 0]] * n[:, [2, 2, 1]] * -(-n // WORD_BITS)
+    return ROLES_WITH_C_AT[np.argmin(words, axis=1)]
 
 
 class _Layout:
@@ -206,8 +207,10 @@ class _Layout:
         self.roles = roles
         """roles[k, r]: position in the combination of role r (0 = A, 1 = B, 2 = C)."""
         n = counts[segs]
-        in_order = np.stack([n[:, 1] * n[:, 2], n[:, 2], np.ones_like(n[:, 2])], axis=1)
-        self.stride = np.take_along_axis(in_order, roles, axis=1)
+        in_order = np.ones_like(n)  # weights of the positions: n_1 n_2, n_2, 1
+        in_order[:, 1] = n[:, 2]
+        in_order[:, 0] = n[:, 1] * n[:, 2]
+        self.stride = in_order[np.arange(len(n))[:, None], roles]
         """stride[k, r]: weight of role r's point index in the enumeration index (key // 2)."""
         self.first = firsts
         self.starts_of_roles = starts[role_segs]
@@ -356,7 +359,7 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
     firsts = np.concatenate([[0], np.cumsum(totals)])[:-1].astype(np.int64)
     inside_out = np.all(pts.is_hole[segs], axis=1) & ctx.params.inside_out
     roles = packing_roles(segs, counts)
-    role_segs = np.take_along_axis(segs, roles, axis=1)  # columns: segments A, B, C
+    role_segs = segs[np.arange(len(segs))[:, None], roles]  # columns: segments A, B, C
     A, B, C = role_segs.T.tolist()
     sides = [((a, b), (b, c), (a, c)) for a, b, c in zip(A, B, C)]
     packed_pairs = sorted({p for s in sides for p in s[1:]})

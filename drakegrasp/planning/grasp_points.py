@@ -9,7 +9,7 @@ segment left with none takes no part in any grasp.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from itertools import combinations
 
@@ -51,6 +51,15 @@ class GraspPointSet:
     is_concave: np.ndarray
     is_hole: np.ndarray
     n_infeasible: int
+    by_axis: dict = field(init=False)
+    """name -> (x, y): the arrays g, g_plus, g_minus, tangents and normals axis by axis."""
+
+    def __post_init__(self):
+        # the same coordinates axis by axis (contiguous 1-D arrays), which the array planners
+        # gather from
+        by_axis = {name: tuple(np.ascontiguousarray(getattr(self, name)[:, k]) for k in range(2))
+                   for name in ("g", "g_plus", "g_minus", "tangents", "normals")}
+        object.__setattr__(self, "by_axis", by_axis)
 
     def rows(self, i: int) -> np.ndarray:
         return np.arange(self.starts[i], self.starts[i + 1])

@@ -108,8 +108,7 @@ def step4_rows(ctx: PlanningContext, rows: np.ndarray) -> np.ndarray:
     if rows.shape[1] != 3 or ctx.params.equilibrium_test != "ceva":
         return step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows])
     by_finger = rows.T
-    G, T, N = ([np.ascontiguousarray(a[:, k])[by_finger] for k in range(2)]
-               for a in (pts.g, pts.tangents, pts.normals))
+    G, T, N = ([c[by_finger] for c in pts.by_axis[name]] for name in ("g", "tangents", "normals"))
     return frictionless_three_finger(G, T, N, ctx.params.ceva_tolerance)
 
 
@@ -141,8 +140,7 @@ def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[n
     """
     pts, dg = ctx.points, ctx.params.path_displacement
     n = rows.shape[1]
-    axes = lambda a: [np.ascontiguousarray(a[:, k]) for k in range(2)]
-    g, g_plus, g_minus = axes(pts.g), axes(pts.g_plus), axes(pts.g_minus)
+    g, g_plus, g_minus = (pts.by_axis[name] for name in ("g", "g_plus", "g_minus"))
     at = lambda coords, i: [c[rows[:, i]] for c in coords]
     G = [at(g, i) for i in range(n)]
     total = np.zeros(len(rows))

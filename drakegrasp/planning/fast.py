@@ -94,8 +94,9 @@ class PairTables:
 
     ``stretch[sigma][plane, e]`` is flat over entries e = offset[p] + x n_y + y of pair
     p = (X, Y); ``packed[sigma][plane, r * words + w]`` has one row r = row0[(X, Y)] + x per
-    point of a packed pair's first segment, its second segment packed into words. Pairs that
-    only outside-in grasps use have no sigma = -1 planes (they stay False).
+    point of a packed pair's first segment, its second segment packed into words. The sigma =
+    -1 planes are filled for the pairs that inside-out grasps use (and, in passing, for the
+    small gathered pairs); elsewhere they stay False and are never read.
     """
 
     index: dict

@@ -67,6 +67,26 @@ class VisionParams:
     curvature."""
     min_segment_points: int = 2
     """Runs with fewer points are dropped."""
+    corner_anchored: bool = True
+    """Cut each traced edge at its convex corners (runs of kappa < -kappa_corner, placed where
+    their convex turning reaches half its total) and resample every piece from its first
+    corner as an analytic side is (s, 2s, ..., n s, n = floor(L / s) - 1), with tangent windows
+    that stop short of the corners. False: one uniform closed resampling per edge, which
+    loses the corner points and their margins on either side."""
+    corner_clearance_px: float = 4.0
+    """Pixels either side of a corner that no tangent chord reaches into: the traced edge is
+    rounded there by the grey levels' anti-aliasing and the mask and contour smoothing (about
+    three times their combined sigma; a rendered square's side tangents next to its corners
+    are off by 0.07 degrees at 2.5 pixels, exact at 4)."""
+    closed_count_like_outline: bool = True
+    """An edge without corners (a hole, a disc) gets floor(P / s) - 1 points, spaced evenly
+    all round: as many as the analytic rule puts on a circle of perimeter P (one arc, its
+    start vertex excluded), so that holes weigh in n_potential as in the outline. False:
+    round(P / s) points, spacing s."""
+    piece_length_tolerance_px: float = 0.25
+    """A piece between two corners counts this many pixels longer, vertex to vertex, when its
+    points are counted: a side k s long, which the analytic rule gives k - 1 points, must not
+    lose its last one to the pixel noise of its vertices."""
 
     def epsilon(self) -> float:
         return self.concave_curvature_threshold if self.concave_curvature_threshold is not None else 0.02 / self.spacing
@@ -94,7 +114,8 @@ class VisionParams:
 
     def __post_init__(self):
         _positive(self, "spacing", "depth_threshold")
-        for name in ("contour_smoothing_px", "image_smoothing_px"):
+        for name in ("contour_smoothing_px", "image_smoothing_px", "corner_clearance_px",
+                     "piece_length_tolerance_px"):
             if not getattr(self, name) >= 0:
                 raise InvalidParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if self.threshold_level is not None and not 0 <= self.threshold_level <= 255:

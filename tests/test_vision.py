@@ -40,17 +40,20 @@ def test_rendered_examples_have_the_analytic_segments(name):
     assert len(from_image.edges) == len(analytic.edges)
 
 
-@pytest.mark.parametrize("name, min_ratio, metric_rtol", [
-    # tiny shapes lose a point or two at every corner (segments of 4 to 20 points), and with
-    # a dozen immobilizing grasps the optimum may switch to a near-equal one
-    ("triangle", 0.6, 0.25), ("square-1", 0.6, 0.25), ("square-2", 0.6, 0.25), ("square-3", 0.6, 0.25),
-    # larger parts: n_potential within a few percent, the optimum's metrics within 10 %
-    ("plate-holes", 0.95, 0.1), ("bench-1m", 0.95, 0.1)])
-def test_planning_from_a_rendered_image_matches_the_analytic_plan(name, min_ratio, metric_rtol):
+@pytest.mark.parametrize("name, ratio_tol, metric_rtol", [
+    # every side and arc between two corners carries the analytic count of points, placed from
+    # the same vertex: n_potential is the outline's (measured: equal); the optimum's metrics
+    # agree within 5 % (measured: 4.3 % at most, square-3's best lambda_mean)
+    ("triangle", 0.005, 0.05), ("square-1", 0.005, 0.05), ("square-2", 0.005, 0.05),
+    ("square-3", 0.005, 0.05), ("plate-holes", 0.005, 0.05),
+    # measured: n_potential 1.011 of the outline's, best lambda_mean and area within 7 % (a
+    # near-equal optimum; the largest lambda_mean and area within 1.2 %)
+    ("bench-1m", 0.02, 0.08)])
+def test_planning_from_a_rendered_image_matches_the_analytic_plan(name, ratio_tol, metric_rtol):
     ex, img, from_image = image_model(name)
     _, analytic, params = example_model(name)
     a, i = plan(analytic, params), plan(from_image, params)
-    assert min_ratio <= i.n_potential / a.n_potential <= 1.05
+    assert i.n_potential / a.n_potential == pytest.approx(1.0, abs=ratio_tol)
     assert a.best is not None and i.best is not None
     for metric in ("lambda_mean", "area"):
         assert getattr(i.immobilizing, metric).max() == pytest.approx(getattr(a.immobilizing, metric).max(),
@@ -193,3 +196,102 @@ def test_concave_hysteresis_parameters_are_checked():
         VisionParams(spacing=1 * MM, concave_exit_curvature_threshold=30.0)
     with pytest.raises(InvalidParameterError, match="min_concave_run"):
         VisionParams(min_concave_run=-1e-3)
+
+
+def _square_image_model(params=None):
+    ex = get_example("square-plain")
+    img = render_shape(ex.shape, ex.render_pixel_size)
+    return ex, img, edge_model_from_image(img.image, img.scale, params or VisionParams(spacing=ex.spacing))
+
+
+def test_each_side_of_a_rendered_square_gets_the_analytic_points():
+    """20 mm sides at s = 1 mm: 19 points each, at 1, 2, ..., 19 mm from a vertex (none within
+    s of a corner), and the side's own direction as tangent right next to the corners."""
+    ex, img, model = _square_image_model()
+    px, s = ex.render_pixel_size, ex.spacing
+    vertices = np.array(ex.shape.polygon().exterior.coords[:-1]) * [1, -1] + img.p_CP
+    assert [seg.n_points for seg in model.segments] == [19] * 4
+    for seg in model.segments:
+        to_vertex = np.linalg.norm(seg.contacts[:, None] - vertices[None], axis=2).min(axis=1)
+        assert to_vertex.min() > s - 0.5 * px
+        along = np.sort(to_vertex[: len(to_vertex) // 2 + 1])
+        np.testing.assert_allclose(along, s * np.arange(1, len(along) + 1), atol=0.5 * px)
+        direction = seg.contacts[-1] - seg.contacts[0]
+        direction /= np.linalg.norm(direction)
+        for end in (0, -1):  # the points next to the corners
+            t = seg.tangents[end]
+            assert abs(t[0] * direction[1] - t[1] * direction[0]) < math.radians(0.05)
+            assert seg.tangents[end] @ direction > 0
+    # the old closed resampling loses the corner points and their margins
+    _, _, closed = _square_image_model(VisionParams(spacing=s, corner_anchored=False))
+    assert sum(seg.n_points for seg in closed.segments) < 4 * 19 - 4
+
+
+def test_corners_are_placed_at_the_vertices_of_a_rendered_triangle():
+    """Three convex corners found on the traced edge; the vertices (where the sides' tangent
+    lines meet) lie within 0.6 pixel of the true ones (measured: 0.51 at the acute corner),
+    and the sides measured vertex to vertex within a pixel of their lengths."""
+    from drakegrasp.vision.edges_from_mask import corner_vertices, find_corners, smooth_closed
+
+    ex = get_example("triangle")
+    img = render_shape(ex.shape, ex.render_pixel_size)
+    px = ex.render_pixel_size
+    params = VisionParams(spacing=ex.spacing)
+    model = edge_model_from_image(img.image, img.scale, params)
+    outline = np.asarray(shapely.geometry.polygon.orient(model.material, 1.0).exterior.coords[:-1])
+    curve = smooth_closed(outline, params.spacing, params.contour_smoothing_px * px, px)
+    corners, _ = find_corners(curve, params, params.window(px))
+    assert len(corners) == 3
+    vertices, before, after = corner_vertices(curve, corners, params.corner_clearance_px * px, params.spacing)
+    truth = np.array(ex.shape.polygon().exterior.coords[:-1]) * [1, -1] + img.p_CP
+    assert np.linalg.norm(vertices[:, None] - truth[None], axis=2).min(axis=1).max() < 0.6 * px
+    assert (before >= 0).all() and (after >= 0).all()
+    sides = np.sort(np.linalg.norm(vertices - np.roll(vertices, -1, axis=0), axis=1))
+    np.testing.assert_allclose(sides, np.sort([12 * MM, 20 * MM, math.hypot(12, 20) * MM]), atol=px)
+
+
+@pytest.mark.parametrize("name", ["square-1", "square-3", "triangle"])
+def test_image_contacts_are_the_analytic_contacts_in_either_frame(name):
+    """Points are counted from the vertex the analytic rule counts from, whichever way the
+    image's frame turns: in the camera frame C (z into the table) and in a z-up frame (rows
+    reversed, frame T) there are as many image contacts as analytic ones, each within 0.75
+    pixel of one (measured: 0.57 in C, 0.69 in T)."""
+    from scipy.spatial import cKDTree
+
+    ex, img, model_C = image_model(name)
+    _, analytic, _ = example_model(name)
+    px = ex.render_pixel_size
+    truth = np.concatenate([seg.contacts for seg in analytic.segments])
+    model_T = edge_model_from_image(np.ascontiguousarray(img.image[::-1]), img.scale,
+                                    VisionParams(spacing=ex.spacing), frame="T")
+    # p_C = (x_P, -y_P) + p_CP; reversing the rows turns y_C into -y_C
+    for model, mirror, origin in ((model_C, [1, -1], img.p_CP), (model_T, [1, 1], img.p_CP * [1, -1])):
+        contacts = np.concatenate([seg.contacts for seg in model.segments])
+        assert len(contacts) == len(truth)
+        distance, _ = cKDTree(truth * mirror + origin).query(contacts)
+        assert distance.max() < 0.75 * px
+
+
+def test_open_pieces_do_not_wrap_their_runs():
+    """Between two corners, a concave run at each end of a piece stays two runs; on a closed
+    edge the same labels are one run across the wrap."""
+    s = 1 * MM
+    params = VisionParams(spacing=s, min_concave_run=0.0)
+    curvature = np.concatenate([np.full(5, 60.0), np.zeros(10), np.full(5, 60.0)])
+    assert sorted(_runs(curvature, params, window=1)) == [("concave", 10), ("non-concave", 10)]
+    split = [(kind, len(idx)) for kind, idx in split_segments(curvature, params, 1, closed=False)]
+    assert split == [("concave", 5), ("non-concave", 10), ("concave", 5)]
+
+
+def test_an_edge_without_corners_gets_the_analytic_count_of_a_circle():
+    """A disc (no convex corner) is resampled uniformly all round with floor(P / s) - 1 points,
+    as many as the analytic full circle carries."""
+    _, _, disc = image_model("disc")
+    _, analytic, _ = example_model("disc")
+    assert len(disc.edges[0].points) == sum(seg.n_points for seg in analytic.segments) == 61
+
+
+def test_corner_anchoring_parameters_are_checked():
+    for name in ("corner_clearance_px", "piece_length_tolerance_px"):
+        with pytest.raises(InvalidParameterError, match=name):
+            VisionParams(**{name: -1.0})

@@ -25,6 +25,9 @@ def test_camera_plan_sees_the_outline_segments_and_its_contacts_lie_on_the_outli
     assert result.camera.frame == "T" and result.outline.frame == "T"
     segments = result.comparison["segments"]
     assert segments["camera"] == segments["outline"]
+    # measured 0.96 and 0.94 in this pose: the notches' walls, seen from the palm camera in
+    # the plane of the part's top, move a notch end by a point or so
+    assert 0.9 < result.comparison["n_potential_ratio"] < 1.05
     assert result.camera.best is not None and result.outline.best is not None
     X_PT = np.linalg.inv(result.view.X_TP)
     for grasp in (result.camera.best, result.outline.best):
@@ -36,16 +39,29 @@ def test_camera_plan_sees_the_outline_segments_and_its_contacts_lie_on_the_outli
     assert result.to_dict()["camera"]["frame"] == "T"
 
 
+@pytest.mark.parametrize("name, min_potential_ratio", [
+    # measured (seed 1): every side and arc between two corners carries the outline's count
+    # (ratio 1.000); plate-holes 0.958, its holes seen a little smaller through the camera (the
+    # far wall of a hole hides its rim's foot)
+    ("square-1", 0.99), ("square-2", 0.99), ("square-3", 0.99), ("triangle", 0.99), ("plate-holes", 0.94)])
+def test_example_through_the_camera_has_the_outline_edge_points(name, min_potential_ratio):
+    from drakegrasp.scene.camera_planning import plan_through_camera
+
+    c = plan_through_camera(Scenario(part=name, seed=1)).comparison
+    assert c["segments"]["camera"] == c["segments"]["outline"]
+    assert c["segments_used"]["camera"] == c["segments_used"]["outline"]
+    assert min_potential_ratio < c["n_potential_ratio"] < 1.01
+
+
 @pytest.mark.parametrize("name, min_potential_ratio, max_unmatched_non_concave", [
-    # measured (seed 1): n_potential 0.90, 0.86, 0.75 of the outline's; every bay lies one to
-    # three points shorter at each end, where the camera's curvature estimate straddles the
-    # convex corner beside it. part3's walls that face the optical axis are seen beside three
-    # bay entries as short non-concave runs the outline does not have.
-    ("part1", 0.85, 0), ("part2", 0.8, 0), ("part3", 0.7, 3)])
+    # measured (seed 1): n_potential 0.98, 0.96, 0.92 of the outline's; the rest is parallax
+    # (edges on lower levels, and walls facing the optical axis, seen out of place), which
+    # also makes a bay end of part3 a short non-concave run the outline does not have.
+    ("part1", 0.95, 0), ("part2", 0.93, 0), ("part3", 0.9, 1)])
 def test_real_part_through_the_camera_plans_like_its_outline(name, min_potential_ratio,
                                                               max_unmatched_non_concave):
     """The camera sees each bay and hole of the outline as one concave segment, in its place,
-    and the best grasp's metrics within 3 % (measured: 2.2 % at most)."""
+    and the best grasp's metrics within 3 % (measured: 2.1 % at most)."""
     from drakegrasp.scene.camera_planning import plan_through_camera
 
     result = plan_through_camera(Scenario(part=name, seed=1))

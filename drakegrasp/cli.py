@@ -281,8 +281,14 @@ def _run_scene_plan(args) -> int:
         if c.get("best"):
             print(f"outline plan: {result.outline.n_potential} potential, best lambda_mean "
                   f"{c['best']['lambda_mean']['outline']:.4f}, area {c['best']['area']['outline'] * 1e6:.2f} mm^2; "
-                  f"contacts agree within {c['contact_distance']['max'] * 1e3:.2f} mm "
+                  f"the two best grasps' contacts lie within {c['contact_distance']['max'] * 1e3:.2f} mm "
                   f"({c['contact_distance']['max_pixels']:.2f} px)")
+        on = c.get("camera_best_on_outline")
+        if on:
+            verdict = (f"immobilizing there, Q_g {on['quality_ratio']:.3f} of the outline's best"
+                       if on["immobilizing"] else "not immobilizing there")
+            print(f"the camera's best grasp on the true outline: {verdict}; its contacts lie within "
+                  f"{on['contact_offset_pixels']:.2f} px of the outline's points")
     if args.plot:
         from drakegrasp.plot import plot_plan
 

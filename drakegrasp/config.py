@@ -162,9 +162,14 @@ class PlannerParams:
     (so that no finger may be idle)."""
     ceva_tolerance: float = 0.2
     """tau: accepted relative residual of the trigonometric Ceva condition."""
-    length_change_tolerance: float = 1e-9
+    length_change_tolerance: float = 1e-3
     """A side counts as stretched (or shrunk) when its length changes by more than this
-    fraction of dg; keeps analytically zero changes from being decided by rounding."""
+    fraction of dg. It keeps changes that are zero on the true shape (two fingers opposite
+    on parallel sides, moved together) from being decided by rounding, or by the tangent
+    error of an image edge: 1e-3 dg is the first-order change of a 0.06 degree tangent error,
+    while the second-order stretches that immobilize are about dg^2 / 2L (16e-3 dg on a side
+    L = 30 dg long). The numerical examples give the same result from 1e-9 to 1e-2; through
+    the palm camera, 1e-9 let square-1's degenerate parallel-side grasp pass."""
     quality_tie_tolerance: float = 1e-9
     """Grasps whose Q_g is within this of the maximum tie; the first in enumeration order wins."""
     inside_out: bool = True

@@ -185,6 +185,34 @@ def match_tolerance(view: FirstView, spacing: float, outline_T: np.ndarray) -> f
     return spacing + view.part_height / height * reach
 
 
+def camera_best_on_outline(camera, outline, outline_contacts: np.ndarray, pixel_footprint: float) -> Optional[dict]:
+    """The camera plan's best grasp carried onto the true outline.
+
+    Each of its contacts is matched to the nearest feasible contact of the outline plan
+    (``outline_contacts``: those contacts in T, rows as in the outline's immobilizing set).
+    ``contact_offset`` says how far the camera placed each contact from the outline point it
+    stands for (what the vision gets right or wrong); ``immobilizing`` whether that grasp of
+    the outline, of the same type, is immobilizing; ``quality_ratio`` its Q_g against the
+    outline's best: what executing the camera's choice gives on the real part. A different
+    but near-equal optimum through the camera is then no disagreement.
+    """
+    found = outline.immobilizing
+    if camera.best is None or outline.best is None or found is None or len(outline_contacts) == 0:
+        return None
+    contacts = np.array([f.contact for f in camera.best.fingers])
+    distance = np.linalg.norm(contacts[:, None, :] - outline_contacts[None, :, :], axis=2)
+    rows = distance.argmin(axis=1)
+    offset = float(distance[np.arange(len(rows)), rows].max())
+    from drakegrasp.planning.result import INSIDE_OUT
+
+    same = np.all(np.sort(found.points, axis=1) == np.sort(rows), axis=1)
+    hits = np.flatnonzero(same & (found.inside_out == (camera.best.type == INSIDE_OUT)))
+    quality = float(found.quality[hits].max()) if len(hits) else None
+    return {"contact_offset": offset, "contact_offset_pixels": offset / pixel_footprint,
+            "immobilizing": bool(len(hits)),
+            "quality_ratio": None if quality is None else quality / outline.best.quality}
+
+
 def compare_plans(camera, outline, pixel_footprint: float, segment_match: Optional[dict] = None) -> dict:
     """How a plan through the camera agrees with the plan from the outline (both in T)."""
     out = {"pixel_footprint": pixel_footprint,
@@ -226,5 +254,7 @@ def plan_through_camera(scenario, planner_params=None, vision_params=None, plann
     outline_contacts = reachable_contacts(outline_model, params, view.X_TP[:2, :2], view.X_TP[:2, 3])
     matched = match_segments(camera_contacts, outline_contacts,
                              match_tolerance(view, spacing, outline_contacts[0]))
-    comparison = compare_plans(camera, outline, view.image.pixel_footprint(view.part_height), matched)
+    footprint = view.image.pixel_footprint(view.part_height)
+    comparison = compare_plans(camera, outline, footprint, matched)
+    comparison["camera_best_on_outline"] = camera_best_on_outline(camera, outline, outline_contacts[0], footprint)
     return CameraPlan(view, camera, outline, comparison, camera_model, outline_model)

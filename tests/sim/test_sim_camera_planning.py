@@ -39,18 +39,26 @@ def test_camera_plan_sees_the_outline_segments_and_its_contacts_lie_on_the_outli
     assert result.to_dict()["camera"]["frame"] == "T"
 
 
-@pytest.mark.parametrize("name, min_potential_ratio", [
+@pytest.mark.parametrize("name, min_potential_ratio, best_holds", [
     # measured (seed 1): every side and arc between two corners carries the outline's count
     # (ratio 1.000); plate-holes 0.958, its holes seen a little smaller through the camera (the
-    # far wall of a hole hides its rim's foot)
-    ("square-1", 0.99), ("square-2", 0.99), ("square-3", 0.99), ("triangle", 0.99), ("plate-holes", 0.94)])
-def test_example_through_the_camera_has_the_outline_edge_points(name, min_potential_ratio):
+    # far wall of a hole hides its rim's foot). The camera's best grasp, carried onto the
+    # outline, is immobilizing there for square-1 and square-2 (Q_g 0.999 and 0.986 of the
+    # outline's best); for square-3, triangle and plate-holes it is one whose Ceva residual
+    # lies just under tau through the camera and just over it on the outline.
+    ("square-1", 0.99, True), ("square-2", 0.99, True), ("square-3", 0.99, False), ("triangle", 0.99, False),
+    ("plate-holes", 0.94, False)])
+def test_example_through_the_camera_has_the_outline_edge_points(name, min_potential_ratio, best_holds):
     from drakegrasp.scene.camera_planning import plan_through_camera
 
     c = plan_through_camera(Scenario(part=name, seed=1)).comparison
     assert c["segments"]["camera"] == c["segments"]["outline"]
     assert c["segments_used"]["camera"] == c["segments_used"]["outline"]
     assert min_potential_ratio < c["n_potential_ratio"] < 1.01
+    on_outline = c["camera_best_on_outline"]
+    assert on_outline["contact_offset_pixels"] < 3.0  # measured 0.8 to 2.4
+    if best_holds:
+        assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.98
 
 
 @pytest.mark.parametrize("name, min_potential_ratio, max_unmatched_non_concave", [

@@ -13,7 +13,7 @@ import pytest
 from drakegrasp.config import PlannerParams
 from drakegrasp.edges import edge_model_from_shape
 from drakegrasp.examples import get_example
-from drakegrasp.planning.grasp_points import GrownObject
+from drakegrasp.planning.grasp_points import GrownObject, coordinates_by_axis
 from drakegrasp.planning.reference import Trial
 from drakegrasp.planning.vectorized import grasp_metrics, side_stretch_table, step1_mask, step2_mask, step4_mask
 
@@ -34,8 +34,7 @@ def make_context(fingers, example="square-plain", sigma_offset=None):
     n = np.array([f[2] for f in fingers], float)
     pts = SimpleNamespace(g=g, g_plus=g + DG * t, g_minus=g - DG * t, tangents=t, normals=n,
                           contacts=g - R_F * n)
-    pts.by_axis = {name: (getattr(pts, name)[:, 0].copy(), getattr(pts, name)[:, 1].copy())
-                   for name in ("g", "g_plus", "g_minus", "tangents", "normals")}
+    pts.by_axis = coordinates_by_axis(pts)
     return SimpleNamespace(points=pts, params=params, length_tolerance=1e-9 * DG,
                            false_minimum_offset=2 * MM if sigma_offset is None else sigma_offset,
                            grown=GrownObject(model, params))

@@ -52,14 +52,11 @@ class GraspPointSet:
     is_hole: np.ndarray
     n_infeasible: int
     by_axis: dict = field(init=False)
-    """name -> (x, y): the arrays g, g_plus, g_minus, tangents and normals axis by axis."""
+    """name -> (x, y): the arrays g, g_plus, g_minus, tangents and normals axis by axis, and
+    "moved": g_plus and g_minus stacked, (2, n) per axis."""
 
     def __post_init__(self):
-        # the same coordinates axis by axis (contiguous 1-D arrays), which the array planners
-        # gather from
-        by_axis = {name: tuple(np.ascontiguousarray(getattr(self, name)[:, k]) for k in range(2))
-                   for name in ("g", "g_plus", "g_minus", "tangents", "normals")}
-        object.__setattr__(self, "by_axis", by_axis)
+        object.__setattr__(self, "by_axis", coordinates_by_axis(self))
 
     def rows(self, i: int) -> np.ndarray:
         return np.arange(self.starts[i], self.starts[i + 1])
@@ -70,6 +67,16 @@ class GraspPointSet:
     @cached_property
     def _counts(self) -> np.ndarray:
         return np.diff(self.starts)
+
+
+def coordinates_by_axis(points) -> dict:
+    """The coordinates of a point set (anything with g, g_plus, g_minus, tangents and normals
+    as (n, 2) arrays) axis by axis, as contiguous 1-D arrays the array planners gather from;
+    "moved" stacks g_plus and g_minus, (2, n) per axis."""
+    by_axis = {name: tuple(np.ascontiguousarray(getattr(points, name)[:, k]) for k in range(2))
+               for name in ("g", "g_plus", "g_minus", "tangents", "normals")}
+    by_axis["moved"] = tuple(np.stack([points.g_plus[:, k], points.g_minus[:, k]]) for k in range(2))
+    return by_axis
 
 
 class GrownObject:

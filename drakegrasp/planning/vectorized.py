@@ -140,17 +140,17 @@ def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[n
     """
     pts, dg = ctx.points, ctx.params.path_displacement
     n = rows.shape[1]
-    g, g_plus, g_minus = (pts.by_axis[name] for name in ("g", "g_plus", "g_minus"))
-    at = lambda coords, i: [c[rows[:, i]] for c in coords]
-    G = [at(g, i) for i in range(n)]
+    g, moved = pts.by_axis["g"], pts.by_axis["moved"]
+    G = [[c[rows[:, i]] for c in g] for i in range(n)]
     total = np.zeros(len(rows))
     for i in range(n):
-        moved = (at(g_plus, i), at(g_minus, i))
+        m = [c[:, rows[:, i]] for c in moved]  # (+dg, -dg) x grasps
         for other in ((i + 1) % n, (i - 1) % n):
             base = lengths_xy(G[i], G[other])
-            for m in moved:
-                grad = (lengths_xy(m, G[other]) - base) / dg
-                total += np.maximum(sigma * grad, 0.0)  # |grad| where sigma grad > 0, else 0
+            grad = (lengths_xy(m, G[other]) - base) / dg
+            terms = np.maximum(sigma * grad, 0.0)  # |grad| where sigma grad > 0, else 0
+            total += terms[0]  # +dg, then -dg: the reference's order
+            total += terms[1]
     twice = np.zeros(len(rows))
     for i in range(n):
         j = (i + 1) % n

@@ -98,6 +98,8 @@ def add_planner_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--equilibrium", choices=("ceva", "friction", "none"),
                    help="step-4 equilibrium test (default ceva: frictionless, three fingers)")
     p.add_argument("--mu", type=_positive_float, metavar="MU", help="friction coefficient of --equilibrium friction")
+    p.add_argument("--ceva-margin", type=float, metavar="M",
+                   help="choose the optimum among grasps whose Ceva residual is at most tau - M (default 0)")
     p.add_argument("--planner", choices=("fast", "vectorized", "reference"), default="fast",
                    help="planner implementation (all return the same result)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
@@ -198,8 +200,9 @@ def _base_params(args):
     if args.mu is not None and args.equilibrium != "friction":
         raise InvalidParameterError(f"--mu {args.mu} applies to --equilibrium friction only")
     base = PlannerParams()
-    changes = {"weights": tuple(args.weights) if args.weights else None, "segment_mode": args.mode, "equilibrium_test": args.equilibrium,
-               "friction_coefficient": args.mu}
+    changes = {"weights": tuple(args.weights) if args.weights else None, "segment_mode": args.mode,
+               "equilibrium_test": args.equilibrium, "friction_coefficient": args.mu,
+               "ceva_margin": args.ceva_margin}
     return replace(base, **{k: v for k, v in changes.items() if v is not None})
 
 

@@ -162,6 +162,14 @@ class PlannerParams:
     (so that no finger may be idle)."""
     ceva_tolerance: float = 0.2
     """tau: accepted relative residual of the trigonometric Ceva condition."""
+    ceva_margin: float = 0.0
+    """Ranking only (an extension; 0 = the paper): the optimum is chosen among the immobilizing
+    grasps whose Ceva residual is at most tau - ceva_margin, when there are any. The Q_g
+    optimum tends to lie at the edge of the immobilizing set, and tangents measured in an image
+    move the residual by a few hundredths: through the palm camera, a margin of 0.05 makes the
+    chosen grasp immobilizing on the true outline for square-3, triangle and part3 (Q_g 0.99
+    or more of the outline's best), where without it the choice fails Ceva's test there. Grasps
+    within the margin still count as immobilizing."""
     length_change_tolerance: float = 1e-3
     """A side counts as stretched (or shrunk) when its length changes by more than this
     fraction of dg. It keeps changes that are zero on the true shape (two fingers opposite
@@ -178,6 +186,9 @@ class PlannerParams:
     def __post_init__(self):
         _positive(self, "finger_radius", "path_displacement", "clearance_tolerance", "ceva_tolerance",
                   "friction_coefficient")
+        if not (isinstance(self.ceva_margin, (int, float)) and 0 <= self.ceva_margin < self.ceva_tolerance):
+            raise InvalidParameterError(
+                f"ceva_margin must be in [0, ceva_tolerance = {self.ceva_tolerance!r}), got {self.ceva_margin!r}")
         if not 0 <= self.min_push_fraction < 1:
             raise InvalidParameterError(f"min_push_fraction must be in [0, 1), got {self.min_push_fraction!r}")
         if self.false_minimum_offset is not None:

@@ -25,6 +25,7 @@ def assert_same(a, b):
     assert np.array_equal(a.immobilizing.points, b.immobilizing.points)
     np.testing.assert_allclose(a.immobilizing.lambda_mean, b.immobilizing.lambda_mean, rtol=1e-12)
     np.testing.assert_allclose(a.immobilizing.area, b.immobilizing.area, rtol=1e-12)
+    np.testing.assert_allclose(a.immobilizing.ceva_residual, b.immobilizing.ceva_residual, rtol=1e-9, atol=1e-15)
     assert (a.best is None) == (b.best is None)
     if a.best is not None:
         assert a.best.type == b.best.type
@@ -159,3 +160,31 @@ def test_friction_equilibrium_agrees_with_a_linear_program_and_grows_with_mu(nam
         assert_same(plan(model, p, planner="fast"), ref)  # basic solutions, vectorized
         counts.append(ref.n_immobilizing)
     assert counts == sorted(counts) and counts[0] < counts[-1]
+
+
+def test_a_ceva_margin_chooses_the_best_grasp_clear_of_the_tolerance(example_plans):
+    """Ranking with a margin picks the best grasp whose Ceva residual is at most tau - margin;
+    the immobilizing set is unchanged, and the three planners still agree."""
+    model, params, plain = example_plans["square-1"]
+    residual = plain.immobilizing.ceva_residual
+    assert np.all((residual >= 0) & (residual <= params.ceva_tolerance))
+    assert plain.best.ceva_residual == pytest.approx(residual[np.argmax(plain.immobilizing.quality)])
+    margin = params.ceva_tolerance - 0.5 * plain.best.ceva_residual  # excludes the plain optimum
+    with_margin = replace(params, ceva_margin=margin)
+    result = plan(model, with_margin, planner="reference")
+    assert result.n_immobilizing == plain.n_immobilizing
+    assert result.best.ceva_residual <= params.ceva_tolerance - margin
+    eligible = residual <= params.ceva_tolerance - margin
+    assert result.best.quality == pytest.approx(plain.immobilizing.quality[eligible].max())
+    assert result.best.quality < plain.best.quality
+    for planner in ("fast", "vectorized"):
+        assert_same(plan(model, with_margin, planner=planner), result)
+
+
+def test_ceva_margin_must_lie_below_the_tolerance():
+    from drakegrasp.errors import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match="ceva_margin"):
+        PlannerParams(ceva_margin=0.2)
+    with pytest.raises(InvalidParameterError, match="ceva_margin"):
+        PlannerParams(ceva_margin=-0.01)

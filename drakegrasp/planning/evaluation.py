@@ -54,7 +54,8 @@ def resolve_false_minimum_offset(model: EdgeModel, params: PlannerParams) -> flo
 
 
 def rank(found: ImmobilizingSet, params: PlannerParams) -> int | None:
-    """Fill ``found.quality`` with Q_g and return the index of the optimum (None if empty).
+    """Fill ``found.quality`` with Q_g and return the index of the optimum (None if empty):
+    among the grasps that keep ``ceva_margin`` to Ceva's tolerance when any does.
 
     Ties (within ``quality_tie_tolerance``) go to the earliest grasp in
     enumeration order, so every implementation picks the same one.
@@ -70,5 +71,11 @@ def rank(found: ImmobilizingSet, params: PlannerParams) -> int | None:
     if area_max > 0:
         q = q + w2 * found.area / area_max
     found.quality = q
-    near_best = np.flatnonzero(q >= q.max() - params.quality_tie_tolerance)
+    eligible = np.ones(len(found), dtype=bool)
+    if params.ceva_margin > 0 and len(found.ceva_residual) == len(found):
+        # NaN (step 4 is not Ceva's test) compares False: no grasp is excluded then
+        eligible = ~(found.ceva_residual > params.ceva_tolerance - params.ceva_margin)
+        if not eligible.any():
+            eligible[:] = True
+    near_best = np.flatnonzero(eligible & (q >= q[eligible].max() - params.quality_tie_tolerance))
     return int(near_best[np.argmin(found.key[near_best])])

@@ -5,6 +5,8 @@ from __future__ import annotations
 import time
 from typing import Callable
 
+import numpy as np
+
 from drakegrasp.config import PlannerParams
 from drakegrasp.edges import EdgeModel
 from drakegrasp.errors import InvalidParameterError
@@ -85,4 +87,9 @@ def _grasp(ctx: PlanningContext, evaluation: Evaluation, index: int) -> Grasp:
             segment_index=seg_index, segment_kind=seg.kind, edge_kind=seg.edge_kind))
     return Grasp(type=INSIDE_OUT if found.inside_out[index] else OUTSIDE_IN,
                  lambda_mean=float(found.lambda_mean[index]), area=float(found.area[index]),
-                 quality=float(found.quality[index]), fingers=tuple(fingers))
+                 quality=float(found.quality[index]), fingers=tuple(fingers),
+                 ceva_residual=_finite_or_none(found.ceva_residual, index))
+
+
+def _finite_or_none(values, index: int):
+    return float(values[index]) if len(values) > index and np.isfinite(values[index]) else None

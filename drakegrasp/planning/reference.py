@@ -89,12 +89,12 @@ class Trial:
             tests.append((g[b][0] - d * ex, g[b][1] - d * ey))
         return bool(np.all(self.ctx.grown.contains_exact(np.array(tests))))
 
-    def step4(self) -> bool:
-        if self.ctx.params.equilibrium_test == "friction":
-            return self.friction_equilibrium()
-        if self.n != 3 or self.ctx.params.equilibrium_test == "none":
-            return True
-        g, t, nrm = self.g, self.tangents, self.normals
+    def ceva_residual(self) -> float:
+        """|p1 - p2| / max(|p1|, |p2|) of the trigonometric Ceva condition (three fingers), or
+        NaN where step 4 is not Ceva's test."""
+        if self.n != 3 or self.ctx.params.equilibrium_test != "ceva":
+            return math.nan
+        g, t = self.g, self.tangents
         l1 = (g[1][0] - g[0][0], g[1][1] - g[0][1])
         l2 = (g[2][0] - g[1][0], g[2][1] - g[1][1])
         l3 = (g[0][0] - g[2][0], g[0][1] - g[2][1])
@@ -102,9 +102,16 @@ class Trial:
         p1 = dot(l1, t[0]) * dot(l2, t[1]) * dot(l3, t[2])
         p2 = dot(l3, t[0]) * dot(l1, t[1]) * dot(l2, t[2])
         scale = max(abs(p1), abs(p2))
-        residual = abs(p1 - p2) / scale if scale > 0 else 0.0
-        if residual > self.ctx.params.ceva_tolerance:
+        return abs(p1 - p2) / scale if scale > 0 else 0.0
+
+    def step4(self) -> bool:
+        if self.ctx.params.equilibrium_test == "friction":
+            return self.friction_equilibrium()
+        if self.n != 3 or self.ctx.params.equilibrium_test == "none":
+            return True
+        if self.ceva_residual() > self.ctx.params.ceva_tolerance:
             return False
+        nrm = self.normals
         cross = lambda a, b: a[0] * b[1] - a[1] * b[0]
         c = [cross(nrm[0], nrm[1]), cross(nrm[1], nrm[2]), cross(nrm[2], nrm[0])]
         return all(x > 0 for x in c) or all(x < 0 for x in c)
@@ -154,7 +161,7 @@ def evaluate_reference(ctx: PlanningContext) -> Evaluation:
     """Try every potential grasp with plain loops."""
     pts = ctx.points
     rejected = {"step1": 0, "step2": 0, "step3": 0, "step4": 0}
-    found_rows, found_key, found_io, found_lambda, found_area = [], [], [], [], []
+    found_rows, found_key, found_io, found_lambda, found_area, found_residual = [], [], [], [], [], []
     n_trials = 0
     candidate = 0
     for combo in ctx.combinations:
@@ -178,8 +185,10 @@ def evaluate_reference(ctx: PlanningContext) -> Evaluation:
                 found_io.append(sigma < 0)
                 found_lambda.append(trial.lambda_mean())
                 found_area.append(trial.area())
+                found_residual.append(trial.ceva_residual())
             candidate += 1
     found = ImmobilizingSet(points=np.array(found_rows, dtype=np.int64).reshape(-1, ctx.params.n_fingers),
                             key=np.array(found_key, dtype=np.int64), inside_out=np.array(found_io, dtype=bool),
-                            lambda_mean=np.array(found_lambda, float), area=np.array(found_area, float))
+                            lambda_mean=np.array(found_lambda, float), area=np.array(found_area, float),
+                            ceva_residual=np.array(found_residual, float))
     return Evaluation(n_potential=candidate, n_trials=n_trials, rejected=rejected, found=found)

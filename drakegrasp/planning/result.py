@@ -45,10 +45,13 @@ class Grasp:
     area: float
     quality: float
     fingers: tuple[FingerContact, ...]
+    ceva_residual: Optional[float] = None
+    """Relative residual of Ceva's condition (None where step 4 is not Ceva's test)."""
 
     def to_dict(self) -> dict:
         return {"type": self.type, "lambda_mean": self.lambda_mean, "area": self.area,
-                "quality": self.quality, "fingers": [f.to_dict() for f in self.fingers]}
+                "quality": self.quality, "ceva_residual": self.ceva_residual,
+                "fingers": [f.to_dict() for f in self.fingers]}
 
 
 @dataclass
@@ -66,6 +69,8 @@ class ImmobilizingSet:
     lambda_mean: np.ndarray
     area: np.ndarray
     quality: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ceva_residual: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Relative residual of Ceva's condition per grasp (NaN where step 4 is not Ceva's test)."""
 
     def __len__(self) -> int:
         return len(self.key)

@@ -112,9 +112,9 @@ def step4_rows(ctx: PlanningContext, rows: np.ndarray) -> np.ndarray:
     return frictionless_three_finger(G, T, N, ctx.params.ceva_tolerance)
 
 
-def frictionless_three_finger(G, T, N, ceva_tolerance: float) -> np.ndarray:
-    """Ceva concurrency and positive spanning from grasp points G, tangents T and normals N,
-    each indexed [axis][finger] by arrays over the grasps (the reference's arithmetic)."""
+def ceva_residual(G, T) -> np.ndarray:
+    """|p1 - p2| / max(|p1|, |p2|) of the trigonometric Ceva condition, from grasp points G and
+    tangents T indexed [axis][finger] by arrays over the grasps (the reference's arithmetic)."""
     l1 = (G[0][1] - G[0][0], G[1][1] - G[1][0])
     l2 = (G[0][2] - G[0][1], G[1][2] - G[1][1])
     l3 = (G[0][0] - G[0][2], G[1][0] - G[1][2])
@@ -123,7 +123,22 @@ def frictionless_three_finger(G, T, N, ceva_tolerance: float) -> np.ndarray:
     p2 = dot(l3, 0) * dot(l1, 1) * dot(l2, 2)
     scale = np.maximum(np.abs(p1), np.abs(p2))
     with np.errstate(invalid="ignore", divide="ignore"):
-        residual = np.where(scale > 0, np.abs(p1 - p2) / scale, 0.0)
+        return np.where(scale > 0, np.abs(p1 - p2) / scale, 0.0)
+
+
+def ceva_residual_rows(ctx: PlanningContext, rows: np.ndarray) -> np.ndarray:
+    """:func:`ceva_residual` of grasps given as point rows; NaN where step 4 is not Ceva's test."""
+    if rows.shape[1] != 3 or ctx.params.equilibrium_test != "ceva":
+        return np.full(len(rows), np.nan)
+    by_finger = rows.T
+    G, T = ([c[by_finger] for c in ctx.points.by_axis[name]] for name in ("g", "tangents"))
+    return ceva_residual(G, T)
+
+
+def frictionless_three_finger(G, T, N, ceva_tolerance: float) -> np.ndarray:
+    """Ceva concurrency and positive spanning from grasp points G, tangents T and normals N,
+    each indexed [axis][finger] by arrays over the grasps (the reference's arithmetic)."""
+    residual = ceva_residual(G, T)
     cross = lambda i, j: N[0][i] * N[1][j] - N[1][i] * N[0][j]
     c01, c12, c20 = cross(0, 1), cross(1, 2), cross(2, 0)
     spans = ((c01 > 0) & (c12 > 0) & (c20 > 0)) | ((c01 < 0) & (c12 < 0) & (c20 < 0))
@@ -186,15 +201,17 @@ class FoundCollector:
         rows, keys = rows[ok4], keys[ok4]
         if len(rows):
             lam, area = grasp_metrics(ctx, rows, sigma)
-            self.parts.append((rows, keys, np.full(len(rows), sigma < 0), lam, area))
+            self.parts.append((rows, keys, np.full(len(rows), sigma < 0), lam, area,
+                               ceva_residual_rows(ctx, rows)))
 
     def immobilizing_set(self) -> ImmobilizingSet:
         if not self.parts:
             return ImmobilizingSet(np.zeros((0, self.n_fingers), np.int64), np.zeros(0, np.int64),
                                    np.zeros(0, bool), np.zeros(0), np.zeros(0))
-        rows, keys, io, lam, area = (np.concatenate(x) for x in zip(*self.parts))
+        rows, keys, io, lam, area, residual = (np.concatenate(x) for x in zip(*self.parts))
         order = np.argsort(keys, kind="stable")
-        return ImmobilizingSet(rows[order], keys[order], io[order], lam[order], area[order])
+        return ImmobilizingSet(rows[order], keys[order], io[order], lam[order], area[order],
+                               ceva_residual=residual[order])
 
 
 def combination_blocks(ctx: PlanningContext, chunk: int = CHUNK_CANDIDATES):

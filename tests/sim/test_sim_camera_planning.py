@@ -108,3 +108,19 @@ def test_segment_matching_finds_a_split_bay_and_a_concave_run_on_a_side():
     # too far apart: nothing matches
     far = match_segments((points + [0.0, 5e-3], *camera[1:]), outline, tolerance=1e-3)
     assert far["concave"]["outline_matched"] == 0 and far["outline_unmatched_segments"] == [0, 1]
+
+
+@pytest.mark.parametrize("name", ["triangle", "part3"])
+def test_a_ceva_margin_makes_the_camera_choice_hold_on_the_outline(name):
+    """Without a margin the camera's optimum for these is a grasp at Ceva's limit that fails the
+    test on the true outline (test above); ranking with a 0.05 margin picks one that holds there,
+    within 1 % of the outline's best Q_g (measured 0.999 for both)."""
+    from drakegrasp.config import PlannerParams
+    from drakegrasp.scene.camera_planning import plan_through_camera
+
+    plain = plan_through_camera(Scenario(part=name, seed=1)).comparison["camera_best_on_outline"]
+    assert not plain["immobilizing"]
+    robust = plan_through_camera(Scenario(part=name, seed=1), PlannerParams(ceva_margin=0.05))
+    on_outline = robust.comparison["camera_best_on_outline"]
+    assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.99
+    assert robust.camera.best.ceva_residual <= 0.15

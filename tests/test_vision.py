@@ -295,3 +295,26 @@ def test_corner_anchoring_parameters_are_checked():
     for name in ("corner_clearance_px", "piece_length_tolerance_px"):
         with pytest.raises(InvalidParameterError, match=name):
             VisionParams(**{name: -1.0})
+
+
+def test_edge_depth_ratio_reads_each_borders_own_level():
+    """A two-level part seen from 1 m: a border point takes the depth just inside it (its own
+    level) over the plane's distance; a lone sample on the table is outvoted by its neighbours."""
+    from drakegrasp.vision.camera import edge_surface_ratio
+
+    depth = np.full((60, 60), 1.0)  # the table, 1 m from the camera
+    depth[10:50, 10:50] = 0.99  # lower level, 10 mm high
+    depth[20:40, 20:40] = 0.98  # top level, 20 mm high
+    ratio = edge_surface_ratio(depth, plane_distance=0.98)
+    # left borders of both levels (material to the right: outward normal -x), and a top border
+    uv = np.array([[9.5, 30.0], [19.5, 30.0], [30.0, 19.5]])
+    outward = np.array([[-1.0, 0.0], [-1.0, 0.0], [0.0, -1.0]])
+    one_by_one = [ratio(uv[i:i + 1], outward[i:i + 1])[0] for i in range(3)]
+    np.testing.assert_allclose(one_by_one, [0.99 / 0.98, 1.0, 1.0])
+    # along one border, a sample that falls on the table (a notch of the mask) is dropped
+    border = np.column_stack([np.full(20, 19.5), np.arange(20, 40, dtype=float)])
+    normals = np.tile([-1.0, 0.0], (20, 1))
+    depth[29, 21:23] = 1.0
+    assert np.allclose(ratio(border, normals), 1.0)
+    with pytest.raises(InvalidParameterError, match="plane distance"):
+        edge_surface_ratio(depth, plane_distance=0.0)

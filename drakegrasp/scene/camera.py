@@ -14,8 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Half size (pixels) of the neighbourhood searched for the nearest surface.
-NEAREST_SURFACE_WINDOW = 1
+from drakegrasp.vision.camera import NEAREST_SURFACE_WINDOW, nearest_depth
 
 
 @dataclass(frozen=True)
@@ -114,15 +113,7 @@ class CameraImage:
         outline in x and y (the top edge outside, the far wall inside a hole).
         """
         uv = np.atleast_2d(np.asarray(uv, float))
-        depth = np.where(np.isfinite(self.depth), self.depth, np.inf).astype(float)
-        h, w = depth.shape
-        cols, rows = np.rint(uv[:, 0]).astype(int), np.rint(uv[:, 1]).astype(int)
-        nearest = np.full(len(uv), np.inf)
-        for dr in range(-window, window + 1):
-            for dc in range(-window, window + 1):
-                r, c = np.clip(rows + dr, 0, h - 1), np.clip(cols + dc, 0, w - 1)
-                nearest = np.minimum(nearest, depth[r, c])
-        nearest[~np.isfinite(nearest)] = np.nan
+        nearest = nearest_depth(self.depth, uv, window)
         k = self.intrinsics
         p_C = np.column_stack([(uv[:, 0] - k.cx) / k.fx * nearest, (uv[:, 1] - k.cy) / k.fy * nearest, nearest])
         return p_C @ self.X_TC[:3, :3].T + self.X_TC[:3, 3]

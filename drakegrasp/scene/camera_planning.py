@@ -79,17 +79,31 @@ def _moved(result, R: np.ndarray, t: np.ndarray, frame: str):
     return replace(result, frame=frame, best=replace(result.best, fingers=fingers))
 
 
-def plan_camera_image(view: FirstView, planner_params, spacing: float, vision_params=None, planner: str = "fast"):
-    """Plan on the view's grey image: the result in T, and the edge model (see :class:`CameraPlan`)."""
+def plan_camera_image(view: FirstView, planner_params, spacing: float, vision_params=None, planner: str = "fast",
+                      edges_at_depth: bool = False):
+    """Plan on the view's grey image: the result in T, and the edge model (see :class:`CameraPlan`).
+
+    The pixels are mapped onto the plane of the part's top; with ``edges_at_depth`` each edge
+    point is then moved to the depth of its own level (the RGB-D camera's depth image,
+    :func:`drakegrasp.vision.camera.edge_surface_ratio`), so that a stepped part's lower
+    edges are not displaced by parallax. Measured (seed 1): part1's camera contacts come
+    within 0.7 px of the outline's points (2.3 px without), part2's within 0.3 px (5.0),
+    n_potential 0.994 and 1.004 of the outline's (0.981, 0.957); but part2 and part3 (a tall
+    solid whose lit walls facing the axis the camera sees) each get one bay split in two, so
+    it is off by default.
+    """
     from drakegrasp.planning import plan
     from drakegrasp.vision import ImageScale, VisionParams, edge_model_from_image
+    from drakegrasp.vision.camera import edge_surface_ratio
 
     image = view.image
     fx, fy, cx, cy, distance = image.plane_scale(view.part_height)
     height = image.gray.shape[0]
     scale = ImageScale.from_intrinsics(fx, fy, cx, height - 1 - cy, camera_height=distance)
     vparams = replace(vision_params or VisionParams(), spacing=spacing)
-    model = edge_model_from_image(np.ascontiguousarray(image.gray[::-1]), scale, vparams, frame="T")
+    ratio = edge_surface_ratio(np.ascontiguousarray(image.depth[::-1]), distance) if edges_at_depth else None
+    model = edge_model_from_image(np.ascontiguousarray(image.gray[::-1]), scale, vparams, frame="T",
+                                  depth_ratio=ratio)
     result = plan(model, planner_params, planner=planner)
     return _moved(result, np.eye(2), image.X_TC[:2, 3].copy(), "T"), model
 
@@ -240,7 +254,7 @@ def compare_plans(camera, outline, pixel_footprint: float, segment_match: Option
 
 
 def plan_through_camera(scenario, planner_params=None, vision_params=None, planner: str = "fast",
-                        view: Optional[FirstView] = None, **overrides) -> CameraPlan:
+                        view: Optional[FirstView] = None, edges_at_depth: bool = False, **overrides) -> CameraPlan:
     """Render the scenario's first palm image, plan on it and on the outline, and compare (all in T).
 
     ``overrides`` (finger_radius, path_displacement, spacing in m; n_fingers) replace the
@@ -248,7 +262,7 @@ def plan_through_camera(scenario, planner_params=None, vision_params=None, plann
     """
     view = view or first_view(scenario)
     params, spacing = planner_params_for(view, planner_params, **overrides)
-    camera, camera_model = plan_camera_image(view, params, spacing, vision_params, planner)
+    camera, camera_model = plan_camera_image(view, params, spacing, vision_params, planner, edges_at_depth)
     outline, outline_model = plan_outline(view, params, spacing, planner)
     camera_contacts = reachable_contacts(camera_model, params, np.eye(2), view.image.X_TC[:2, 3])
     outline_contacts = reachable_contacts(outline_model, params, view.X_TP[:2, :2], view.X_TP[:2, 3])

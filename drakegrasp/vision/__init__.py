@@ -16,12 +16,14 @@ from drakegrasp.vision.mask import coverage, depth_mask, grey_mask, load_image
 
 def edge_model_from_image(image: np.ndarray | str, scale: ImageScale, params: VisionParams | None = None,
                           depth: bool = False, table_depth: float | None = None,
-                          frame: str = "C") -> EdgeModel:
+                          frame: str = "C", depth_ratio=None) -> EdgeModel:
     """The edge model of the part in a grey image (or, with ``depth``, a depth image in metres).
 
     ``image`` is an array or a file path. Coordinates are in the camera frame at
     the table plane (see :mod:`drakegrasp.vision.camera`) unless ``frame`` says
-    the caller maps them elsewhere.
+    the caller maps them elsewhere. ``depth_ratio`` (grey images; see
+    :func:`drakegrasp.vision.camera.edge_surface_ratio`) places each edge point at the
+    depth of the edge it shows instead of on one plane.
     """
     params = params or VisionParams()
     if isinstance(image, str):
@@ -30,7 +32,7 @@ def edge_model_from_image(image: np.ndarray | str, scale: ImageScale, params: Vi
         return edge_model_from_mask(depth_mask(image, params, table_depth), scale, params, frame=frame)
     mask = grey_mask(image, params)
     cover = coverage(image, mask) if params.subpixel_edges else None
-    return edge_model_from_mask(mask, scale, params, frame=frame, cover=cover)
+    return edge_model_from_mask(mask, scale, params, frame=frame, cover=cover, depth_ratio=depth_ratio)
 
 
 __all__ = ["edge_model_from_image", "ImageScale", "VisionParams", "load_image"]

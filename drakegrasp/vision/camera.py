@@ -68,3 +68,66 @@ class ImageScale:
         cx, cy = self.principal_point(shape)
         p = np.asarray(p, float)
         return np.stack([p[..., 0] / self.pixel_size_x + cx, p[..., 1] / self.pixel_size_y + cy], axis=-1)
+
+
+#: Half size (pixels) of the neighbourhood searched for the nearest surface next to an edge point.
+NEAREST_SURFACE_WINDOW = 1
+
+
+def nearest_depth(depth: np.ndarray, uv: np.ndarray, window: int = NEAREST_SURFACE_WINDOW) -> np.ndarray:
+    """The smallest depth (m) in the (2 window + 1)^2 pixels around each point uv (N x 2, pixel
+    coordinates, rounded to the nearest pixel); NaN where none has a finite depth.
+
+    At a border of the part's mask the nearest surface is the part's edge: the top edge where
+    the wall beyond it is hidden, the foot of a wall the camera sees (a vertical wall's foot
+    lies under its top edge), or a lower level's edge.
+    """
+    uv = np.atleast_2d(np.asarray(uv, float))
+    z = np.where(np.isfinite(depth), depth, np.inf).astype(float)
+    h, w = z.shape
+    cols, rows = np.rint(uv[:, 0]).astype(int), np.rint(uv[:, 1]).astype(int)
+    nearest = np.full(len(uv), np.inf)
+    for dr in range(-window, window + 1):
+        for dc in range(-window, window + 1):
+            nearest = np.minimum(nearest, z[np.clip(rows + dr, 0, h - 1), np.clip(cols + dc, 0, w - 1)])
+    nearest[~np.isfinite(nearest)] = np.nan
+    return nearest
+
+
+#: Pixels inside the part, along the border's normal, where the depth of the border's own
+#: surface is read: clear of the anti-aliased border pixels and of the table.
+EDGE_DEPTH_OFFSET_PX = 2.0
+#: Traced border points in the running median of the depth factor along a border.
+EDGE_DEPTH_MEDIAN_POINTS = 9
+
+
+def edge_surface_ratio(depth: np.ndarray, plane_distance: float, offset_px: float = EDGE_DEPTH_OFFSET_PX):
+    """(uv, outward) -> depth of the surface a traced border point belongs to, over
+    ``plane_distance``: the factor that moves a point mapped onto the plane at that distance
+    (see :meth:`ImageScale.to_table`, a camera looking straight down) to where the edge is in
+    x and y. ``outward`` are the border's normals in pixel coordinates, pointing away from the
+    part; the depth is read ``offset_px`` inside.
+
+    This places each edge of a stepped part at the height of its own level (the walls between
+    levels are dark from above, so the border is the lit top edge of a level). Where the camera
+    sees a wall lit enough to pass the threshold (a tall part's walls that face the optical
+    axis), the border is that wall's foot but the depth read is on the wall, and the point
+    moves only part of the way. Points without a depth keep factor 1.
+    """
+    from scipy.ndimage import median_filter
+
+    if not (math.isfinite(plane_distance) and plane_distance > 0):
+        raise InvalidParameterError(f"plane distance must be positive, got {plane_distance!r}")
+    z = np.where(np.isfinite(depth), depth, np.nan).astype(float)
+    h, w = z.shape
+
+    def ratio(uv: np.ndarray, outward: np.ndarray) -> np.ndarray:
+        inside = np.atleast_2d(uv) - offset_px * np.atleast_2d(outward)
+        cols = np.clip(np.rint(inside[:, 0]).astype(int), 0, w - 1)
+        rows = np.clip(np.rint(inside[:, 1]).astype(int), 0, h - 1)
+        edge = np.where(np.isfinite(z[rows, cols]), z[rows, cols] / plane_distance, 1.0)
+        # a closed border: a running median keeps the steps between levels and drops the
+        # single samples that land on a wall or on the table
+        return median_filter(edge, size=EDGE_DEPTH_MEDIAN_POINTS, mode="wrap")
+
+    return ratio

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -117,6 +118,14 @@ def uniform_arc_lengths(curve: ClosedCurve, spacing: float) -> np.ndarray:
     """Arc lengths of a uniform closed resampling at about ``spacing``."""
     n = max(int(round(curve.period / spacing)), MIN_EDGE_POINTS)
     return np.arange(n) * (curve.period / n)
+
+
+def outward_normals_px(uv: np.ndarray) -> np.ndarray:
+    """Unit normals of a closed border traced with the material on its left (pixel
+    coordinates, as :func:`material_on_left` decides), pointing away from the material."""
+    d = np.roll(uv, -1, axis=0) - np.roll(uv, 1, axis=0)
+    norm = np.hypot(d[:, 0], d[:, 1])
+    return np.stack([d[:, 1], -d[:, 0]], axis=1) / np.where(norm > 0, norm, 1.0)[:, None]
 
 
 def resample_closed(points: np.ndarray, spacing: float, smoothing: float) -> np.ndarray:
@@ -453,9 +462,14 @@ def closed_edge(curve: ClosedCurve, params: VisionParams, window: int, pixel_siz
 
 
 def edge_model_from_mask(mask: np.ndarray, scale: ImageScale, params: VisionParams,
-                         frame: str = "C", cover: np.ndarray | None = None) -> EdgeModel:
+                         frame: str = "C", cover: np.ndarray | None = None,
+                         depth_ratio: Optional[Callable[[np.ndarray, np.ndarray], np.ndarray]] = None) -> EdgeModel:
     """The edge model of the part in ``mask``, in table-plane coordinates of ``frame``;
-    ``cover`` (pixel coverage in [0, 1], see :func:`..mask.coverage`) places edges between pixels."""
+    ``cover`` (pixel coverage in [0, 1], see :func:`..mask.coverage`) places edges between pixels.
+    ``depth_ratio`` (see :func:`..camera.edge_surface_ratio`; given the traced points and their
+    outward normals in pixels) scales each traced point about the principal point by its
+    edge's depth over the plane's, which removes the parallax of edges that do not lie in the
+    plane of ``scale``."""
     import shapely
 
     borders = trace_borders(mask, params, cover)
@@ -477,6 +491,8 @@ def edge_model_from_mask(mask: np.ndarray, scale: ImageScale, params: VisionPara
     window = params.window(scale.pixel_size)
     for rank, i in enumerate(order):
         p = scale.to_table(oriented[i], mask.shape)
+        if depth_ratio is not None:
+            p = p * depth_ratio(oriented[i], outward_normals_px(oriented[i]))[:, None]
         rings.append(p)
         curve = smooth_closed(p, params.spacing, params.contour_smoothing_px * scale.pixel_size, scale.pixel_size)
         corners, corner_curvature = (find_corners(curve, params, window) if params.corner_anchored

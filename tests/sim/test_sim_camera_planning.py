@@ -124,3 +124,21 @@ def test_a_ceva_margin_makes_the_camera_choice_hold_on_the_outline(name):
     on_outline = robust.comparison["camera_best_on_outline"]
     assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.99
     assert robust.camera.best.ceva_residual <= 0.15
+
+
+@pytest.mark.parametrize("name, plane_offset_px", [("part1", 2.0), ("part2", 3.0)])
+def test_edges_at_depth_remove_the_parallax_of_a_stepped_parts_lower_levels(name, plane_offset_px):
+    """The stamped sheets (three levels): with each edge at its level's depth the camera's
+    contacts come within a pixel of the outline's points (measured 0.71 and 0.33 px; 2.3 and
+    5.0 px on one plane) and n_potential within 1 % of the outline's (0.994 and 1.004; 0.981
+    and 0.957 on one plane). Every outline concave segment is still matched (part2 has one
+    bay split in two where two levels meet in it)."""
+    from drakegrasp.scene.camera_planning import plan_through_camera
+
+    plane = plan_through_camera(Scenario(part=name, seed=1)).comparison
+    at_depth = plan_through_camera(Scenario(part=name, seed=1), edges_at_depth=True).comparison
+    assert plane["camera_best_on_outline"]["contact_offset_pixels"] > plane_offset_px
+    assert at_depth["camera_best_on_outline"]["contact_offset_pixels"] < 1.0
+    assert abs(at_depth["n_potential_ratio"] - 1.0) < 0.01
+    concave = at_depth["segment_match"]["concave"]
+    assert concave["outline_matched"] == concave["outline"] and concave["camera_unmatched"] == 0

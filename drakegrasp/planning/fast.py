@@ -229,7 +229,6 @@ class _Units:
     bits: np.ndarray
 
 
-
 def _clauses(planes: tuple, ab: np.ndarray, bc: np.ndarray, ac: np.ndarray) -> np.ndarray:
     """AND over the motions of S_AB | S_BC | S_AC, from the units' gathered table planes."""
     p_ab, p_bc, p_ac = planes

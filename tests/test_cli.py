@@ -104,6 +104,8 @@ def _bad_inputs(tmp_path):
         (["plan"], "IMAGE"),
         (["plan", "--example", "square-1", "--mu", "0.4"], "--mu 0.4"),
         (["plan", "--example", "square-1", "--equilibrium", "magic"], "magic"),
+        (["plan", "--example", "square-1", "--ceva-margin", "0.5"], "got 0.5"),
+        (["plan", "--example", "square-1", "--edges-at-depth"], "--edges-at-depth"),
         (["frobnicate"], "frobnicate"),
     ]
 

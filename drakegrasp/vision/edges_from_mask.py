@@ -69,13 +69,20 @@ def _polygon_area(p: np.ndarray) -> float:
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
-def material_on_left(uv: np.ndarray, mask: np.ndarray) -> bool:
-    """Probe the mask just left of the direction of travel (in pixel coordinates)."""
+def outward_normals_px(uv: np.ndarray) -> np.ndarray:
+    """Unit normals of a closed border traced with the material on its left (pixel
+    coordinates, as :func:`material_on_left` decides), pointing away from the material; zero
+    where two neighbours coincide."""
     d = np.roll(uv, -1, axis=0) - np.roll(uv, 1, axis=0)
     norm = np.hypot(d[:, 0], d[:, 1])
-    ok = norm > 0
-    left = np.stack([-d[ok, 1], d[ok, 0]], axis=1) / norm[ok, None]
-    probe = np.rint(uv[ok] + SIDE_PROBE_PX * left).astype(int)
+    return np.stack([d[:, 1], -d[:, 0]], axis=1) / np.where(norm > 0, norm, 1.0)[:, None]
+
+
+def material_on_left(uv: np.ndarray, mask: np.ndarray) -> bool:
+    """Probe the mask just left of the direction of travel (in pixel coordinates)."""
+    outward = outward_normals_px(uv)  # the right of the direction of travel
+    ok = np.hypot(outward[:, 0], outward[:, 1]) > 0
+    probe = np.rint(uv[ok] - SIDE_PROBE_PX * outward[ok]).astype(int)
     h, w = mask.shape
     inside = (probe[:, 0] >= 0) & (probe[:, 0] < w) & (probe[:, 1] >= 0) & (probe[:, 1] < h)
     hits = mask[probe[inside, 1], probe[inside, 0]]
@@ -118,21 +125,6 @@ def uniform_arc_lengths(curve: ClosedCurve, spacing: float) -> np.ndarray:
     """Arc lengths of a uniform closed resampling at about ``spacing``."""
     n = max(int(round(curve.period / spacing)), MIN_EDGE_POINTS)
     return np.arange(n) * (curve.period / n)
-
-
-def outward_normals_px(uv: np.ndarray) -> np.ndarray:
-    """Unit normals of a closed border traced with the material on its left (pixel
-    coordinates, as :func:`material_on_left` decides), pointing away from the material."""
-    d = np.roll(uv, -1, axis=0) - np.roll(uv, 1, axis=0)
-    norm = np.hypot(d[:, 0], d[:, 1])
-    return np.stack([d[:, 1], -d[:, 0]], axis=1) / np.where(norm > 0, norm, 1.0)[:, None]
-
-
-def resample_closed(points: np.ndarray, spacing: float, smoothing: float) -> np.ndarray:
-    """Smooth a closed polyline (Gaussian, sigma = ``smoothing`` metres of arc length) and
-    resample it uniformly at about ``spacing``."""
-    curve = smooth_closed(points, spacing, smoothing)
-    return curve.at(uniform_arc_lengths(curve, spacing))
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:

@@ -98,18 +98,21 @@ def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarr
     if g.shape[1] != 3 or test == "none":
         return np.ones(len(g), dtype=bool)
     G, T, N = (np.ascontiguousarray(a.transpose(2, 1, 0)) for a in (g, t, nrm))
-    return frictionless_three_finger(G, T, N, ctx.params.ceva_tolerance)
+    return (ceva_residual(G, T) <= ctx.params.ceva_tolerance) & positively_spanning(N)
 
 
-def step4_rows(ctx: PlanningContext, rows: np.ndarray) -> np.ndarray:
-    """:func:`step4_mask` of grasps given as point rows; for three frictionless fingers the
-    coordinates are gathered as (finger, grasp) arrays per axis, without (M, 3, 2) arrays."""
+def step4_rows(ctx: PlanningContext, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`step4_mask` of grasps given as point rows, and each grasp's Ceva residual (NaN
+    where step 4 is not Ceva's test). For three frictionless fingers the coordinates are
+    gathered as (finger, grasp) arrays per axis, without (M, 3, 2) arrays."""
     pts = ctx.points
     if rows.shape[1] != 3 or ctx.params.equilibrium_test != "ceva":
-        return step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows])
+        return (step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows]),
+                np.full(len(rows), np.nan))
     by_finger = rows.T
     G, T, N = ([c[by_finger] for c in pts.by_axis[name]] for name in ("g", "tangents", "normals"))
-    return frictionless_three_finger(G, T, N, ctx.params.ceva_tolerance)
+    residual = ceva_residual(G, T)
+    return (residual <= ctx.params.ceva_tolerance) & positively_spanning(N), residual
 
 
 def ceva_residual(G, T) -> np.ndarray:
@@ -126,23 +129,12 @@ def ceva_residual(G, T) -> np.ndarray:
         return np.where(scale > 0, np.abs(p1 - p2) / scale, 0.0)
 
 
-def ceva_residual_rows(ctx: PlanningContext, rows: np.ndarray) -> np.ndarray:
-    """:func:`ceva_residual` of grasps given as point rows; NaN where step 4 is not Ceva's test."""
-    if rows.shape[1] != 3 or ctx.params.equilibrium_test != "ceva":
-        return np.full(len(rows), np.nan)
-    by_finger = rows.T
-    G, T = ([c[by_finger] for c in ctx.points.by_axis[name]] for name in ("g", "tangents"))
-    return ceva_residual(G, T)
-
-
-def frictionless_three_finger(G, T, N, ceva_tolerance: float) -> np.ndarray:
-    """Ceva concurrency and positive spanning from grasp points G, tangents T and normals N,
-    each indexed [axis][finger] by arrays over the grasps (the reference's arithmetic)."""
-    residual = ceva_residual(G, T)
+def positively_spanning(N) -> np.ndarray:
+    """Whether the three normals N ([axis][finger] arrays over the grasps) turn the same way
+    round (n_0 x n_1, n_1 x n_2, n_2 x n_0 all of one sign)."""
     cross = lambda i, j: N[0][i] * N[1][j] - N[1][i] * N[0][j]
     c01, c12, c20 = cross(0, 1), cross(1, 2), cross(2, 0)
-    spans = ((c01 > 0) & (c12 > 0) & (c20 > 0)) | ((c01 < 0) & (c12 < 0) & (c20 < 0))
-    return (residual <= ceva_tolerance) & spans
+    return ((c01 > 0) & (c12 > 0) & (c20 > 0)) | ((c01 < 0) & (c12 < 0) & (c20 < 0))
 
 
 def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[np.ndarray, np.ndarray]:
@@ -196,13 +188,12 @@ class FoundCollector:
 
     def finish_after_step3(self, ctx, rows, keys, sigma):
         """Step 4 and the metrics on the survivors of steps 1 to 3."""
-        ok4 = step4_rows(ctx, rows)
+        ok4, residual = step4_rows(ctx, rows)
         self.rejected["step4"] += int(np.count_nonzero(~ok4))
         rows, keys = rows[ok4], keys[ok4]
         if len(rows):
             lam, area = grasp_metrics(ctx, rows, sigma)
-            self.parts.append((rows, keys, np.full(len(rows), sigma < 0), lam, area,
-                               ceva_residual_rows(ctx, rows)))
+            self.parts.append((rows, keys, np.full(len(rows), sigma < 0), lam, area, residual[ok4]))
 
     def immobilizing_set(self) -> ImmobilizingSet:
         if not self.parts:

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from drakegrasp.planning.grasp_points import GraspPointSet
 
 #: Keys of ``PlanResult.rejected``, in the order the tests run (method.md section 4).
 STEP_NAMES = ("step1", "step2", "step3", "step4")
@@ -91,6 +94,8 @@ class PlanResult:
     best: Optional[Grasp]
     edge_summary: dict
     immobilizing: Optional[ImmobilizingSet] = None
+    grasp_points: Optional[GraspPointSet] = None
+    """The planner's GraspPointSet (in the model's frame), whose rows ``immobilizing`` holds."""
     planner: str = ""
     segments_used: dict = field(default_factory=dict)
     """Segments that kept a reachable contact, by kind: the ones grasps are made of."""

@@ -120,12 +120,10 @@ def plan_outline(view: FirstView, planner_params, spacing: float, planner: str =
     return _moved(result, view.X_TP[:2, :2].copy(), view.X_TP[:2, 3].copy(), "T"), model
 
 
-def reachable_contacts(model, planner_params, R: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, list]:
-    """The planner's feasible contacts of ``model`` moved to T by p -> R p + t, the model segment
-    of each, and the kind of every model segment."""
-    from drakegrasp.planning import prepare
-
-    points = prepare(model, planner_params).points
+def reachable_contacts(result, model, R: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, list]:
+    """The planner's feasible contacts of ``result`` (planned on ``model``) moved to T by
+    p -> R p + t, the model segment of each, and the kind of every model segment."""
+    points = result.grasp_points
     segment = np.asarray(points.segments, dtype=np.int64)[points.segment_of_point]
     return points.contacts @ R.T + t, segment, [seg.kind for seg in model.segments]
 
@@ -210,6 +208,8 @@ def camera_best_on_outline(camera, outline, outline_contacts: np.ndarray, pixel_
     outline's best: what executing the camera's choice gives on the real part. A different
     but near-equal optimum through the camera is then no disagreement.
     """
+    from drakegrasp.planning.result import INSIDE_OUT
+
     found = outline.immobilizing
     if camera.best is None or outline.best is None or found is None or len(outline_contacts) == 0:
         return None
@@ -217,8 +217,6 @@ def camera_best_on_outline(camera, outline, outline_contacts: np.ndarray, pixel_
     distance = np.linalg.norm(contacts[:, None, :] - outline_contacts[None, :, :], axis=2)
     rows = distance.argmin(axis=1)
     offset = float(distance[np.arange(len(rows)), rows].max())
-    from drakegrasp.planning.result import INSIDE_OUT
-
     same = np.all(np.sort(found.points, axis=1) == np.sort(rows), axis=1)
     hits = np.flatnonzero(same & (found.inside_out == (camera.best.type == INSIDE_OUT)))
     quality = float(found.quality[hits].max()) if len(hits) else None
@@ -264,8 +262,8 @@ def plan_through_camera(scenario, planner_params=None, vision_params=None, plann
     params, spacing = planner_params_for(view, planner_params, **overrides)
     camera, camera_model = plan_camera_image(view, params, spacing, vision_params, planner, edges_at_depth)
     outline, outline_model = plan_outline(view, params, spacing, planner)
-    camera_contacts = reachable_contacts(camera_model, params, np.eye(2), view.image.X_TC[:2, 3])
-    outline_contacts = reachable_contacts(outline_model, params, view.X_TP[:2, :2], view.X_TP[:2, 3])
+    camera_contacts = reachable_contacts(camera, camera_model, np.eye(2), view.image.X_TC[:2, 3])
+    outline_contacts = reachable_contacts(outline, outline_model, view.X_TP[:2, :2], view.X_TP[:2, 3])
     matched = match_segments(camera_contacts, outline_contacts,
                              match_tolerance(view, spacing, outline_contacts[0]))
     footprint = view.image.pixel_footprint(view.part_height)

@@ -138,11 +138,16 @@ def edge_geometry(points: np.ndarray, tangent_window: int):
     delta = np.roll(points, -d, axis=0) - np.roll(points, d, axis=0)
     theta = np.arctan2(delta[:, 1], delta[:, 0])
     tangents = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-    chord = np.hypot(*(np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)).T)
-    k_sign = -1.0  # material on the left: a left turn is convex
-    curvature = k_sign * _wrap(np.roll(theta, -1) - np.roll(theta, 1)) / chord
-    normals = np.stack([tangents[:, 1], -tangents[:, 0]], axis=1)
-    return tangents, normals, curvature
+    j = np.arange(len(points))
+    curvature = _signed_curvature(points, theta, (j + 1) % len(points), (j - 1) % len(points))
+    return tangents, _normals(tangents), curvature
+
+
+def _signed_curvature(points: np.ndarray, theta: np.ndarray, nxt: np.ndarray, prv: np.ndarray) -> np.ndarray:
+    """kappa_j = K wrap(theta_next - theta_prev) / |P_next - P_prev| (method.md 1.5) for the
+    given neighbours of every point, with K = -1: material on the left, a left turn is convex."""
+    chord = np.hypot(*(points[nxt] - points[prv]).T)
+    return -1.0 * _wrap(theta[nxt] - theta[prv]) / chord
 
 
 def cyclic_runs(label: np.ndarray) -> list[np.ndarray]:
@@ -364,11 +369,8 @@ def piece_curvature(points: np.ndarray, tangents: np.ndarray) -> np.ndarray:
     if n < 2:
         return np.zeros(n)
     j = np.arange(n)
-    nxt, prv = np.minimum(j + 1, n - 1), np.maximum(j - 1, 0)
     theta = np.arctan2(tangents[:, 1], tangents[:, 0])
-    chord = np.hypot(*(points[nxt] - points[prv]).T)
-    k_sign = -1.0  # material on the left: a left turn is convex
-    return k_sign * _wrap(theta[nxt] - theta[prv]) / chord
+    return _signed_curvature(points, theta, np.minimum(j + 1, n - 1), np.maximum(j - 1, 0))
 
 
 @dataclass(frozen=True)

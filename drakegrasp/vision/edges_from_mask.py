@@ -319,9 +319,14 @@ def piece_arc_lengths(length: float, params: VisionParams, pixel_size: float) ->
     vertex to vertex: s, 2s, ..., n s with n = floor(L / s) - 1, the rule of the analytic
     sides, with L lengthened by the piece length tolerance so that a side k s long does not
     lose its last point to the pixel noise of its vertices."""
-    s = params.spacing
-    n = int(math.floor((length + params.piece_length_tolerance_px * pixel_size) / s)) - 1
-    return s * np.arange(1, max(n, 0) + 1, dtype=float)
+    n = analytic_point_count(length, params, pixel_size)
+    return params.spacing * np.arange(1, max(n, 0) + 1, dtype=float)
+
+
+def analytic_point_count(length: float, params: VisionParams, pixel_size: float) -> int:
+    """floor(L / s) - 1, the analytic rule's count for a side or arc ``length`` long, with L
+    lengthened by the piece length tolerance (pixels of vertex noise)."""
+    return int(math.floor((length + params.piece_length_tolerance_px * pixel_size) / params.spacing)) - 1
 
 
 def _fit_windows(t: np.ndarray, start: float, end: float, half_width: float,
@@ -441,7 +446,7 @@ def closed_point_count(perimeter: float, params: VisionParams, pixel_size: float
     tolerance), as many as the analytic rule puts on a full circle of that perimeter (one arc
     whose start vertex is excluded), when ``closed_count_like_outline``; else round(P / s)."""
     if params.closed_count_like_outline:
-        n = int(math.floor((perimeter + params.piece_length_tolerance_px * pixel_size) / params.spacing)) - 1
+        n = analytic_point_count(perimeter, params, pixel_size)
     else:
         n = int(round(perimeter / params.spacing))
     return max(n, MIN_EDGE_POINTS)

@@ -215,7 +215,6 @@ class _Layout:
         """stride[k, r]: weight of role r's point index in the enumeration index (key // 2)."""
         self.first = firsts
         self.starts_of_roles = starts[role_segs]
-        self.total = int(np.sum(self.n_a * self.n_b * self.n_c))
 
 
 @dataclass
@@ -372,7 +371,8 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
             continue
         lay = _Layout(ctx, segs[chosen], roles[chosen], role_segs[chosen], firsts[chosen], tables)
         step3 = _Step3(ctx, tables, sigma)
-        out.n_trials += lay.total
+        total = int(totals[chosen].sum())
+        out.n_trials += total
         passed = [0, 0, 0]
         survivors, keys = [], []
         n_units = int(lay.unit_start[-1])
@@ -386,7 +386,7 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
             if keys and (last or sum(len(x) for x in keys) >= SURVIVOR_CHUNK):
                 out.finish_after_step3(ctx, np.concatenate(survivors), np.concatenate(keys), sigma)
                 survivors, keys = [], []
-        out.rejected["step1"] += lay.total - passed[0]
+        out.rejected["step1"] += total - passed[0]
         out.rejected["step2"] += passed[0] - passed[1]
         out.rejected["step3"] += passed[1] - passed[2]
     return Evaluation(n_potential=int(totals.sum()), n_trials=out.n_trials, rejected=out.rejected,

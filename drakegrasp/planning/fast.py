@@ -179,42 +179,48 @@ def entry_points(entries: np.ndarray, offset: np.ndarray, first: np.ndarray, sec
 ROLES_WITH_C_AT = np.array([[1, 2, 0], [0, 2, 1], [0, 1, 2]])
 
 
-def packing_roles(combos: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """roles[k, r]: position in combination k of role r = A, B, C. The segment packed into
-    words (C) is the one that leaves the fewest words, n_A n_B ceil(n_C / 64), to process
-    (the first such position on ties)."""
-    n = counts[combos]
+def packing_roles(n: np.ndarray) -> np.ndarray:
+    """roles[k, r]: position in combination k (of n[k] points per position) of role r = A, B,
+    C. The segment packed into words (C) is the one that leaves the fewest words,
+    n_A n_B ceil(n_C / 64), to process (the first such position on ties)."""
     words = n[:, [1, 0, 0]] * n[:, [2, 2, 1]] * -(-n // WORD_BITS)
     return ROLES_WITH_C_AT[np.argmin(words, axis=1)]
 
 
 class _Layout:
-    """Per-combination arrays (index k) of one group of combinations in the roles (A, B, C),
+    """Per-combination arrays (index k) of a group of combinations in the roles (A, B, C),
     and the units: unit_start[k] .. unit_start[k + 1] - 1 are the n_a n_b W_k words of k."""
 
-    def __init__(self, ctx: PlanningContext, segs: np.ndarray, roles: np.ndarray, role_segs: np.ndarray,
-                 firsts: np.ndarray, tables: PairTables):
-        counts, starts = ctx.points.counts(), ctx.points.starts
-        A, B, C = role_segs.T
-        self.n_a, self.n_b, self.n_c = counts[A], counts[B], counts[C]
+    def __init__(self, n_roles: np.ndarray, roles: np.ndarray, stride: np.ndarray, first: np.ndarray,
+                 starts_of_roles: np.ndarray, pair_offsets: np.ndarray, packed_rows: np.ndarray):
+        self.n_a, self.n_b, self.n_c = n_roles.T
         self.n_words = -(-self.n_c // WORD_BITS)
-        self.unit_start = np.concatenate([[0], np.cumsum(self.n_a * self.n_b * self.n_words)]).astype(np.int64)
-        pair = lambda X, Y: tables.offset[[tables.index[(x, y)] for x, y in zip(X.tolist(), Y.tolist())]]
-        self.off_ab, self.off_bc, self.off_ac = pair(A, B), pair(B, C), pair(A, C)
-        self.row_bc = np.array([tables.row0[p] for p in zip(B.tolist(), C.tolist())], dtype=np.int64)
-        self.row_ac = np.array([tables.row0[p] for p in zip(A.tolist(), C.tolist())], dtype=np.int64)
-        rem = (self.n_c % WORD_BITS).astype(np.uint64)
-        self.last_word = np.where(rem > 0, (np.uint64(1) << rem) - np.uint64(1), ALL_ONES).astype(WORD)
+        self.unit_start = np.zeros(len(n_roles) + 1, dtype=np.int64)
+        np.cumsum(self.n_a * self.n_b * self.n_words, out=self.unit_start[1:])
+        self.off_ab, self.off_bc, self.off_ac = pair_offsets.T
+        """First table entry of the sides AB, BC and AC."""
+        self.row_bc, self.row_ac = packed_rows.T
+        """First packed row of the sides BC and AC."""
+        self.last_word = ALL_ONES >> ((-self.n_c) % WORD_BITS).astype(WORD)
+        """The bits of the last word of a row that are points of C."""
         self.roles = roles
         """roles[k, r]: position in the combination of role r (0 = A, 1 = B, 2 = C)."""
-        n = counts[segs]
+        self.stride = stride
+        """stride[k, r]: weight of role r's point index in the enumeration index (key // 2)."""
+        self.first = first
+        self.starts_of_roles = starts_of_roles
+
+    @classmethod
+    def of(cls, ctx: PlanningContext, n: np.ndarray, roles: np.ndarray, role_segs: np.ndarray,
+           sides: list, first: np.ndarray, tables: PairTables) -> _Layout:
+        """The layout of combinations with n[k] points per position, in the given roles."""
         in_order = np.ones_like(n)  # weights of the positions: n_1 n_2, n_2, 1
         in_order[:, 1] = n[:, 2]
         in_order[:, 0] = n[:, 1] * n[:, 2]
-        self.stride = in_order[np.arange(len(n))[:, None], roles]
-        """stride[k, r]: weight of role r's point index in the enumeration index (key // 2)."""
-        self.first = firsts
-        self.starts_of_roles = starts[role_segs]
+        offsets = tables.offset[[[tables.index[side] for side in abc] for abc in sides]]
+        rows = np.array([[tables.row0[bc], tables.row0[ac]] for _, bc, ac in sides], dtype=np.int64)
+        return cls(np.take_along_axis(n, roles, axis=1), roles, np.take_along_axis(in_order, roles, axis=1),
+                   first, ctx.points.starts[role_segs], offsets.reshape(-1, 3), rows.reshape(-1, 2))
 
 
 @dataclass
@@ -354,22 +360,24 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
     segs = np.array(ctx.combinations, dtype=np.int64).reshape(-1, 3)
     if len(segs) == 0:
         return Evaluation(n_potential=0, n_trials=0, rejected=out.rejected, found=out.immobilizing_set())
-    totals = np.prod(counts[segs], axis=1)
-    firsts = np.concatenate([[0], np.cumsum(totals)])[:-1].astype(np.int64)
-    inside_out = np.all(pts.is_hole[segs], axis=1) & ctx.params.inside_out
-    roles = packing_roles(segs, counts)
-    role_segs = segs[np.arange(len(segs))[:, None], roles]  # columns: segments A, B, C
+    n = counts[segs]
+    totals = n[:, 0] * n[:, 1] * n[:, 2]
+    firsts = np.cumsum(totals) - totals
+    hole = pts.is_hole[segs]
+    inside_out = hole[:, 0] & hole[:, 1] & hole[:, 2] & bool(ctx.params.inside_out)
+    roles = packing_roles(n)
+    role_segs = np.take_along_axis(segs, roles, axis=1)  # columns: segments A, B, C
     A, B, C = role_segs.T.tolist()
     sides = [((a, b), (b, c), (a, c)) for a, b, c in zip(A, B, C)]
     packed_pairs = sorted({p for s in sides for p in s[1:]})
     pairs = sorted({p for s in sides for p in s})
-    inside_out_pairs = {p for s, io in zip(sides, inside_out) if io for p in s}
+    inside_out_pairs = {p for s, io in zip(sides, inside_out.tolist()) if io for p in s}
     words = max(1, -(-int(counts[C].max()) // WORD_BITS))
     tables = build_pair_tables(ctx, pairs, packed_pairs, words, inside_out_pairs)
-    for sigma, chosen in ((+1, np.ones(len(segs), bool)), (-1, inside_out)):
-        if not chosen.any():
-            continue
-        lay = _Layout(ctx, segs[chosen], roles[chosen], role_segs[chosen], firsts[chosen], tables)
+    groups = [(+1, slice(None))] + ([(-1, np.flatnonzero(inside_out))] if inside_out_pairs else [])
+    for sigma, chosen in groups:
+        lay = _Layout.of(ctx, n[chosen], roles[chosen], role_segs[chosen],
+                         sides if sigma > 0 else [sides[k] for k in chosen.tolist()], firsts[chosen], tables)
         step3 = _Step3(ctx, tables, sigma)
         total = int(totals[chosen].sum())
         out.n_trials += total

@@ -145,15 +145,18 @@ class ContainmentRaster:
             cv2.fillPoly(grid, fixed[1:], self.OUTSIDE, lineType=cv2.LINE_8, shift=shift)
         cv2.polylines(grid, fixed, True, self.UNKNOWN, thickness=RASTER_BAND_CELLS, lineType=cv2.LINE_8,
                       shift=shift)
+        # the margin keeps the band off the outermost cells, which lookups off the raster read
+        assert not (grid[[0, -1]].any() or grid[:, [0, -1]].any())
         self.grid = grid
 
     def lookup(self, points: np.ndarray) -> np.ndarray:
-        ij = np.floor((points - self.origin) / self.cell).astype(np.int64)
-        col, row = ij[:, 0], ij[:, 1]
-        ok = (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
-        state = np.full(len(points), self.OUTSIDE, np.uint8)
-        state[ok] = self.grid[row[ok], col[ok]]
-        return state
+        """State of the cell of each point; points off the raster are outside."""
+        rows, cols = self.shape
+        q = (points - self.origin) / self.cell
+        col, row = np.floor(q[:, 0]), np.floor(q[:, 1])
+        np.clip(col, 0, cols - 1, out=col)
+        np.clip(row, 0, rows - 1, out=row)
+        return self.grid.ravel()[(row * cols + col).astype(np.intp)]
 
 
 def _moved_on_edge_path(model: EdgeModel, seg: Segment, g_edge: np.ndarray, d: float) -> np.ndarray:

@@ -137,31 +137,52 @@ def positively_spanning(N) -> np.ndarray:
     return ((c01 > 0) & (c12 > 0) & (c20 > 0)) | ((c01 < 0) & (c12 < 0) & (c20 < 0))
 
 
+#: Grasps whose metrics are computed together: (4 n, M) float temporaries stay in cache.
+METRICS_CHUNK = 1024
+
+
+def _metric_terms(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The reference's order of lambda_mean's terms: finger i, then its neighbours (i + 1) and
+    (i - 1), then the motions +dg and -dg. Returns the fingers i and neighbours of the 2n
+    sides as seen from i, and per term its side and its moved row (of [+dg fingers, -dg fingers])."""
+    finger = np.repeat(np.arange(n), 2)
+    neighbour = np.stack([(np.arange(n) + 1) % n, (np.arange(n) - 1) % n], axis=1).ravel()
+    side_of_term = np.repeat(np.arange(2 * n), 2)
+    moved_row = np.repeat(finger, 2) + n * np.tile([0, 1], 2 * n)
+    return finger, neighbour, side_of_term, moved_row
+
+
 def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[np.ndarray, np.ndarray]:
     """lambda_mean and grasp polygon area of grasps given as cyclically ordered point rows.
 
     lambda_mean averages, over every finger i, its two neighbours and both motions, the
-    length gradients that stretch (sigma = +1) or shrink (sigma = -1) the side. Coordinates
-    are gathered axis by axis (1-D arrays); the arithmetic and the order of the sum are the
+    length gradients that stretch (sigma = +1) or shrink (sigma = -1) the side. The 4n terms
+    of a grasp are rows of one (4n, M) array; the arithmetic and the order of the sum are the
     reference's.
     """
+    if len(rows) > METRICS_CHUNK:
+        parts = [grasp_metrics(ctx, rows[lo:lo + METRICS_CHUNK], sigma) for lo in range(0, len(rows), METRICS_CHUNK)]
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
     pts, dg = ctx.points, ctx.params.path_displacement
     n = rows.shape[1]
-    g, moved = pts.by_axis["g"], pts.by_axis["moved"]
-    G = [[c[rows[:, i]] for c in g] for i in range(n)]
+    finger, neighbour, side_of_term, moved_row = _metric_terms(n)
+    by_finger = rows.T
+    (gx, gy), (mx, my) = pts.by_axis["g"], (c.reshape(-1) for c in pts.by_axis["moved"])
+    X, Y = gx[by_finger], gy[by_finger]  # (finger, grasp)
+    moved = np.concatenate([by_finger, by_finger + len(gx)])  # rows of g_plus, then of g_minus
+    MX, MY = mx[moved], my[moved]
+    base = lengths_xy((X[finger], Y[finger]), (X[neighbour], Y[neighbour]))
+    other = neighbour[side_of_term]
+    grad = (lengths_xy((MX[moved_row], MY[moved_row]), (X[other], Y[other])) - base[side_of_term]) / dg
+    terms = np.maximum(sigma * grad, 0.0)  # |grad| where sigma grad > 0, else 0
     total = np.zeros(len(rows))
-    for i in range(n):
-        m = [c[:, rows[:, i]] for c in moved]  # (+dg, -dg) x grasps
-        for other in ((i + 1) % n, (i - 1) % n):
-            base = lengths_xy(G[i], G[other])
-            grad = (lengths_xy(m, G[other]) - base) / dg
-            terms = np.maximum(sigma * grad, 0.0)  # |grad| where sigma grad > 0, else 0
-            total += terms[0]  # +dg, then -dg: the reference's order
-            total += terms[1]
+    for term in terms:
+        total += term
+    nxt = (np.arange(n) + 1) % n
+    cross = X * Y[nxt] - X[nxt] * Y
     twice = np.zeros(len(rows))
-    for i in range(n):
-        j = (i + 1) % n
-        twice += G[i][0] * G[j][1] - G[j][0] * G[i][1]
+    for c in cross:
+        twice += c
     return total / (4 * n), np.abs(0.5 * twice)
 
 

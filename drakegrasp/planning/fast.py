@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakegrasp.planning.evaluation import Evaluation, PlanningContext
-from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths, lengths_xy
+from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths_xy
 
 WORD_BITS = 64
 #: Little-endian words, so that bit k of a word is bit k % 8 of its byte k // 8 (``packbits``).
@@ -304,13 +304,16 @@ class _Step3:
             todo = np.flatnonzero(self.state == self.PENDING)
             pts, t = self.ctx.points, self.tables
             rx, ry = entry_points(todo, t.offset, t.first, t.second, pts.counts(), pts.starts)
-            g, nxt = pts.g[rx], pts.g[ry]  # the same operations as ``vectorized.step3_mask``
-            side = lengths(g, nxt)
+            # the operations of ``vectorized.step3_mask``, axis by axis
+            (gx, gy) = (nx, ny) = pts.by_axis["g"]
+            gx, gy, nx, ny = gx[rx], gy[rx], nx[ry], ny[ry]
+            side = lengths_xy((gx, gy), (nx, ny))
             nonzero = side > 0  # a side of length 0 fails; its test points are not used
-            e = (nxt - g) / np.where(nonzero, side, 1.0)[..., None]
+            side[~nonzero] = 1.0
+            ex, ey = (nx - gx) / side, (ny - gy) / side
             d = self.ctx.false_minimum_offset * self.sigma
-            tests = np.concatenate([g + d * e, nxt - d * e])
-            inside = self.ctx.grown.contains(tests)
+            inside = self.ctx.grown.contains_xy(np.concatenate([gx + d * ex, nx - d * ex]),
+                                                np.concatenate([gy + d * ey, ny - d * ey]))
             ok = nonzero & inside[:len(todo)] & inside[len(todo):]
             self.state[todo] = np.where(ok, self.VALID, self.INVALID)
         return self.state[entries] == self.VALID

@@ -111,11 +111,15 @@ class GrownObject:
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Same answers as :meth:`contains_exact`; a raster settles points away from the boundary."""
         points = np.asarray(points, float).reshape(-1, 2)
-        state = self._raster.lookup(points)
+        return self.contains_xy(points[:, 0], points[:, 1])
+
+    def contains_xy(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """:meth:`contains` of points given as 1-D arrays of their coordinates."""
+        state = self._raster.lookup_xy(x, y)
         unknown = np.flatnonzero(state == ContainmentRaster.UNKNOWN)
         inside = state == ContainmentRaster.INSIDE
         if len(unknown):
-            inside[unknown] = self.contains_exact(points[unknown])
+            inside[unknown] = self._shapely.contains_xy(self.grown, x[unknown], y[unknown])
         return inside
 
 
@@ -151,9 +155,13 @@ class ContainmentRaster:
 
     def lookup(self, points: np.ndarray) -> np.ndarray:
         """State of the cell of each point; points off the raster are outside."""
+        return self.lookup_xy(points[:, 0], points[:, 1])
+
+    def lookup_xy(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """:meth:`lookup` of points given as 1-D arrays of their coordinates."""
         rows, cols = self.shape
-        q = (points - self.origin) / self.cell
-        col, row = np.floor(q[:, 0]), np.floor(q[:, 1])
+        col = np.floor((x - self.origin[0]) / self.cell)
+        row = np.floor((y - self.origin[1]) / self.cell)
         np.clip(col, 0, cols - 1, out=col)
         np.clip(row, 0, rows - 1, out=row)
         return self.grid.ravel()[(row * cols + col).astype(np.intp)]

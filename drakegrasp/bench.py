@@ -30,8 +30,10 @@ CASES = ("bench-1m", "triangle", "square-1", "square-2", "square-3", "square-pla
 #: from about 1e3 (8 mm) to 1e8 (0.17 mm).
 SWEEP_SPACINGS = (8e-3, 5.5e-3, 3.7e-3, 2.5e-3, 1.7e-3, 1.15e-3, 0.8e-3, 0.55e-3, 0.37e-3, 0.25e-3, 0.172e-3)
 QUICK_SWEEP_SPACINGS = (8e-3, 4e-3, 2e-3)
-#: Consecutive runs of one planner per round (the first of them is reported as "cold").
-RUNS_PER_ROUND = 3
+#: Consecutive runs of one planner per round. The first of them is reported as "cold"; the
+#: others as "warm" (the caches take a run to settle: with 3, the second run was still about
+#: 10 % slower than the later ones).
+RUNS_PER_ROUND = 5
 #: Largest n_potential on which the reference planner is still run in the sweep.
 REFERENCE_SWEEP_LIMIT = 30_000
 #: Largest n_potential on which the vectorized planner is still run in the sweep.

@@ -116,8 +116,10 @@ def _build_parser() -> argparse.ArgumentParser:
                       "part or example NAME (contacts in the table frame T)")
     add_scene_flags(plan)
     plan.add_argument("--save-image", metavar="FILE.png", help="with --scene: save the palm camera image")
-    plan.add_argument("--edges-at-depth", action="store_true",
-                      help="with --scene: place each edge at its level's depth (stepped parts; see README)")
+    plan.add_argument("--edges-at-depth", action=argparse.BooleanOptionalAction, default=None,
+                      help="with --scene: place each edge at the depth of its own level, read from the "
+                      "palm camera's depth image (the default), or with --no-edges-at-depth on the plane "
+                      "of the part's top")
     plan.add_argument("--pixel-size", type=_positive_float, metavar="M", help="metres per pixel on the table")
     plan.add_argument("--intrinsics", type=_positive_float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
                       help="camera intrinsics in pixels (with --camera-height)")
@@ -218,9 +220,9 @@ def _run_plan(args) -> int:
     if len(sources) != 1:
         raise InvalidParameterError("give exactly one of an IMAGE file, --example NAME or --scene NAME")
     if args.scene is None and (args.pose or args.seed is not None or args.fingertip or args.scenario
-                               or args.save_image or args.edges_at_depth):
-        raise InvalidParameterError(
-            "--pose, --seed, --fingertip, --scenario, --save-image and --edges-at-depth go with --scene")
+                               or args.save_image or args.edges_at_depth is not None):
+        raise InvalidParameterError("--pose, --seed, --fingertip, --scenario, --save-image and "
+                                    "--edges-at-depth (or --no-edges-at-depth) go with --scene")
     if args.scene is not None:
         return _run_scene_plan(args)
     intrinsics = tuple(args.intrinsics) if args.intrinsics else None
@@ -272,7 +274,7 @@ def _run_scene_plan(args) -> int:
 
     t = time.perf_counter()
     result = plan_through_camera(_scenario(args), _base_params(args), planner=args.planner,
-                                 edges_at_depth=args.edges_at_depth,
+                                 edges_at_depth=args.edges_at_depth is not False,
                                  **_scene_overrides(args))
     seconds = time.perf_counter() - t
     if args.save_image:
@@ -294,8 +296,10 @@ def _run_scene_plan(args) -> int:
         if on:
             verdict = (f"immobilizing there, Q_g {on['quality_ratio']:.3f} of the outline's best"
                        if on["immobilizing"] else "not immobilizing there")
+            edge = c.get("camera_best_to_outline") or {}
             print(f"the camera's best grasp on the true outline: {verdict}; its contacts lie within "
-                  f"{on['contact_offset_pixels']:.2f} px of the outline's points")
+                  f"{on['contact_offset_pixels']:.2f} px of the outline's points"
+                  + (f", {edge['max_pixels']:.2f} px of the part's edge" if edge else ""))
     if args.plot:
         from drakegrasp.plot import plot_plan
 

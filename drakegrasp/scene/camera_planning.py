@@ -7,7 +7,8 @@ are table coordinates shifted by the camera's position: the plan found on it
 needs only a translation to be a plan in T. The plane is the part's top
 (exact for a solid part; for a stepped sheet part, edges on lower levels
 come out up to (z_top - z_edge) / H of their distance from the optical axis
-too far in, H the camera height).
+too far in, H the camera height), and by default each edge is then moved to
+the depth of its own level, read from the depth image.
 
 The reference plan is the part's analytic outline, planned in P and moved to
 T with the part's true pose X_TP. :func:`compare_plans` reports how far the
@@ -80,17 +81,17 @@ def _moved(result, R: np.ndarray, t: np.ndarray, frame: str):
 
 
 def plan_camera_image(view: FirstView, planner_params, spacing: float, vision_params=None, planner: str = "fast",
-                      edges_at_depth: bool = False):
+                      edges_at_depth: bool = True):
     """Plan on the view's grey image: the result in T, and the edge model (see :class:`CameraPlan`).
 
-    The pixels are mapped onto the plane of the part's top; with ``edges_at_depth`` each edge
-    point is then moved to the depth of its own level (the RGB-D camera's depth image,
-    :func:`drakegrasp.vision.camera.edge_surface_ratio`), so that a stepped part's lower
-    edges are not displaced by parallax. Measured (seed 1): part1's camera contacts come
-    within 0.7 px of the outline's points (2.3 px without), part2's within 0.3 px (5.0),
-    n_potential 0.994 and 1.004 of the outline's (0.981, 0.957); but part2 and part3 (a tall
-    solid whose lit walls facing the axis the camera sees) each get one bay split in two, so
-    it is off by default.
+    The pixels are mapped onto the plane of the part's top; with ``edges_at_depth`` (the
+    default) each edge point is then moved to the depth of its own level (the RGB-D camera's
+    depth image, :func:`drakegrasp.vision.camera.edge_surface_ratio`), so that a stepped
+    part's lower edges are not displaced by parallax. Measured (seed 1): the best grasp's
+    contacts lie within 0.5 px of part1's true outline and 0.3 px of part2's (2.2 and 4.9 px
+    on one plane), n_potential is 0.994 and 1.004 of the outline's (0.981 and 0.957), and
+    every scene's segments still match the outline's one to one. The extruded examples plan
+    as on one plane; part3's n_potential rises from 0.923 to 0.950 of the outline's.
     """
     from drakegrasp.planning import plan
     from drakegrasp.vision import ImageScale, VisionParams, edge_model_from_image
@@ -225,6 +226,18 @@ def camera_best_on_outline(camera, outline, outline_contacts: np.ndarray, pixel_
             "quality_ratio": None if quality is None else quality / outline.best.quality}
 
 
+def distance_to_outline(grasp, material_T) -> Optional[float]:
+    """How far (m) the farthest contact of ``grasp`` lies from the boundary of the part's true
+    outline ``material_T`` (a shapely polygon in T): how well the vision placed the part's
+    edge where the grasp touches it, whichever grasp was chosen."""
+    import shapely
+
+    if grasp is None:
+        return None
+    contacts = np.array([f.contact for f in grasp.fingers])
+    return float(shapely.distance(material_T.boundary, shapely.points(contacts)).max())
+
+
 def compare_plans(camera, outline, pixel_footprint: float, segment_match: Optional[dict] = None) -> dict:
     """How a plan through the camera agrees with the plan from the outline (both in T)."""
     out = {"pixel_footprint": pixel_footprint,
@@ -251,8 +264,15 @@ def compare_plans(camera, outline, pixel_footprint: float, segment_match: Option
     return out
 
 
+def _material_in_T(model, X_TP: np.ndarray):
+    from shapely import affinity
+
+    R, t = X_TP[:2, :2], X_TP[:2, 3]
+    return affinity.affine_transform(model.material, [R[0, 0], R[0, 1], R[1, 0], R[1, 1], t[0], t[1]])
+
+
 def plan_through_camera(scenario, planner_params=None, vision_params=None, planner: str = "fast",
-                        view: Optional[FirstView] = None, edges_at_depth: bool = False, **overrides) -> CameraPlan:
+                        view: Optional[FirstView] = None, edges_at_depth: bool = True, **overrides) -> CameraPlan:
     """Render the scenario's first palm image, plan on it and on the outline, and compare (all in T).
 
     ``overrides`` (finger_radius, path_displacement, spacing in m; n_fingers) replace the
@@ -269,4 +289,7 @@ def plan_through_camera(scenario, planner_params=None, vision_params=None, plann
     footprint = view.image.pixel_footprint(view.part_height)
     comparison = compare_plans(camera, outline, footprint, matched)
     comparison["camera_best_on_outline"] = camera_best_on_outline(camera, outline, outline_contacts[0], footprint)
+    to_outline = distance_to_outline(camera.best, _material_in_T(outline_model, view.X_TP))
+    comparison["camera_best_to_outline"] = None if to_outline is None else {
+        "max": to_outline, "max_pixels": to_outline / footprint}
     return CameraPlan(view, camera, outline, comparison, camera_model, outline_model)

@@ -95,10 +95,24 @@ def nearest_depth(depth: np.ndarray, uv: np.ndarray, window: int = NEAREST_SURFA
 
 
 #: Pixels inside the part, along the border's normal, where the depth of the border's own
-#: surface is read: clear of the anti-aliased border pixels and of the table.
-EDGE_DEPTH_OFFSET_PX = 2.0
+#: surface is read: the first pixel clear of the border. There the depth is that of the level
+#: whose top edge the border is; where the camera sees a lit wall that faces the optical axis,
+#: the border is the wall's foot and the depth read is near the surface below it, which is
+#: where the edge's x, y are seen from. Measured (seed 1): at 1 px part3's n_potential is
+#: 0.961 of the outline's (0.950 at 2 px, which reads half-way up such walls), and square-1
+#: in a pose with a lit 5 mm wall near the camera keeps its contacts within 0.25 px of the
+#: true outline (2.2 px at 2 px).
+EDGE_DEPTH_OFFSET_PX = 1.0
 #: Traced border points in the running median of the depth factor along a border.
 EDGE_DEPTH_MEDIAN_POINTS = 9
+#: Standard deviation (traced border points) of the Gaussian that then spreads each step of
+#: the factor along the border. A sharp step moves the border by a fraction of a pixel over
+#: one point, a kink sharp enough to split a bay where two levels meet in it (part2), or
+#: where a lit wall begins (part3); spread over a few points the curvature it adds stays
+#: below the concave threshold. Measured (seed 1): no bay split of any part or example at 8;
+#: at 4 one of part3's bays splits. Where part3's bays begin is sensitive to it: n_potential
+#: 1.001, 0.961, 1.013, 0.945 of the outline's at 4, 8, 12, 16.
+EDGE_DEPTH_SMOOTHING_POINTS = 8.0
 
 
 def edge_surface_ratio(depth: np.ndarray, plane_distance: float, offset_px: float = EDGE_DEPTH_OFFSET_PX):
@@ -111,10 +125,11 @@ def edge_surface_ratio(depth: np.ndarray, plane_distance: float, offset_px: floa
     This places each edge of a stepped part at the height of its own level (the walls between
     levels are dark from above, so the border is the lit top edge of a level). Where the camera
     sees a wall lit enough to pass the threshold (a tall part's walls that face the optical
-    axis), the border is that wall's foot but the depth read is on the wall, and the point
-    moves only part of the way. Points without a depth keep factor 1.
+    axis), the border is that wall's foot, and the depth read just inside is near the foot's,
+    which moves the point out to the wall (see ``EDGE_DEPTH_OFFSET_PX``). Points without a
+    depth keep factor 1.
     """
-    from scipy.ndimage import median_filter
+    from scipy.ndimage import gaussian_filter1d, median_filter
 
     if not (math.isfinite(plane_distance) and plane_distance > 0):
         raise InvalidParameterError(f"plane distance must be positive, got {plane_distance!r}")
@@ -127,7 +142,9 @@ def edge_surface_ratio(depth: np.ndarray, plane_distance: float, offset_px: floa
         rows = np.clip(np.rint(inside[:, 1]).astype(int), 0, h - 1)
         edge = np.where(np.isfinite(z[rows, cols]), z[rows, cols] / plane_distance, 1.0)
         # a closed border: a running median keeps the steps between levels and drops the
-        # single samples that land on a wall or on the table
-        return median_filter(edge, size=EDGE_DEPTH_MEDIAN_POINTS, mode="wrap")
+        # single samples that land on a wall or on the table; a Gaussian then spreads each
+        # step over a few points
+        steps = median_filter(edge, size=EDGE_DEPTH_MEDIAN_POINTS, mode="wrap")
+        return gaussian_filter1d(steps, EDGE_DEPTH_SMOOTHING_POINTS, mode="wrap")
 
     return ratio

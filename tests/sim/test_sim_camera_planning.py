@@ -25,9 +25,9 @@ def test_camera_plan_sees_the_outline_segments_and_its_contacts_lie_on_the_outli
     assert result.camera.frame == "T" and result.outline.frame == "T"
     segments = result.comparison["segments"]
     assert segments["camera"] == segments["outline"]
-    # measured 0.96 and 0.94 in this pose: the notches' walls, seen from the palm camera in
-    # the plane of the part's top, move a notch end by a point or so
-    assert 0.9 < result.comparison["n_potential_ratio"] < 1.05
+    # measured 1.000 for both in this pose (0.96 and 0.94 with every edge on the plane of the
+    # part's top: the notches' lit walls, seen from close by, moved a notch end by a point)
+    assert 0.99 < result.comparison["n_potential_ratio"] < 1.01
     assert result.camera.best is not None and result.outline.best is not None
     X_PT = np.linalg.inv(result.view.X_TP)
     for grasp in (result.camera.best, result.outline.best):
@@ -43,10 +43,11 @@ def test_camera_plan_sees_the_outline_segments_and_its_contacts_lie_on_the_outli
     # measured (seed 1): every side and arc between two corners carries the outline's count
     # (ratio 1.000); plate-holes 0.958, its holes seen a little smaller through the camera (the
     # far wall of a hole hides its rim's foot). The camera's best grasp, carried onto the
-    # outline, is immobilizing there for square-1 and square-2 (Q_g 0.999 and 0.986 of the
-    # outline's best); for square-3, triangle and plate-holes it is one whose Ceva residual
-    # lies just under tau through the camera and just over it on the outline.
-    ("square-1", 0.99, True), ("square-2", 0.99, True), ("square-3", 0.99, False), ("triangle", 0.99, False),
+    # outline, is immobilizing there for the squares (Q_g 1.000 of the outline's best); for
+    # triangle it is one whose Ceva residual lies just under tau through the camera and just
+    # over it on the outline; plate-holes' lies between two of the outline's points on a
+    # small hole, and the nearest outline grasp is another one.
+    ("square-1", 0.99, True), ("square-2", 0.99, True), ("square-3", 0.99, True), ("triangle", 0.99, False),
     ("plate-holes", 0.94, False)])
 def test_example_through_the_camera_has_the_outline_edge_points(name, min_potential_ratio, best_holds):
     from drakegrasp.scene.camera_planning import plan_through_camera
@@ -56,20 +57,22 @@ def test_example_through_the_camera_has_the_outline_edge_points(name, min_potent
     assert c["segments_used"]["camera"] == c["segments_used"]["outline"]
     assert min_potential_ratio < c["n_potential_ratio"] < 1.01
     on_outline = c["camera_best_on_outline"]
-    assert on_outline["contact_offset_pixels"] < 3.0  # measured 0.8 to 2.4
+    assert on_outline["contact_offset_pixels"] < 3.0  # measured 0.3 to 2.8
+    assert c["camera_best_to_outline"]["max_pixels"] < 1.0  # on the part's edge: 0.21 to 0.76
     if best_holds:
         assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.98
 
 
 @pytest.mark.parametrize("name, min_potential_ratio, max_unmatched_non_concave", [
-    # measured (seed 1): n_potential 0.98, 0.96, 0.92 of the outline's; the rest is parallax
-    # (edges on lower levels, and walls facing the optical axis, seen out of place), which
-    # also makes a bay end of part3 a short non-concave run the outline does not have.
-    ("part1", 0.95, 0), ("part2", 0.93, 0), ("part3", 0.9, 1)])
+    # measured (seed 1, edges at their levels' depths): n_potential 0.994, 1.004, 0.961 of the
+    # outline's; part3's rest is parallax (its lit walls facing the optical axis are seen out
+    # of place), which also makes a bay end a short non-concave run the outline does not have.
+    ("part1", 0.98, 0), ("part2", 0.99, 0), ("part3", 0.93, 1)])
 def test_real_part_through_the_camera_plans_like_its_outline(name, min_potential_ratio,
                                                               max_unmatched_non_concave):
     """The camera sees each bay and hole of the outline as one concave segment, in its place,
-    and the best grasp's metrics within 3 % (measured: 2.1 % at most)."""
+    and the best grasp's metrics within 3 % (measured: 2.1 % at most), its contacts within a
+    pixel of the true outline (measured 0.47, 0.27 and 0.25 px)."""
     from drakegrasp.scene.camera_planning import plan_through_camera
 
     result = plan_through_camera(Scenario(part=name, seed=1))
@@ -86,6 +89,7 @@ def test_real_part_through_the_camera_plans_like_its_outline(name, min_potential
     assert c["best"] is not None
     assert abs(c["best"]["lambda_mean"]["relative_difference"]) < 0.03
     assert abs(c["best"]["area"]["relative_difference"]) < 0.03
+    assert c["camera_best_to_outline"]["max_pixels"] < 1.0
 
 
 def test_segment_matching_finds_a_split_bay_and_a_concave_run_on_a_side():
@@ -128,17 +132,19 @@ def test_a_ceva_margin_makes_the_camera_choice_hold_on_the_outline(name):
 
 @pytest.mark.parametrize("name, plane_offset_px", [("part1", 2.0), ("part2", 3.0)])
 def test_edges_at_depth_remove_the_parallax_of_a_stepped_parts_lower_levels(name, plane_offset_px):
-    """The stamped sheets (three levels): with each edge at its level's depth the camera's
-    contacts come within a pixel of the outline's points (measured 0.71 and 0.33 px; 2.3 and
-    5.0 px on one plane) and n_potential within 1 % of the outline's (0.994 and 1.004; 0.981
-    and 0.957 on one plane). Every outline concave segment is still matched (part2 has one
-    bay split in two where two levels meet in it)."""
+    """The stamped sheets (three levels): with each edge at its level's depth (the default)
+    the camera's contacts come within a pixel of the outline's points (measured 0.71 and
+    0.33 px; 2.3 and 5.0 px on one plane) and n_potential within 1 % of the outline's (0.994
+    and 1.004; 0.981 and 0.957 on one plane), and every outline concave segment is matched,
+    none split (the depth factor's steps spread along the border keep part2's bay whole
+    where two levels meet in it)."""
     from drakegrasp.scene.camera_planning import plan_through_camera
 
-    plane = plan_through_camera(Scenario(part=name, seed=1)).comparison
-    at_depth = plan_through_camera(Scenario(part=name, seed=1), edges_at_depth=True).comparison
+    plane = plan_through_camera(Scenario(part=name, seed=1), edges_at_depth=False).comparison
+    at_depth = plan_through_camera(Scenario(part=name, seed=1)).comparison
     assert plane["camera_best_on_outline"]["contact_offset_pixels"] > plane_offset_px
     assert at_depth["camera_best_on_outline"]["contact_offset_pixels"] < 1.0
     assert abs(at_depth["n_potential_ratio"] - 1.0) < 0.01
     concave = at_depth["segment_match"]["concave"]
     assert concave["outline_matched"] == concave["outline"] and concave["camera_unmatched"] == 0
+    assert concave["outline_split"] == 0

@@ -100,6 +100,9 @@ def add_planner_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mu", type=_positive_float, metavar="MU", help="friction coefficient of --equilibrium friction")
     p.add_argument("--ceva-margin", type=float, metavar="M",
                    help="choose the optimum among grasps whose Ceva residual is at most tau - M (default 0)")
+    p.add_argument("--ceva-tangent-error", type=float, metavar="RAD",
+                   help="choose the optimum among grasps that pass Ceva's test with every tangent turned "
+                   "by RAD either way (default 0; with --scene, the camera's, see README)")
     p.add_argument("--planner", choices=("fast", "vectorized", "reference"), default="fast",
                    help="planner implementation (all return the same result)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
@@ -206,7 +209,7 @@ def _base_params(args):
     base = PlannerParams()
     changes = {"weights": tuple(args.weights) if args.weights else None, "segment_mode": args.mode,
                "equilibrium_test": args.equilibrium, "friction_coefficient": args.mu,
-               "ceva_margin": args.ceva_margin}
+               "ceva_margin": args.ceva_margin, "ceva_tangent_error": args.ceva_tangent_error}
     return replace(base, **{k: v for k, v in changes.items() if v is not None})
 
 

@@ -167,9 +167,19 @@ class PlannerParams:
     grasps whose Ceva residual is at most tau - ceva_margin, when there are any. The Q_g
     optimum tends to lie at the edge of the immobilizing set, and tangents measured in an image
     move the residual by a few hundredths: through the palm camera, a margin of 0.05 makes the
-    chosen grasp immobilizing on the true outline for square-3, triangle and part3 (Q_g 0.99
-    or more of the outline's best), where without it the choice fails Ceva's test there. Grasps
-    within the margin still count as immobilizing."""
+    chosen grasp immobilizing on the true outline for triangle and part3 (Q_g 0.999 of the
+    outline's best), where without it the choice fails Ceva's test there; where the residual
+    is ill-conditioned ``ceva_tangent_error`` serves better. Grasps within the margin still
+    count as immobilizing."""
+    ceva_tangent_error: float = 0.0
+    """Ranking only (an extension; 0 = the paper), rad: the optimum is chosen among the
+    immobilizing grasps whose Ceva residual stays within tau when every finger's tangent is
+    turned by this angle either way (all eight combinations), when there are any. Tangents
+    measured in an image err by a few tenths of a degree (0.1 to 0.7 degrees through the
+    palm camera on part2), and where the relative residual is ill-conditioned (a side of the
+    grasp nearly along a finger's normal) that moves it past tau: part2's optimum through the
+    camera, residual 0.16, has 1.0 on the true outline. Grasps outside it still count as
+    immobilizing."""
     length_change_tolerance: float = 1e-3
     """A side counts as stretched (or shrunk) when its length changes by more than this
     fraction of dg. It keeps changes that are zero on the true shape (two fingers opposite
@@ -189,6 +199,9 @@ class PlannerParams:
         if not (isinstance(self.ceva_margin, (int, float)) and 0 <= self.ceva_margin < self.ceva_tolerance):
             raise InvalidParameterError(
                 f"ceva_margin must be in [0, ceva_tolerance = {self.ceva_tolerance!r}), got {self.ceva_margin!r}")
+        if not (isinstance(self.ceva_tangent_error, (int, float)) and 0 <= self.ceva_tangent_error < math.pi / 4):
+            raise InvalidParameterError(
+                f"ceva_tangent_error must be in [0, pi/4) rad, got {self.ceva_tangent_error!r}")
         if not 0 <= self.min_push_fraction < 1:
             raise InvalidParameterError(f"min_push_fraction must be in [0, 1), got {self.min_push_fraction!r}")
         if self.false_minimum_offset is not None:

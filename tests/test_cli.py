@@ -105,6 +105,7 @@ def _bad_inputs(tmp_path):
         (["plan", "--example", "square-1", "--mu", "0.4"], "--mu 0.4"),
         (["plan", "--example", "square-1", "--equilibrium", "magic"], "magic"),
         (["plan", "--example", "square-1", "--ceva-margin", "0.5"], "got 0.5"),
+        (["plan", "--example", "square-1", "--ceva-tangent-error", "-0.1"], "got -0.1"),
         (["plan", "--example", "square-1", "--edges-at-depth"], "--edges-at-depth"),
         (["frobnicate"], "frobnicate"),
     ]

@@ -181,6 +181,41 @@ def test_a_ceva_margin_chooses_the_best_grasp_clear_of_the_tolerance(example_pla
         assert_same(plan(model, with_margin, planner=planner), result)
 
 
+def test_a_tangent_error_chooses_the_best_grasp_that_passes_ceva_with_turned_tangents(example_plans):
+    """With every finger's tangent turned by the tangent error either way, the chosen grasp's
+    residual stays within tau; it is the best such grasp, the immobilizing set is unchanged,
+    and the three planners agree."""
+    from drakegrasp.planning.evaluation import ceva_worst_residual
+
+    model, params, plain = example_plans["square-1"]
+    ctx = prepare(model, params)
+    found = plain.immobilizing
+    no_turn = ceva_worst_residual(ctx.points, found.points, 0.0)
+    np.testing.assert_allclose(no_turn, found.ceva_residual, rtol=0, atol=0)
+    angle = math.radians(0.5)
+    worst = ceva_worst_residual(ctx.points, found.points, angle)
+    assert np.all(worst >= found.ceva_residual)
+    eligible = worst <= params.ceva_tolerance
+    assert 0 < eligible.sum() < len(found) and not eligible[np.argmax(found.quality)]
+    robust = replace(params, ceva_tangent_error=angle)
+    result = plan(model, robust, planner="reference")
+    assert result.n_immobilizing == plain.n_immobilizing
+    assert result.best.ceva_worst_residual <= params.ceva_tolerance
+    assert result.best.quality == pytest.approx(found.quality[eligible].max())
+    assert result.best.quality < plain.best.quality
+    assert plain.best.ceva_worst_residual is None
+    for planner in ("fast", "vectorized"):
+        assert_same(plan(model, robust, planner=planner), result)
+
+
+def test_tangent_error_must_be_a_small_angle():
+    from drakegrasp.errors import InvalidParameterError
+
+    for bad in (-0.01, 1.0, float("nan")):
+        with pytest.raises(InvalidParameterError, match="ceva_tangent_error"):
+            PlannerParams(ceva_tangent_error=bad)
+
+
 def test_ceva_margin_must_lie_below_the_tolerance():
     from drakegrasp.errors import InvalidParameterError
 

@@ -53,9 +53,28 @@ def resolve_false_minimum_offset(model: EdgeModel, params: PlannerParams) -> flo
     return 2.0 * model.spacing
 
 
+def ceva_worst_residual(points, rows: np.ndarray, angle: float) -> np.ndarray:
+    """Ceva's residual of each three-finger grasp (point rows of ``points``, a GraspPointSet)
+    at its worst when every finger's tangent is turned by ``angle`` (rad) either way."""
+    import itertools
+
+    from drakegrasp.planning.vectorized import ceva_residual
+
+    by_finger = rows.T
+    G = [c[by_finger] for c in points.by_axis["g"]]
+    tx, ty = (c[by_finger] for c in points.by_axis["tangents"])
+    worst = np.zeros(len(rows))
+    for signs in itertools.product((-1.0, 1.0), repeat=3):
+        turn = np.array(signs)[:, None] * angle
+        cos, sin = np.cos(turn), np.sin(turn)
+        np.maximum(worst, ceva_residual(G, [tx * cos - ty * sin, tx * sin + ty * cos]), out=worst)
+    return worst
+
+
 def rank(found: ImmobilizingSet, params: PlannerParams) -> int | None:
     """Fill ``found.quality`` with Q_g and return the index of the optimum (None if empty):
-    among the grasps that keep ``ceva_margin`` to Ceva's tolerance when any does.
+    among the grasps that keep ``ceva_margin`` to Ceva's tolerance, and stay within it under
+    ``ceva_tangent_error`` (``found.ceva_worst_residual``), when any does.
 
     Ties (within ``quality_tie_tolerance``) go to the earliest grasp in
     enumeration order, so every implementation picks the same one.
@@ -75,7 +94,9 @@ def rank(found: ImmobilizingSet, params: PlannerParams) -> int | None:
     if params.ceva_margin > 0 and len(found.ceva_residual) == len(found):
         # NaN (step 4 is not Ceva's test) compares False: no grasp is excluded then
         eligible = ~(found.ceva_residual > params.ceva_tolerance - params.ceva_margin)
-        if not eligible.any():
-            eligible[:] = True
+    if params.ceva_tangent_error > 0 and len(found.ceva_worst_residual) == len(found):
+        eligible &= ~(found.ceva_worst_residual > params.ceva_tolerance)
+    if not eligible.any():
+        eligible[:] = True
     near_best = np.flatnonzero(eligible & (q >= q[eligible].max() - params.quality_tie_tolerance))
     return int(near_best[np.argmin(found.key[near_best])])

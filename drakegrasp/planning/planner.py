@@ -10,7 +10,7 @@ import numpy as np
 from drakegrasp.config import PlannerParams
 from drakegrasp.edges import EdgeModel
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.planning.evaluation import (Evaluation, PlanningContext, rank,
+from drakegrasp.planning.evaluation import (Evaluation, PlanningContext, ceva_worst_residual, rank,
                                             resolve_false_minimum_offset)
 from drakegrasp.planning.grasp_points import GrownObject, grasp_point_set, segment_combinations
 from drakegrasp.planning.result import INSIDE_OUT, OUTSIDE_IN, FingerContact, Grasp, PlanResult
@@ -51,6 +51,9 @@ def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "
     ctx = prepare(model, params)
     t1 = time.perf_counter()
     evaluation = impls[planner](ctx)
+    found = evaluation.found
+    if params.ceva_tangent_error > 0 and params.equilibrium_test == "ceva" and params.n_fingers == 3:
+        found.ceva_worst_residual = ceva_worst_residual(ctx.points, found.points, params.ceva_tangent_error)
     t2 = time.perf_counter()
     best_index = rank(evaluation.found, params)
     t3 = time.perf_counter()
@@ -89,7 +92,8 @@ def _grasp(ctx: PlanningContext, evaluation: Evaluation, index: int) -> Grasp:
     return Grasp(type=INSIDE_OUT if found.inside_out[index] else OUTSIDE_IN,
                  lambda_mean=float(found.lambda_mean[index]), area=float(found.area[index]),
                  quality=float(found.quality[index]), fingers=tuple(fingers),
-                 ceva_residual=_finite_or_none(found.ceva_residual, index))
+                 ceva_residual=_finite_or_none(found.ceva_residual, index),
+                 ceva_worst_residual=_finite_or_none(found.ceva_worst_residual, index))
 
 
 def _finite_or_none(values, index: int):

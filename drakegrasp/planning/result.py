@@ -50,10 +50,13 @@ class Grasp:
     fingers: tuple[FingerContact, ...]
     ceva_residual: Optional[float] = None
     """Relative residual of Ceva's condition (None where step 4 is not Ceva's test)."""
+    ceva_worst_residual: Optional[float] = None
+    """The residual at its worst under the planner's ``ceva_tangent_error`` (None unless set)."""
 
     def to_dict(self) -> dict:
         return {"type": self.type, "lambda_mean": self.lambda_mean, "area": self.area,
                 "quality": self.quality, "ceva_residual": self.ceva_residual,
+                "ceva_worst_residual": self.ceva_worst_residual,
                 "fingers": [f.to_dict() for f in self.fingers]}
 
 
@@ -74,6 +77,9 @@ class ImmobilizingSet:
     quality: np.ndarray = field(default_factory=lambda: np.zeros(0))
     ceva_residual: np.ndarray = field(default_factory=lambda: np.zeros(0))
     """Relative residual of Ceva's condition per grasp (NaN where step 4 is not Ceva's test)."""
+    ceva_worst_residual: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Largest residual with every tangent turned by ``ceva_tangent_error`` (computed when that
+    is set; see :func:`drakegrasp.planning.evaluation.ceva_worst_residual`)."""
 
     def __len__(self) -> int:
         return len(self.key)

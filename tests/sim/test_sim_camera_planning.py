@@ -130,6 +130,25 @@ def test_a_ceva_margin_makes_the_camera_choice_hold_on_the_outline(name):
     assert robust.camera.best.ceva_residual <= 0.15
 
 
+@pytest.mark.parametrize("name", ["part2", "triangle"])
+def test_a_tangent_error_makes_the_camera_choice_hold_on_the_outline(name):
+    """part2's optimum through the camera is ill-conditioned for Ceva's relative residual
+    (0.16 through the camera, 1.0 on the true outline, with contacts within 0.4 px of the
+    outline's points); chosen among the grasps that pass with every tangent turned by 0.25
+    degrees, it holds there (measured Q_g 1.000 and 0.999 of the outline's best)."""
+    import math
+
+    from drakegrasp.config import PlannerParams
+    from drakegrasp.scene.camera_planning import plan_through_camera
+
+    plain = plan_through_camera(Scenario(part=name, seed=1)).comparison["camera_best_on_outline"]
+    assert not plain["immobilizing"]
+    robust = plan_through_camera(Scenario(part=name, seed=1), PlannerParams(ceva_tangent_error=math.radians(0.25)))
+    on_outline = robust.comparison["camera_best_on_outline"]
+    assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.98
+    assert robust.camera.best.ceva_worst_residual <= 0.2
+
+
 @pytest.mark.parametrize("name, plane_offset_px", [("part1", 2.0), ("part2", 3.0)])
 def test_edges_at_depth_remove_the_parallax_of_a_stepped_parts_lower_levels(name, plane_offset_px):
     """The stamped sheets (three levels): with each edge at its level's depth (the default)

@@ -298,11 +298,9 @@ def _run_scene_plan(args) -> int:
         on = c.get("camera_best_on_outline")
         if on:
             verdict = (f"immobilizing there, Q_g {on['quality_ratio']:.3f} of the outline's best"
-                       if on["immobilizing"] else "not immobilizing there")
-            edge = c.get("camera_best_to_outline") or {}
+                       if on["immobilizing"] else f"not immobilizing there (fails {on['failed_step']})")
             print(f"the camera's best grasp on the true outline: {verdict}; its contacts lie within "
-                  f"{on['contact_offset_pixels']:.2f} px of the outline's points"
-                  + (f", {edge['max_pixels']:.2f} px of the part's edge" if edge else ""))
+                  f"{on['contact_offset_pixels']:.2f} px of the part's edge")
     if args.plot:
         from drakegrasp.plot import plot_plan
 

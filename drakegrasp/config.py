@@ -167,9 +167,9 @@ class PlannerParams:
     grasps whose Ceva residual is at most tau - ceva_margin, when there are any. The Q_g
     optimum tends to lie at the edge of the immobilizing set, and tangents measured in an image
     move the residual by a few hundredths: through the palm camera, a margin of 0.05 makes the
-    chosen grasp immobilizing on the true outline for triangle and part3 (Q_g 0.999 of the
-    outline's best), where without it the choice fails Ceva's test there; where the residual
-    is ill-conditioned ``ceva_tangent_error`` serves better. Grasps within the margin still
+    chosen grasp immobilizing on the true outline for part3 (Q_g 0.999 of the outline's
+    best), where without it the choice fails Ceva's test there; where the residual is
+    ill-conditioned ``ceva_tangent_error`` serves better. Grasps within the margin still
     count as immobilizing."""
     ceva_tangent_error: float = 0.0
     """Ranking only (an extension; 0 = the paper), rad: the optimum is chosen among the
@@ -178,8 +178,8 @@ class PlannerParams:
     measured in an image err by a few tenths of a degree (0.1 to 0.7 degrees through the
     palm camera on part2), and where the relative residual is ill-conditioned (a side of the
     grasp nearly along a finger's normal) that moves it past tau: part2's optimum through the
-    camera, residual 0.16, has 1.0 on the true outline. Grasps outside it still count as
-    immobilizing."""
+    camera, residual 0.16, has 1.7 on the true outline; with 0.5 degrees the choice holds
+    there. Grasps outside it still count as immobilizing."""
     length_change_tolerance: float = 1e-3
     """A side counts as stretched (or shrunk) when its length changes by more than this
     fraction of dg. It keeps changes that are zero on the true shape (two fingers opposite

@@ -198,32 +198,36 @@ def match_tolerance(view: FirstView, spacing: float, outline_T: np.ndarray) -> f
     return spacing + view.part_height / height * reach
 
 
-def camera_best_on_outline(camera, outline, outline_contacts: np.ndarray, pixel_footprint: float) -> Optional[dict]:
-    """The camera plan's best grasp carried onto the true outline.
+def camera_best_on_outline(camera, outline, outline_model, params, X_TP: np.ndarray,
+                           pixel_footprint: float) -> Optional[dict]:
+    """The camera plan's best grasp executed on the true outline.
 
-    Each of its contacts is matched to the nearest feasible contact of the outline plan
-    (``outline_contacts``: those contacts in T, rows as in the outline's immobilizing set).
-    ``contact_offset`` says how far the camera placed each contact from the outline point it
-    stands for (what the vision gets right or wrong); ``immobilizing`` whether that grasp of
-    the outline, of the same type, is immobilizing; ``quality_ratio`` its Q_g against the
-    outline's best: what executing the camera's choice gives on the real part. A different
-    but near-equal optimum through the camera is then no disagreement.
+    Its contacts (in T) are carried to the nearest points of the part's analytic outline
+    (``outline_model``, in P at pose ``X_TP``) and tested there with the reference planner's
+    steps, exact tangents and motions (:func:`drakegrasp.planning.check_grasp.check_grasp`).
+    ``contact_offset`` is the farthest a contact had to move (what the vision gets wrong);
+    ``immobilizing`` whether the grasp, of the same type, is immobilizing there, else
+    ``failed_step``; ``quality_ratio`` its Q_g against the outline plan's best: what
+    executing the camera's choice gives on the real part. A different but near-equal optimum
+    through the camera is then no disagreement.
     """
+    from drakegrasp.planning import prepare
+    from drakegrasp.planning.check_grasp import check_grasp, quality_among
     from drakegrasp.planning.result import INSIDE_OUT
 
     found = outline.immobilizing
-    if camera.best is None or outline.best is None or found is None or len(outline_contacts) == 0:
+    if camera.best is None or outline.best is None or found is None or len(found) == 0:
         return None
-    contacts = np.array([f.contact for f in camera.best.fingers])
-    distance = np.linalg.norm(contacts[:, None, :] - outline_contacts[None, :, :], axis=2)
-    rows = distance.argmin(axis=1)
-    offset = float(distance[np.arange(len(rows)), rows].max())
-    same = np.all(np.sort(found.points, axis=1) == np.sort(rows), axis=1)
-    hits = np.flatnonzero(same & (found.inside_out == (camera.best.type == INSIDE_OUT)))
-    quality = float(found.quality[hits].max()) if len(hits) else None
+    X_PT = np.linalg.inv(X_TP)
+    contacts_T = np.array([f.contact for f in camera.best.fingers])
+    contacts_P = contacts_T @ X_PT[:2, :2].T + X_PT[:2, 3]
+    check = check_grasp(prepare(outline_model, params), contacts_P, camera.best.type == INSIDE_OUT)
+    quality = quality_among(check, float(found.lambda_mean.max()), float(found.area.max()), params)
+    offset = float(check.offsets.max())
     return {"contact_offset": offset, "contact_offset_pixels": offset / pixel_footprint,
-            "immobilizing": bool(len(hits)),
-            "quality_ratio": None if quality is None else quality / outline.best.quality}
+            "immobilizing": check.immobilizing, "failed_step": check.failed_step,
+            "ceva_residual": check.ceva_residual,
+            "quality_ratio": quality / outline.best.quality if check.immobilizing else None}
 
 
 def distance_to_outline(grasp, material_T) -> Optional[float]:
@@ -288,7 +292,8 @@ def plan_through_camera(scenario, planner_params=None, vision_params=None, plann
                              match_tolerance(view, spacing, outline_contacts[0]))
     footprint = view.image.pixel_footprint(view.part_height)
     comparison = compare_plans(camera, outline, footprint, matched)
-    comparison["camera_best_on_outline"] = camera_best_on_outline(camera, outline, outline_contacts[0], footprint)
+    comparison["camera_best_on_outline"] = camera_best_on_outline(camera, outline, outline_model, params,
+                                                                  view.X_TP, footprint)
     to_outline = distance_to_outline(camera.best, _material_in_T(outline_model, view.X_TP))
     comparison["camera_best_to_outline"] = None if to_outline is None else {
         "max": to_outline, "max_pixels": to_outline / footprint}

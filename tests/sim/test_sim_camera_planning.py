@@ -43,12 +43,10 @@ def test_camera_plan_sees_the_outline_segments_and_its_contacts_lie_on_the_outli
     # measured (seed 1): every side and arc between two corners carries the outline's count
     # (ratio 1.000); plate-holes 0.958, its holes seen a little smaller through the camera (the
     # far wall of a hole hides its rim's foot). The camera's best grasp, carried onto the
-    # outline, is immobilizing there for the squares (Q_g 1.000 of the outline's best); for
-    # triangle it is one whose Ceva residual lies just under tau through the camera and just
-    # over it on the outline; plate-holes' lies between two of the outline's points on a
-    # small hole, and the nearest outline grasp is another one.
-    ("square-1", 0.99, True), ("square-2", 0.99, True), ("square-3", 0.99, True), ("triangle", 0.99, False),
-    ("plate-holes", 0.94, False)])
+    # outline, is immobilizing there for every example (Q_g 0.967 to 1.006 of the outline's
+    # best), its contacts carried 0.21 to 0.76 px.
+    ("square-1", 0.99, True), ("square-2", 0.99, True), ("square-3", 0.99, True), ("triangle", 0.99, True),
+    ("plate-holes", 0.94, True)])
 def test_example_through_the_camera_has_the_outline_edge_points(name, min_potential_ratio, best_holds):
     from drakegrasp.scene.camera_planning import plan_through_camera
 
@@ -57,10 +55,11 @@ def test_example_through_the_camera_has_the_outline_edge_points(name, min_potent
     assert c["segments_used"]["camera"] == c["segments_used"]["outline"]
     assert min_potential_ratio < c["n_potential_ratio"] < 1.01
     on_outline = c["camera_best_on_outline"]
-    assert on_outline["contact_offset_pixels"] < 3.0  # measured 0.3 to 2.8
-    assert c["camera_best_to_outline"]["max_pixels"] < 1.0  # on the part's edge: 0.21 to 0.76
+    assert on_outline["contact_offset_pixels"] < 1.0
+    # the outline as a polygon (arcs within 1e-5 of their radius) against its sides and arcs
+    assert c["camera_best_to_outline"]["max_pixels"] == pytest.approx(on_outline["contact_offset_pixels"], abs=0.01)
     if best_holds:
-        assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.98
+        assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.95
 
 
 @pytest.mark.parametrize("name, min_potential_ratio, max_unmatched_non_concave", [
@@ -114,11 +113,11 @@ def test_segment_matching_finds_a_split_bay_and_a_concave_run_on_a_side():
     assert far["concave"]["outline_matched"] == 0 and far["outline_unmatched_segments"] == [0, 1]
 
 
-@pytest.mark.parametrize("name", ["triangle", "part3"])
+@pytest.mark.parametrize("name", ["part3"])
 def test_a_ceva_margin_makes_the_camera_choice_hold_on_the_outline(name):
-    """Without a margin the camera's optimum for these is a grasp at Ceva's limit that fails the
-    test on the true outline (test above); ranking with a 0.05 margin picks one that holds there,
-    within 1 % of the outline's best Q_g (measured 0.999 for both)."""
+    """Without a margin the camera's optimum for part3 is a grasp at Ceva's limit (residual
+    0.163) that fails the test on the true outline (0.217); ranking with a 0.05 margin picks
+    one that holds there, within 1 % of the outline's best Q_g (measured 0.999)."""
     from drakegrasp.config import PlannerParams
     from drakegrasp.scene.camera_planning import plan_through_camera
 
@@ -130,20 +129,22 @@ def test_a_ceva_margin_makes_the_camera_choice_hold_on_the_outline(name):
     assert robust.camera.best.ceva_residual <= 0.15
 
 
-@pytest.mark.parametrize("name", ["part2", "triangle"])
-def test_a_tangent_error_makes_the_camera_choice_hold_on_the_outline(name):
-    """part2's optimum through the camera is ill-conditioned for Ceva's relative residual
-    (0.16 through the camera, 1.0 on the true outline, with contacts within 0.4 px of the
-    outline's points); chosen among the grasps that pass with every tangent turned by 0.25
-    degrees, it holds there (measured Q_g 1.000 and 0.999 of the outline's best)."""
+@pytest.mark.parametrize("name, degrees", [("part3", 0.25), ("part2", 0.5)])
+def test_a_tangent_error_makes_the_camera_choice_hold_on_the_outline(name, degrees):
+    """The parts' optima through the camera are ill-conditioned for Ceva's relative residual:
+    part2's is 0.163 through the camera and 1.7 on the true outline, with its contacts within
+    0.3 px of the part's edge. Chosen among the grasps that pass with every tangent turned by
+    a fraction of a degree, the choice holds there (measured Q_g 0.999 and 1.003 of the
+    outline's best)."""
     import math
 
     from drakegrasp.config import PlannerParams
     from drakegrasp.scene.camera_planning import plan_through_camera
 
     plain = plan_through_camera(Scenario(part=name, seed=1)).comparison["camera_best_on_outline"]
-    assert not plain["immobilizing"]
-    robust = plan_through_camera(Scenario(part=name, seed=1), PlannerParams(ceva_tangent_error=math.radians(0.25)))
+    assert not plain["immobilizing"] and plain["failed_step"] == "step4"
+    robust = plan_through_camera(Scenario(part=name, seed=1),
+                                 PlannerParams(ceva_tangent_error=math.radians(degrees)))
     on_outline = robust.comparison["camera_best_on_outline"]
     assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.98
     assert robust.camera.best.ceva_worst_residual <= 0.2

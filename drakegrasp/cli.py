@@ -102,7 +102,7 @@ def add_planner_flags(p: argparse.ArgumentParser) -> None:
                    help="choose the optimum among grasps whose Ceva residual is at most tau - M (default 0)")
     p.add_argument("--ceva-tangent-error", type=float, metavar="RAD",
                    help="choose the optimum among grasps that pass Ceva's test with every tangent turned "
-                   "by RAD either way (default 0; with --scene, the camera's, see README)")
+                   "by RAD either way (default 0, the paper's ranking; for image input see README)")
     p.add_argument("--planner", choices=("fast", "vectorized", "reference"), default="fast",
                    help="planner implementation (all return the same result)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")

@@ -8,6 +8,7 @@ also used by the fast planner on its survivors.
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import numpy as np
@@ -141,6 +142,7 @@ def positively_spanning(N) -> np.ndarray:
 METRICS_CHUNK = 1024
 
 
+@functools.lru_cache(maxsize=8)
 def _metric_terms(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The reference's order of lambda_mean's terms: finger i, then its neighbours (i + 1) and
     (i - 1), then the motions +dg and -dg. Returns the fingers i and neighbours of the 2n

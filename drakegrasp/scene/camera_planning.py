@@ -90,8 +90,8 @@ def plan_camera_image(view: FirstView, planner_params, spacing: float, vision_pa
     part's lower edges are not displaced by parallax. Measured (seed 1): the best grasp's
     contacts lie within 0.5 px of part1's true outline and 0.3 px of part2's (2.2 and 4.9 px
     on one plane), n_potential is 0.994 and 1.004 of the outline's (0.981 and 0.957), and
-    every scene's segments still match the outline's one to one. The extruded examples plan
-    as on one plane; part3's n_potential rises from 0.923 to 0.950 of the outline's.
+    every scene's segments still match the outline's one to one. part3's n_potential rises
+    from 0.923 to 0.961 of the outline's, and the examples' near the camera from 0.94 to 1.
     """
     from drakegrasp.planning import plan
     from drakegrasp.vision import ImageScale, VisionParams, edge_model_from_image
@@ -205,7 +205,8 @@ def camera_best_on_outline(camera, outline, outline_model, params, X_TP: np.ndar
     Its contacts (in T) are carried to the nearest points of the part's analytic outline
     (``outline_model``, in P at pose ``X_TP``) and tested there with the reference planner's
     steps, exact tangents and motions (:func:`drakegrasp.planning.check_grasp.check_grasp`).
-    ``contact_offset`` is the farthest a contact had to move (what the vision gets wrong);
+    ``contact_offset`` is the farthest a contact had to move: how far from the part's edge the
+    vision put it;
     ``immobilizing`` whether the grasp, of the same type, is immobilizing there, else
     ``failed_step``; ``quality_ratio`` its Q_g against the outline plan's best: what
     executing the camera's choice gives on the real part. A different but near-equal optimum
@@ -228,18 +229,6 @@ def camera_best_on_outline(camera, outline, outline_model, params, X_TP: np.ndar
             "immobilizing": check.immobilizing, "failed_step": check.failed_step,
             "ceva_residual": check.ceva_residual,
             "quality_ratio": quality / outline.best.quality if check.immobilizing else None}
-
-
-def distance_to_outline(grasp, material_T) -> Optional[float]:
-    """How far (m) the farthest contact of ``grasp`` lies from the boundary of the part's true
-    outline ``material_T`` (a shapely polygon in T): how well the vision placed the part's
-    edge where the grasp touches it, whichever grasp was chosen."""
-    import shapely
-
-    if grasp is None:
-        return None
-    contacts = np.array([f.contact for f in grasp.fingers])
-    return float(shapely.distance(material_T.boundary, shapely.points(contacts)).max())
 
 
 def compare_plans(camera, outline, pixel_footprint: float, segment_match: Optional[dict] = None) -> dict:
@@ -268,13 +257,6 @@ def compare_plans(camera, outline, pixel_footprint: float, segment_match: Option
     return out
 
 
-def _material_in_T(model, X_TP: np.ndarray):
-    from shapely import affinity
-
-    R, t = X_TP[:2, :2], X_TP[:2, 3]
-    return affinity.affine_transform(model.material, [R[0, 0], R[0, 1], R[1, 0], R[1, 1], t[0], t[1]])
-
-
 def plan_through_camera(scenario, planner_params=None, vision_params=None, planner: str = "fast",
                         view: Optional[FirstView] = None, edges_at_depth: bool = True, **overrides) -> CameraPlan:
     """Render the scenario's first palm image, plan on it and on the outline, and compare (all in T).
@@ -294,7 +276,4 @@ def plan_through_camera(scenario, planner_params=None, vision_params=None, plann
     comparison = compare_plans(camera, outline, footprint, matched)
     comparison["camera_best_on_outline"] = camera_best_on_outline(camera, outline, outline_model, params,
                                                                   view.X_TP, footprint)
-    to_outline = distance_to_outline(camera.best, _material_in_T(outline_model, view.X_TP))
-    comparison["camera_best_to_outline"] = None if to_outline is None else {
-        "max": to_outline, "max_pixels": to_outline / footprint}
     return CameraPlan(view, camera, outline, comparison, camera_model, outline_model)

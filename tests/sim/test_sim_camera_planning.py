@@ -56,8 +56,6 @@ def test_example_through_the_camera_has_the_outline_edge_points(name, min_potent
     assert min_potential_ratio < c["n_potential_ratio"] < 1.01
     on_outline = c["camera_best_on_outline"]
     assert on_outline["contact_offset_pixels"] < 1.0
-    # the outline as a polygon (arcs within 1e-5 of their radius) against its sides and arcs
-    assert c["camera_best_to_outline"]["max_pixels"] == pytest.approx(on_outline["contact_offset_pixels"], abs=0.01)
     if best_holds:
         assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.95
 
@@ -88,7 +86,7 @@ def test_real_part_through_the_camera_plans_like_its_outline(name, min_potential
     assert c["best"] is not None
     assert abs(c["best"]["lambda_mean"]["relative_difference"]) < 0.03
     assert abs(c["best"]["area"]["relative_difference"]) < 0.03
-    assert c["camera_best_to_outline"]["max_pixels"] < 1.0
+    assert c["camera_best_on_outline"]["contact_offset_pixels"] < 1.0
 
 
 def test_segment_matching_finds_a_split_bay_and_a_concave_run_on_a_side():

@@ -59,7 +59,15 @@ def test_contacts_off_the_outline_are_carried_onto_it_and_a_bad_grasp_fails():
 
 
 def test_check_grasp_wants_an_analytic_model_and_one_contact_per_finger():
-    _, model, params = example_model("square-1")
+    from drakegrasp.config import VisionParams
+    from drakegrasp.vision import edge_model_from_image
+    from drakegrasp.vision.render import render_shape
+
+    ex, model, params = example_model("square-1")
     ctx = prepare(model, params)
-    with pytest.raises(InvalidParameterError, match="2"):
+    with pytest.raises(InvalidParameterError, match="got 2"):
         check_grasp(ctx, np.zeros((2, 2)), inside_out=False)
+    img = render_shape(ex.shape, ex.render_pixel_size)
+    image_model = edge_model_from_image(img.image, img.scale, VisionParams(spacing=ex.spacing))
+    with pytest.raises(InvalidParameterError, match="analytic"):
+        check_grasp(prepare(image_model, params), np.zeros((3, 2)), inside_out=False)

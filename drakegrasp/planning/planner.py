@@ -70,7 +70,7 @@ def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "
         best=best,
         edge_summary=model.summary(),
         immobilizing=evaluation.found,
-        grasp_points=ctx.points,
+        context=ctx,
         planner=planner,
         segments_used={"concave": int(ctx.points.is_concave.sum()),
                        "non-concave": int((~ctx.points.is_concave).sum())},

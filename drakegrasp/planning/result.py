@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 
 if TYPE_CHECKING:
+    from drakegrasp.planning.evaluation import PlanningContext
     from drakegrasp.planning.grasp_points import GraspPointSet
 
 #: Keys of ``PlanResult.rejected``, in the order the tests run (method.md section 4).
@@ -100,11 +101,16 @@ class PlanResult:
     best: Optional[Grasp]
     edge_summary: dict
     immobilizing: Optional[ImmobilizingSet] = None
-    grasp_points: Optional[GraspPointSet] = None
-    """The planner's GraspPointSet (in the model's frame), whose rows ``immobilizing`` holds."""
+    context: Optional[PlanningContext] = None
+    """What the planner worked on: model, parameters, grasp points, grown object."""
     planner: str = ""
     segments_used: dict = field(default_factory=dict)
     """Segments that kept a reachable contact, by kind: the ones grasps are made of."""
+
+    @property
+    def grasp_points(self) -> Optional[GraspPointSet]:
+        """The planner's GraspPointSet (in the model's frame), whose rows ``immobilizing`` holds."""
+        return None if self.context is None else self.context.points
 
     @property
     def message(self) -> str:

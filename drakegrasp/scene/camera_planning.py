@@ -198,12 +198,11 @@ def match_tolerance(view: FirstView, spacing: float, outline_T: np.ndarray) -> f
     return spacing + view.part_height / height * reach
 
 
-def camera_best_on_outline(camera, outline, outline_model, params, X_TP: np.ndarray,
-                           pixel_footprint: float) -> Optional[dict]:
+def camera_best_on_outline(camera, outline, X_TP: np.ndarray, pixel_footprint: float) -> Optional[dict]:
     """The camera plan's best grasp executed on the true outline.
 
     Its contacts (in T) are carried to the nearest points of the part's analytic outline
-    (``outline_model``, in P at pose ``X_TP``) and tested there with the reference planner's
+    (the model ``outline`` was planned on, in P at pose ``X_TP``) and tested there with the reference planner's
     steps, exact tangents and motions (:func:`drakegrasp.planning.check_grasp.check_grasp`).
     ``contact_offset`` is the farthest a contact had to move: how far from the part's edge the
     vision put it;
@@ -212,7 +211,6 @@ def camera_best_on_outline(camera, outline, outline_model, params, X_TP: np.ndar
     executing the camera's choice gives on the real part. A different but near-equal optimum
     through the camera is then no disagreement.
     """
-    from drakegrasp.planning import prepare
     from drakegrasp.planning.check_grasp import check_grasp, quality_among
     from drakegrasp.planning.result import INSIDE_OUT
 
@@ -222,8 +220,8 @@ def camera_best_on_outline(camera, outline, outline_model, params, X_TP: np.ndar
     X_PT = np.linalg.inv(X_TP)
     contacts_T = np.array([f.contact for f in camera.best.fingers])
     contacts_P = contacts_T @ X_PT[:2, :2].T + X_PT[:2, 3]
-    check = check_grasp(prepare(outline_model, params), contacts_P, camera.best.type == INSIDE_OUT)
-    quality = quality_among(check, float(found.lambda_mean.max()), float(found.area.max()), params)
+    check = check_grasp(outline.context, contacts_P, camera.best.type == INSIDE_OUT)
+    quality = quality_among(check, float(found.lambda_mean.max()), float(found.area.max()), outline.context.params)
     offset = float(check.offsets.max())
     return {"contact_offset": offset, "contact_offset_pixels": offset / pixel_footprint,
             "immobilizing": check.immobilizing, "failed_step": check.failed_step,
@@ -274,6 +272,5 @@ def plan_through_camera(scenario, planner_params=None, vision_params=None, plann
                              match_tolerance(view, spacing, outline_contacts[0]))
     footprint = view.image.pixel_footprint(view.part_height)
     comparison = compare_plans(camera, outline, footprint, matched)
-    comparison["camera_best_on_outline"] = camera_best_on_outline(camera, outline, outline_model, params,
-                                                                  view.X_TP, footprint)
+    comparison["camera_best_on_outline"] = camera_best_on_outline(camera, outline, view.X_TP, footprint)
     return CameraPlan(view, camera, outline, comparison, camera_model, outline_model)

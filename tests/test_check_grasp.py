@@ -8,7 +8,8 @@ import pytest
 from core_support import example_model
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.planning import plan, prepare
-from drakegrasp.planning.check_grasp import check_grasp, nearest_on_primitive, quality_among
+from drakegrasp.planning.check_grasp import check_grasp, nearest_on_primitive
+from drakegrasp.planning.evaluation import grasp_quality
 from drakegrasp.planning.result import INSIDE_OUT
 from drakegrasp.shapes import Arc, Line
 
@@ -39,7 +40,7 @@ def test_the_planners_best_grasp_checks_out_at_its_own_contacts(name):
     assert check.area == pytest.approx(result.best.area, rel=1e-9)
     assert check.ceva_residual == pytest.approx(result.best.ceva_residual, rel=1e-6, abs=1e-12)
     found = result.immobilizing
-    q = quality_among(check, found.lambda_mean.max(), found.area.max(), params)
+    q = grasp_quality(check.lambda_mean, check.area, found.lambda_mean.max(), found.area.max(), params)
     assert q == pytest.approx(result.best.quality, rel=1e-9)
 
 

@@ -16,7 +16,6 @@ from typing import Optional
 
 import numpy as np
 
-from drakegrasp.config import PlannerParams
 from drakegrasp.edges import CONCAVE, HOLE, EdgeModel
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.planning.evaluation import PlanningContext
@@ -114,9 +113,3 @@ def check_grasp(ctx: PlanningContext, contacts: np.ndarray, inside_out: bool) ->
     return GraspCheck(failed_step=failed, offsets=np.array(offsets), segments=tuple(segments),
                       lambda_mean=trial.lambda_mean(), area=trial.area(), ceva_residual=trial.ceva_residual())
 
-
-def quality_among(check: GraspCheck, lambda_max: float, area_max: float, params: PlannerParams) -> float:
-    """Q_g of the checked grasp, normalized by the maxima of an immobilizing set."""
-    w1, w2 = params.weights
-    return (w1 * check.lambda_mean / lambda_max if lambda_max > 0 else 0.0) + \
-        (w2 * check.area / area_max if area_max > 0 else 0.0)

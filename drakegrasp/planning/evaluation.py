@@ -71,6 +71,13 @@ def ceva_worst_residual(points, rows: np.ndarray, angle: float) -> np.ndarray:
     return worst
 
 
+def grasp_quality(lambda_mean, area, lambda_max: float, area_max: float, params: PlannerParams):
+    """Q_g = w1 lambda_mean / lambda_max + w2 area / area_max (a term is 0 where its maximum is)."""
+    w1, w2 = params.weights
+    return ((w1 * lambda_mean / lambda_max if lambda_max > 0 else 0.0)
+            + (w2 * area / area_max if area_max > 0 else 0.0))
+
+
 def rank(found: ImmobilizingSet, params: PlannerParams) -> int | None:
     """Fill ``found.quality`` with Q_g and return the index of the optimum (None if empty):
     among the grasps that keep ``ceva_margin`` to Ceva's tolerance, and stay within it under
@@ -82,13 +89,8 @@ def rank(found: ImmobilizingSet, params: PlannerParams) -> int | None:
     if len(found) == 0:
         found.quality = np.zeros(0)
         return None
-    w1, w2 = params.weights
-    lam_max, area_max = float(found.lambda_mean.max()), float(found.area.max())
-    q = np.zeros(len(found))
-    if lam_max > 0:
-        q = q + w1 * found.lambda_mean / lam_max
-    if area_max > 0:
-        q = q + w2 * found.area / area_max
+    q = np.zeros(len(found)) + grasp_quality(found.lambda_mean, found.area, float(found.lambda_mean.max()),
+                                             float(found.area.max()), params)
     found.quality = q
     eligible = np.ones(len(found), dtype=bool)
     if params.ceva_margin > 0 and len(found.ceva_residual) == len(found):

@@ -211,7 +211,8 @@ def camera_best_on_outline(camera, outline, X_TP: np.ndarray, pixel_footprint: f
     executing the camera's choice gives on the real part. A different but near-equal optimum
     through the camera is then no disagreement.
     """
-    from drakegrasp.planning.check_grasp import check_grasp, quality_among
+    from drakegrasp.planning.check_grasp import check_grasp
+    from drakegrasp.planning.evaluation import grasp_quality
     from drakegrasp.planning.result import INSIDE_OUT
 
     found = outline.immobilizing
@@ -221,7 +222,8 @@ def camera_best_on_outline(camera, outline, X_TP: np.ndarray, pixel_footprint: f
     contacts_T = np.array([f.contact for f in camera.best.fingers])
     contacts_P = contacts_T @ X_PT[:2, :2].T + X_PT[:2, 3]
     check = check_grasp(outline.context, contacts_P, camera.best.type == INSIDE_OUT)
-    quality = quality_among(check, float(found.lambda_mean.max()), float(found.area.max()), outline.context.params)
+    quality = grasp_quality(check.lambda_mean, check.area, float(found.lambda_mean.max()), float(found.area.max()),
+                            outline.context.params)
     offset = float(check.offsets.max())
     return {"contact_offset": offset, "contact_offset_pixels": offset / pixel_footprint,
             "immobilizing": check.immobilizing, "failed_step": check.failed_step,

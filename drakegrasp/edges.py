@@ -98,7 +98,7 @@ class EdgeModel:
         }
 
 
-def _outward_normals(tangents: np.ndarray) -> np.ndarray:
+def outward_normals(tangents: np.ndarray) -> np.ndarray:
     """Right of the direction of travel: away from the material (which lies left)."""
     return np.stack([tangents[:, 1], -tangents[:, 0]], axis=1)
 
@@ -112,7 +112,7 @@ def _primitive_segment(prim: Primitive, spacing: float, edge_index: int, edge_ki
         concave = prim.sweep < 0  # turns away from the material on its left
         kind, kappa = (CONCAVE, 1.0 / prim.radius) if concave else (NON_CONCAVE, -1.0 / prim.radius)
     return Segment(kind=kind, edge_index=edge_index, edge_kind=edge_kind, contacts=points,
-                   tangents=tangents, normals=_outward_normals(tangents),
+                   tangents=tangents, normals=outward_normals(tangents),
                    curvature=np.full(len(s), kappa), primitive=prim, arc_lengths=s)
 
 

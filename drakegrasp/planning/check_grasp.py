@@ -16,7 +16,7 @@ from typing import Optional
 
 import numpy as np
 
-from drakegrasp.edges import CONCAVE, HOLE, EdgeModel
+from drakegrasp.edges import CONCAVE, HOLE, EdgeModel, outward_normals
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.planning.evaluation import PlanningContext
 from drakegrasp.planning.grasp_points import GraspPointSet, segment_grasp_points
@@ -87,7 +87,7 @@ def check_grasp(ctx: PlanningContext, contacts: np.ndarray, inside_out: bool) ->
         index, s, distance = _carried(model, p)
         seg = model.segments[index]
         point, tangent = seg.primitive.point_at(np.array([s]))
-        one = replace(seg, contacts=point, tangents=tangent, normals=np.stack([tangent[:, 1], -tangent[:, 0]], axis=1),
+        one = replace(seg, contacts=point, tangents=tangent, normals=outward_normals(tangent),
                       curvature=seg.curvature[:1], arc_lengths=np.array([s]))
         g, g_plus, g_minus = segment_grasp_points(model, one, params)
         for name, value in zip(rows, (one.contacts, one.tangents, one.normals, g, g_plus, g_minus)):
@@ -112,4 +112,3 @@ def check_grasp(ctx: PlanningContext, contacts: np.ndarray, inside_out: bool) ->
                 break
     return GraspCheck(failed_step=failed, offsets=np.array(offsets), segments=tuple(segments),
                       lambda_mean=trial.lambda_mean(), area=trial.area(), ceva_residual=trial.ceva_residual())
-

@@ -20,7 +20,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from drakegrasp.config import VisionParams
-from drakegrasp.edges import CONCAVE, HOLE, NON_CONCAVE, OUTSIDE, Edge, EdgeModel, Segment
+from drakegrasp.edges import CONCAVE, HOLE, NON_CONCAVE, OUTSIDE, Edge, EdgeModel, Segment, outward_normals
 from drakegrasp.errors import ImageError
 from drakegrasp.vision.camera import ImageScale
 
@@ -140,7 +140,7 @@ def edge_geometry(points: np.ndarray, tangent_window: int):
     tangents = np.stack([np.cos(theta), np.sin(theta)], axis=1)
     j = np.arange(len(points))
     curvature = _signed_curvature(points, theta, (j + 1) % len(points), (j - 1) % len(points))
-    return tangents, _normals(tangents), curvature
+    return tangents, outward_normals(tangents), curvature
 
 
 def _signed_curvature(points: np.ndarray, theta: np.ndarray, nxt: np.ndarray, prv: np.ndarray) -> np.ndarray:
@@ -406,10 +406,6 @@ def corner_pieces(curve: ClosedCurve, corners: np.ndarray, params: VisionParams,
     return pieces, vertices
 
 
-def _normals(tangents: np.ndarray) -> np.ndarray:
-    return np.stack([tangents[:, 1], -tangents[:, 0]], axis=1)
-
-
 def corner_anchored_edge(curve: ClosedCurve, corners: np.ndarray, corner_curvature: np.ndarray,
                          params: VisionParams, window: int, pixel_size: float, from_first: bool = True):
     """Edge points, tangents, normals, curvature and segments (kind, point indices) of an
@@ -438,7 +434,7 @@ def corner_anchored_edge(curve: ClosedCurve, corners: np.ndarray, corner_curvatu
             segments.append((kind, offset + 1 + idx))
         offset += len(piece.points) + 2
     tangents = np.concatenate(tangents)
-    return np.concatenate(points), tangents, _normals(tangents), np.concatenate(curvature), segments
+    return np.concatenate(points), tangents, outward_normals(tangents), np.concatenate(curvature), segments
 
 
 def closed_point_count(perimeter: float, params: VisionParams, pixel_size: float) -> int:

@@ -185,7 +185,7 @@ def test_a_tangent_error_chooses_the_best_grasp_that_passes_ceva_with_turned_tan
     """With every finger's tangent turned by the tangent error either way, the chosen grasp's
     residual stays within tau; it is the best such grasp, the immobilizing set is unchanged,
     and the three planners agree."""
-    from drakegrasp.planning.evaluation import ceva_worst_residual
+    from drakegrasp.planning.vectorized import ceva_worst_residual
 
     model, params, plain = example_plans["square-1"]
     ctx = prepare(model, params)

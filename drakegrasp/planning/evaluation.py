@@ -53,24 +53,6 @@ def resolve_false_minimum_offset(model: EdgeModel, params: PlannerParams) -> flo
     return 2.0 * model.spacing
 
 
-def ceva_worst_residual(points, rows: np.ndarray, angle: float) -> np.ndarray:
-    """Ceva's residual of each three-finger grasp (point rows of ``points``, a GraspPointSet)
-    at its worst when every finger's tangent is turned by ``angle`` (rad) either way."""
-    import itertools
-
-    from drakegrasp.planning.vectorized import ceva_residual
-
-    by_finger = rows.T
-    G = [c[by_finger] for c in points.by_axis["g"]]
-    tx, ty = (c[by_finger] for c in points.by_axis["tangents"])
-    worst = np.zeros(len(rows))
-    for signs in itertools.product((-1.0, 1.0), repeat=3):
-        turn = np.array(signs)[:, None] * angle
-        cos, sin = np.cos(turn), np.sin(turn)
-        np.maximum(worst, ceva_residual(G, [tx * cos - ty * sin, tx * sin + ty * cos]), out=worst)
-    return worst
-
-
 def grasp_quality(lambda_mean, area, lambda_max: float, area_max: float, params: PlannerParams):
     """Q_g = w1 lambda_mean / lambda_max + w2 area / area_max (a term is 0 where its maximum is)."""
     w1, w2 = params.weights

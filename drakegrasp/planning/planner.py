@@ -10,8 +10,7 @@ import numpy as np
 from drakegrasp.config import PlannerParams
 from drakegrasp.edges import EdgeModel
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.planning.evaluation import (Evaluation, PlanningContext, ceva_worst_residual, rank,
-                                            resolve_false_minimum_offset)
+from drakegrasp.planning.evaluation import Evaluation, PlanningContext, rank, resolve_false_minimum_offset
 from drakegrasp.planning.grasp_points import GrownObject, grasp_point_set, segment_combinations
 from drakegrasp.planning.result import INSIDE_OUT, OUTSIDE_IN, FingerContact, Grasp, PlanResult
 
@@ -51,11 +50,13 @@ def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "
     ctx = prepare(model, params)
     t1 = time.perf_counter()
     evaluation = impls[planner](ctx)
+    t2 = time.perf_counter()
     found = evaluation.found
     if params.ceva_tangent_error > 0 and params.equilibrium_test == "ceva" and params.n_fingers == 3:
+        from drakegrasp.planning.vectorized import ceva_worst_residual
+
         found.ceva_worst_residual = ceva_worst_residual(ctx.points, found.points, params.ceva_tangent_error)
-    t2 = time.perf_counter()
-    best_index = rank(evaluation.found, params)
+    best_index = rank(found, params)
     t3 = time.perf_counter()
     best = None if best_index is None else _grasp(ctx, evaluation, best_index)
     return PlanResult(

@@ -80,7 +80,7 @@ class ImmobilizingSet:
     """Relative residual of Ceva's condition per grasp (NaN where step 4 is not Ceva's test)."""
     ceva_worst_residual: np.ndarray = field(default_factory=lambda: np.zeros(0))
     """Largest residual with every tangent turned by ``ceva_tangent_error`` (computed when that
-    is set; see :func:`drakegrasp.planning.evaluation.ceva_worst_residual`)."""
+    is set; see :func:`drakegrasp.planning.vectorized.ceva_worst_residual`)."""
 
     def __len__(self) -> int:
         return len(self.key)

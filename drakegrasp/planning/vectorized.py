@@ -130,6 +130,20 @@ def ceva_residual(G, T) -> np.ndarray:
         return np.where(scale > 0, np.abs(p1 - p2) / scale, 0.0)
 
 
+def ceva_worst_residual(points, rows: np.ndarray, angle: float) -> np.ndarray:
+    """Ceva's residual of each three-finger grasp (point rows of ``points``, a GraspPointSet)
+    at its worst when every finger's tangent is turned by ``angle`` (rad) either way."""
+    by_finger = rows.T
+    G = [c[by_finger] for c in points.by_axis["g"]]
+    tx, ty = (c[by_finger] for c in points.by_axis["tangents"])
+    worst = np.zeros(len(rows))
+    for signs in itertools.product((-1.0, 1.0), repeat=3):
+        turn = np.array(signs)[:, None] * angle
+        cos, sin = np.cos(turn), np.sin(turn)
+        np.maximum(worst, ceva_residual(G, [tx * cos - ty * sin, tx * sin + ty * cos]), out=worst)
+    return worst
+
+
 def positively_spanning(N) -> np.ndarray:
     """Whether the three normals N ([axis][finger] arrays over the grasps) turn the same way
     round (n_0 x n_1, n_1 x n_2, n_2 x n_0 all of one sign)."""

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakegrasp.planning.evaluation import Evaluation, PlanningContext
-from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths_xy
+from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths_xy, sides_pass_step3
 
 WORD_BITS = 64
 #: Little-endian words, so that bit k of a word is bit k % 8 of its byte k // 8 (``packbits``).
@@ -304,17 +304,8 @@ class _Step3:
             todo = np.flatnonzero(self.state == self.PENDING)
             pts, t = self.ctx.points, self.tables
             rx, ry = entry_points(todo, t.offset, t.first, t.second, pts.counts(), pts.starts)
-            # the operations of ``vectorized.step3_mask``, axis by axis
-            (gx, gy) = (nx, ny) = pts.by_axis["g"]
-            gx, gy, nx, ny = gx[rx], gy[rx], nx[ry], ny[ry]
-            side = lengths_xy((gx, gy), (nx, ny))
-            nonzero = side > 0  # a side of length 0 fails; its test points are not used
-            side[~nonzero] = 1.0
-            ex, ey = (nx - gx) / side, (ny - gy) / side
-            d = self.ctx.false_minimum_offset * self.sigma
-            inside = self.ctx.grown.contains_xy(np.concatenate([gx + d * ex, nx - d * ex]),
-                                                np.concatenate([gy + d * ey, ny - d * ey]))
-            ok = nonzero & inside[:len(todo)] & inside[len(todo):]
+            gx, gy = pts.by_axis["g"]
+            ok = sides_pass_step3(self.ctx, (gx[rx], gy[rx]), (gx[ry], gy[ry]), self.sigma)
             self.state[todo] = np.where(ok, self.VALID, self.INVALID)
         return self.state[entries] == self.VALID
 

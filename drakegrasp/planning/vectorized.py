@@ -73,17 +73,26 @@ def step2_mask(table: np.ndarray) -> np.ndarray:
     return ok
 
 
+def sides_pass_step3(ctx: PlanningContext, g: tuple, nxt: tuple, sigma: int) -> np.ndarray:
+    """Step 3 of each side from g to nxt (grasp points as (x, y) 1-D coordinate arrays): the
+    side has a length, and its test points, the false minimum offset in from either end, lie
+    inside the grown object (the reference's arithmetic)."""
+    (gx, gy), (nx, ny) = g, nxt
+    side = lengths_xy(g, nxt)
+    nonzero = side > 0  # a side of length 0 fails; its test points are not used
+    side[~nonzero] = 1.0
+    ex, ey = (nx - gx) / side, (ny - gy) / side
+    d = ctx.false_minimum_offset * sigma
+    inside = ctx.grown.contains_xy(np.concatenate([gx + d * ex, nx - d * ex]),
+                                   np.concatenate([gy + d * ey, ny - d * ey]))
+    return nonzero & inside[:len(side)] & inside[len(side):]
+
+
 def step3_mask(ctx: PlanningContext, g: np.ndarray, sigma: int) -> np.ndarray:
     """Test points near both ends of every side lie inside the grown object."""
     nxt = np.roll(g, -1, axis=1)
-    side = lengths(g, nxt)
-    nonzero = np.all(side > 0, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        e = (nxt - g) / side[..., None]
-    d = ctx.false_minimum_offset * sigma
-    tests = np.concatenate([g + d * e, nxt - d * e], axis=1).reshape(-1, 2)
-    inside = ctx.grown.contains(np.nan_to_num(tests)).reshape(len(g), 2 * g.shape[1])
-    return nonzero & np.all(inside, axis=1)
+    axes = lambda p: (p[..., 0].ravel(), p[..., 1].ravel())
+    return np.all(sides_pass_step3(ctx, axes(g), axes(nxt), sigma).reshape(g.shape[:2]), axis=1)
 
 
 def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarray) -> np.ndarray:

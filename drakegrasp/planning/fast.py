@@ -43,8 +43,6 @@ from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, 
 WORD_BITS = 64
 #: Little-endian words, so that bit k of a word is bit k % 8 of its byte k // 8 (``packbits``).
 WORD = np.dtype("<u8")
-ALL_ONES = np.array(0xFFFFFFFFFFFFFFFF, dtype=WORD)[()]
-ZERO = np.array(0, dtype=WORD)[()]
 #: The 26 joint motions of step 2 as indices 0, 1, 2 for u = -1, 0, +1.
 MOTIONS = [u for u in itertools.product((0, 1, 2), repeat=3) if u != (1, 1, 1)]
 #: Step 2's twenty motions of two or three fingers (step 1 has the six of one finger).
@@ -52,6 +50,9 @@ JOINT = [u for u in MOTIONS if sum(x != 1 for x in u) > 1]
 #: Table planes: plane 3 u_x + u_y holds "the side stretches when its ends move by u_x, u_y";
 #: plane 4 (no motion) stays False.
 PLANES = [(ux, uy) for ux in range(3) for uy in range(3) if (ux, uy) != (1, 1)]
+#: Step 1's planes: 3 u_x + u_y with one end moved (u = -1 or +1) and the other fixed; the
+#: first end's two motions, then the second end's.
+STEP1_PLANES = [1, 7, 3, 5]
 #: Table entries computed per block: 64 KB float temporaries stay in cache.
 TABLE_BLOCK_ENTRIES = 8192
 #: Segment pairs with at least this many point pairs are computed by broadcasting their two
@@ -103,40 +104,74 @@ class PairTables:
     """(X, Y) -> pair number p."""
     offset: np.ndarray
     """int64[P + 1]: entries of pair p are offset[p] .. offset[p + 1] - 1."""
-    first: np.ndarray
-    """int64[P]: first segment X of each pair."""
-    second: np.ndarray
-    """int64[P]: second segment Y of each pair."""
+    start_x: np.ndarray
+    """int64[P]: first point row of the first segment X of each pair."""
+    start_y: np.ndarray
+    """int64[P]: first point row of the second segment Y of each pair."""
+    n_y: np.ndarray
+    """int64[P]: points of the second segment of each pair."""
     row0: dict
     stretch: dict
     packed: dict
     words: int
+    gather: dict
+    """sigma -> :class:`GatherPlanes`."""
+
+
+@dataclass
+class GatherPlanes:
+    """The tables as step 1 and 2 gather them: flat entries as int8 -1 (stretches) or 0, which
+    widen to whole words of ones or zeros, and step 1's planes contiguous."""
+
+    signed: np.ndarray
+    """int8[9, E]: -stretch."""
+    signed_step1: np.ndarray
+    """int8[4, E]: the planes STEP1_PLANES of ``signed``."""
+    packed_step1: np.ndarray
+    """WORD[4, rows x words]: the planes STEP1_PLANES of ``packed``."""
+
+    @classmethod
+    def of(cls, stretch: np.ndarray, packed: np.ndarray) -> GatherPlanes:
+        signed = np.negative(stretch.view(np.int8))
+        return cls(signed, signed[STEP1_PLANES], packed[STEP1_PLANES])
+
+
+def as_words(signed: np.ndarray) -> np.ndarray:
+    """int8 0 / -1 as words of zeros / ones (sign extension; much faster than np.where)."""
+    return signed.astype(np.int64).view(WORD)
 
 
 def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed_pairs: list[tuple[int, int]],
                       words: int, inside_out_pairs: set) -> PairTables:
     """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too; the
     sigma = -1 planes of ``inside_out_pairs`` as well when there are any."""
-    pts, counts, starts = ctx.points, ctx.points.counts(), ctx.points.starts
+    pts = ctx.points
+    counts, starts = pts.counts().tolist(), pts.starts.tolist()
     small = [p for p in pairs if counts[p[0]] * counts[p[1]] < BROADCAST_MIN_ENTRIES]
     large = [p for p in pairs if counts[p[0]] * counts[p[1]] >= BROADCAST_MIN_ENTRIES]
     ordered = small + large
-    first = np.array([x for x, _ in ordered], dtype=np.int64)
-    second = np.array([y for _, y in ordered], dtype=np.int64)
-    offset = np.concatenate([[0], np.cumsum(counts[first] * counts[second])]).astype(np.int64)
+    offset_list = list(itertools.accumulate((counts[x] * counts[y] for x, y in ordered), initial=0))
+    t = PairTables(index={pair: p for p, pair in enumerate(ordered)},
+                   offset=np.array(offset_list, dtype=np.int64),
+                   start_x=np.array([starts[x] for x, _ in ordered], dtype=np.int64),
+                   start_y=np.array([starts[y] for _, y in ordered], dtype=np.int64),
+                   n_y=np.array([counts[y] for _, y in ordered], dtype=np.int64),
+                   row0={}, stretch={}, packed={}, words=words, gather={})
     sigmas = (+1, -1) if inside_out_pairs else (+1,)
-    stretch = {sigma: np.zeros((9, int(offset[-1])), dtype=bool) for sigma in sigmas}
+    stretch = t.stretch
+    for sigma in sigmas:
+        stretch[sigma] = np.zeros((9, offset_list[-1]), dtype=bool)
     tol = ctx.length_tolerance
     coords = [pts.by_axis[name] for name in ("g_minus", "g", "g_plus")]  # [motion -1, 0, +1][axis]
-    n_small = int(offset[len(small)])
+    n_small = offset_list[len(small)]
     for lo in range(0, n_small, TABLE_BLOCK_ENTRIES):  # both signs: cheap beside the lengths
         hi = min(lo + TABLE_BLOCK_ENTRIES, n_small)
-        rx, ry = entry_points(np.arange(lo, hi), offset, first, second, counts, starts)
+        rx, ry = entry_points(np.arange(lo, hi), t)
         _fill_stretch(stretch, lo, hi, (hi - lo,), tol, [[c[k][rx] for k in range(2)] for c in coords],
                       [[c[k][ry] for k in range(2)] for c in coords])
     for p in range(len(small), len(ordered)):
         x, y = ordered[p]
-        n_x, n_y, o = int(counts[x]), int(counts[y]), int(offset[p])
+        n_x, n_y, o = counts[x], counts[y], offset_list[p]
         sy = slice(starts[y], starts[y + 1])
         Y = [[c[k][sy][None, :] for k in range(2)] for c in coords]
         signs = stretch if (x, y) in inside_out_pairs else {+1: stretch[+1]}
@@ -146,33 +181,32 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
             sx = slice(starts[x] + r, starts[x] + r1)
             _fill_stretch(signs, o + r * n_y, o + r1 * n_y, (r1 - r, n_y), tol,
                           [[c[k][sx][:, None] for k in range(2)] for c in coords], Y)
-    index = {pair: p for p, pair in enumerate(ordered)}
-    row0, r = {}, 0
+    r = 0
     for x, y in packed_pairs:
-        row0[(x, y)] = r
-        r += int(counts[x])
-    packed = {}
+        t.row0[(x, y)] = r
+        r += counts[x]
     for sigma in sigmas:
         words_of = np.zeros((9, r, words), dtype=WORD)
         as_bytes = words_of.view(np.uint8)
         for x, y in packed_pairs:
             if sigma < 0 and (x, y) not in inside_out_pairs:
                 continue
-            n_x, n_y, o = int(counts[x]), int(counts[y]), int(offset[index[(x, y)]])
+            n_x, n_y, o, r0 = counts[x], counts[y], offset_list[t.index[(x, y)]], t.row0[(x, y)]
             bits = np.packbits(stretch[sigma][:, o:o + n_x * n_y].reshape(9, n_x, n_y), axis=-1,
                                bitorder="little")
-            as_bytes[:, row0[(x, y)]:row0[(x, y)] + n_x, :bits.shape[-1]] = bits
-        packed[sigma] = words_of.reshape(9, r * words)
-    return PairTables(index, offset, first, second, row0, stretch, packed, words)
+            as_bytes[:, r0:r0 + n_x, :bits.shape[-1]] = bits
+        t.packed[sigma] = words_of.reshape(9, r * words)
+        t.gather[sigma] = GatherPlanes.of(stretch[sigma], t.packed[sigma])
+    return t
 
 
-def entry_points(entries: np.ndarray, offset: np.ndarray, first: np.ndarray, second: np.ndarray,
-                 counts: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def entry_points(entries: np.ndarray, tables: PairTables) -> tuple[np.ndarray, np.ndarray]:
     """Point rows (x, y) of flat table entries."""
-    p = np.searchsorted(offset, entries, side="right") - 1
-    local = entries - offset[p]
-    n_y = counts[second[p]]
-    return starts[first[p]] + local // n_y, starts[second[p]] + local % n_y
+    p = np.searchsorted(tables.offset[1:], entries, side="right")
+    x, y = np.divmod(entries - tables.offset[p], tables.n_y[p])
+    x += tables.start_x[p]
+    y += tables.start_y[p]
+    return x, y
 
 
 #: roles[c]: positions of A, B, C when position c is packed (A and B keep their order).
@@ -201,8 +235,6 @@ class _Layout:
         """First table entry of the sides AB, BC and AC."""
         self.row_bc, self.row_ac = packed_rows.T
         """First packed row of the sides BC and AC."""
-        self.last_word = ALL_ONES >> ((-self.n_c) % WORD_BITS).astype(WORD)
-        """The bits of the last word of a row that are points of C."""
         self.roles = roles
         """roles[k, r]: position in the combination of role r (0 = A, 1 = B, 2 = C)."""
         self.stride = stride
@@ -219,8 +251,8 @@ class _Layout:
         in_order[:, 0] = n[:, 1] * n[:, 2]
         offsets = tables.offset[[[tables.index[side] for side in abc] for abc in sides]]
         rows = np.array([[tables.row0[bc], tables.row0[ac]] for _, bc, ac in sides], dtype=np.int64)
-        return cls(np.take_along_axis(n, roles, axis=1), roles, np.take_along_axis(in_order, roles, axis=1),
-                   first, ctx.points.starts[role_segs], offsets.reshape(-1, 3), rows.reshape(-1, 2))
+        by_role = np.arange(len(n))[:, None], roles
+        return cls(n[by_role], roles, in_order[by_role], first, ctx.points.starts[role_segs], offsets.reshape(-1, 3), rows.reshape(-1, 2))
 
 
 @dataclass
@@ -240,10 +272,6 @@ def _clauses(planes: tuple, ab: np.ndarray, bc: np.ndarray, ac: np.ndarray) -> n
     return np.bitwise_and.reduce(ab[p_ab] | bc[p_bc] | ac[p_ac], axis=0)
 
 
-#: Step 1's planes: 3 u_x + u_y with one end moved (u = -1 or +1) and the other fixed.
-STEP1_PLANES = (1, 7, 3, 5)
-
-
 def _steps_1_and_2(lay: _Layout, tables: PairTables, sigma: int, lo: int, hi: int, passed: list) -> _Units | None:
     """Steps 1 and 2 on units lo..hi-1; the units with candidates left, or None.
 
@@ -251,33 +279,31 @@ def _steps_1_and_2(lay: _Layout, tables: PairTables, sigma: int, lo: int, hi: in
     for step 2 on the few units that step 1 leaves.
     """
     u = np.arange(lo, hi, dtype=np.int64)
-    k = np.searchsorted(lay.unit_start, u, side="right") - 1
-    local = u - lay.unit_start[k]
-    n_words = lay.n_words[k]
-    w, row = local % n_words, local // n_words
-    a, b = row // lay.n_b[k], row % lay.n_b[k]
-    stretch, packed = tables.stretch[sigma], tables.packed[sigma]
+    k = np.searchsorted(lay.unit_start[1:], u, side="right")
+    row, w = np.divmod(u - lay.unit_start[k], lay.n_words[k])
+    a, b = np.divmod(row, lay.n_b[k])
+    packed = tables.packed[sigma]
     e_ab = lay.off_ab[k] + row
     i_bc = (lay.row_bc[k] + b) * tables.words + w
     i_ac = (lay.row_ac[k] + a) * tables.words + w
-    ab = [np.where(stretch[p][e_ab], ALL_ONES, ZERO) for p in STEP1_PLANES]
-    bc = [packed[p][i_bc] for p in STEP1_PLANES]
-    ac = [packed[p][i_ac] for p in STEP1_PLANES]
+    planes = tables.gather[sigma]
+    ab = as_words(planes.signed_step1.take(e_ab, axis=1))
+    bc, ac = planes.packed_step1.take(i_bc, axis=1), planes.packed_step1.take(i_ac, axis=1)
     # planes (u_x, u_y): 1 = (-1, 0), 7 = (+1, 0), 3 = (0, -1), 5 = (0, +1); each finger
-    # moved either way must stretch one of its two sides
-    bits = np.where(w == n_words - 1, lay.last_word[k], ALL_ONES)
-    for move_a in range(2):  # A moves: side AB (A first) or AC (A first)
-        bits &= ab[move_a] | ac[move_a]
-    for move in range(2):  # B moves: AB (B second) or BC (B first); C moves: BC or AC (C second)
-        bits &= ab[2 + move] | bc[move]
-        bits &= bc[2 + move] | ac[2 + move]
+    # moved either way must stretch one of its two sides: A (first of AB and of AC),
+    # B (second of AB, first of BC) and C (second of BC and of AC). The packed planes' bits past
+    # C's last point are 0, so C's clause clears them.
+    moved = ab[:2] | ac[:2]
+    moved &= ab[2:] | bc[:2]
+    moved &= bc[2:] | ac[2:]
+    bits = moved[0] & moved[1]
     passed[0] += int(np.bitwise_count(bits).sum())
     alive = np.flatnonzero(bits)
     if len(alive) == 0:
         return None
     e_ab, i_bc, i_ac = e_ab[alive], i_bc[alive], i_ac[alive]
-    bits = bits[alive] & _clauses(JOINT_PLANES, np.where(stretch[:, e_ab], ALL_ONES, ZERO),
-                                  packed[:, i_bc], packed[:, i_ac])
+    bits = bits[alive] & _clauses(JOINT_PLANES, as_words(planes.signed.take(e_ab, axis=1)),
+                                  packed.take(i_bc, axis=1), packed.take(i_ac, axis=1))
     passed[1] += int(np.bitwise_count(bits).sum())
     keep = np.flatnonzero(bits)
     if len(keep) == 0:
@@ -302,9 +328,8 @@ class _Step3:
         if len(unknown):
             self.state[unknown] = self.PENDING
             todo = np.flatnonzero(self.state == self.PENDING)
-            pts, t = self.ctx.points, self.tables
-            rx, ry = entry_points(todo, t.offset, t.first, t.second, pts.counts(), pts.starts)
-            gx, gy = pts.by_axis["g"]
+            rx, ry = entry_points(todo, self.tables)
+            gx, gy = self.ctx.points.by_axis["g"]
             ok = sides_pass_step3(self.ctx, (gx[rx], gy[rx]), (gx[ry], gy[ry]), self.sigma)
             self.state[todo] = np.where(ok, self.VALID, self.INVALID)
         return self.state[entries] == self.VALID
@@ -360,7 +385,7 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
     hole = pts.is_hole[segs]
     inside_out = hole[:, 0] & hole[:, 1] & hole[:, 2] & bool(ctx.params.inside_out)
     roles = packing_roles(n)
-    role_segs = np.take_along_axis(segs, roles, axis=1)  # columns: segments A, B, C
+    role_segs = segs[np.arange(len(segs))[:, None], roles]  # columns: segments A, B, C
     A, B, C = role_segs.T.tolist()
     sides = [((a, b), (b, c), (a, c)) for a, b, c in zip(A, B, C)]
     packed_pairs = sorted({p for s in sides for p in s[1:]})

@@ -15,6 +15,7 @@ import tempfile
 import time
 from typing import Callable, Optional
 
+from drakegrasp.config import PLANNER_NAMES
 from drakegrasp.errors import DrakeGraspError, InvalidParameterError
 
 EXIT_BAD_INPUT = 2
@@ -103,7 +104,7 @@ def add_planner_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ceva-tangent-error", type=float, metavar="RAD",
                    help="choose the optimum among grasps that pass Ceva's test with every tangent turned "
                    "by RAD either way (default 0, the paper's ranking; for image input see README)")
-    p.add_argument("--planner", choices=("fast", "vectorized", "reference"), default="fast",
+    p.add_argument("--planner", choices=PLANNER_NAMES, default="fast",
                    help="planner implementation (all return the same result)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
     p.add_argument("--plot", metavar="FILE.png", help="draw the edges, the best grasp and Q_g")

@@ -16,6 +16,9 @@ from drakegrasp.errors import InvalidParameterError
 SEGMENT_MODES = ("concave-first", "all")
 #: Equilibrium tests of step 4 (method.md section 4).
 EQUILIBRIUM_TESTS = ("ceva", "friction", "none")
+#: Planner implementations, all with the same results: "fast" runs the compiled kernel where it
+#: was built (drakegrasp.planning.kernel), "fast-numpy" the same algorithm in numpy only.
+PLANNER_NAMES = ("fast", "fast-numpy", "vectorized", "reference")
 
 
 @dataclass(frozen=True)

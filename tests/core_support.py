@@ -1,8 +1,16 @@
 """Helpers shared by the core tests."""
 
+import math
+
+import shapely
+from hypothesis import assume, strategies as st
+
 from drakegrasp.config import PlannerParams
 from drakegrasp.edges import edge_model_from_shape
 from drakegrasp.examples import get_example
+from drakegrasp.shapes import Arc, Line, Shape, circle_loop
+
+MM = 1e-3
 
 #: The numerical examples of hardware-and-parts.md plus the plate with holes.
 SMALL_EXAMPLES = ("triangle", "square-1", "square-2", "square-3", "square-plain", "disc", "plate-holes")
@@ -15,3 +23,34 @@ def example_model(name: str, scale: float = 1.0):
     params = PlannerParams(finger_radius=ex.finger_radius, path_displacement=ex.path_displacement,
                            n_fingers=ex.n_fingers)
     return ex, model, params
+
+
+@st.composite
+def random_parts(draw):
+    """Rectangles with up to two semicircular notches and two circular holes (metres)."""
+    w = draw(st.floats(15, 40)) * MM
+    h = draw(st.floats(12, 30)) * MM
+    bottom = []
+    x = 0.0
+    notches = sorted(draw(st.lists(st.floats(0.15, 0.85), max_size=2)))
+    for f in notches:
+        r = draw(st.floats(1.5, 5.0)) * MM
+        cx = f * w
+        assume(cx - r > x + 1 * MM and cx + r < w - 1 * MM and r < 0.45 * h)
+        bottom += [Line((x, 0), (cx - r, 0)), Arc((cx, 0), r, math.pi, -math.pi)]
+        x = cx + r
+    loop = bottom + [Line((x, 0), (w, 0)), Line((w, 0), (w, h)), Line((w, h), (0, h)), Line((0, h), (0, 0))]
+    holes = []
+    for _ in range(draw(st.integers(0, 2))):
+        r = draw(st.floats(0.8, 5.0)) * MM
+        c = (draw(st.floats(0.2, 0.8)) * w, draw(st.floats(0.2, 0.8)) * h)
+        holes.append((c, r))
+    shape = Shape("random", tuple(loop), tuple(circle_loop(c, r) for c, r in holes))
+    poly = shape.polygon()
+    assume(poly.is_valid and all(poly.exterior.distance(shapely.Point(c)) > r + 1 * MM for c, r in holes))
+    assume(all(math.dist(a[0], b[0]) > a[1] + b[1] + 1 * MM for i, a in enumerate(holes) for b in holes[i + 1:]))
+    s = draw(st.sampled_from([1.0, 1.5, 2.0])) * MM
+    params = PlannerParams(finger_radius=draw(st.floats(0.8, 2.0)) * MM,
+                           path_displacement=draw(st.floats(0.5, 1.5)) * MM,
+                           segment_mode=draw(st.sampled_from(["concave-first", "all"])))
+    return shape, s, params

@@ -72,5 +72,5 @@ def test_containment_raster_agrees_with_the_exact_polygon_test():
     near = boundary[rng.integers(0, len(boundary), 20000)] + rng.normal(0, ex.spacing / 4, (20000, 2))
     for points in (anywhere, near):
         assert np.array_equal(grown.contains(points), grown.contains_exact(points))
-    state = grown._raster.lookup(anywhere)
+    state = grown.raster.lookup(anywhere)
     assert (state != ContainmentRaster.UNKNOWN).mean() > 0.8  # the raster settles most points

@@ -5,17 +5,18 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import shapely
-from hypothesis import assume, given, strategies as st
+from hypothesis import assume, given
 
-from core_support import SMALL_EXAMPLES, example_model
+from core_support import SMALL_EXAMPLES, example_model, random_parts
 from drakegrasp.config import PlannerParams
 from drakegrasp.edges import edge_model_from_shape
 from drakegrasp.planning import plan
 from drakegrasp.planning.planner import prepare
-from drakegrasp.shapes import Arc, Line, Shape, circle_loop
+from drakegrasp.shapes import Line, Shape, circle_loop
 
 MM = 1e-3
+#: The array planners, each checked against the reference ("fast" is compiled where it was built).
+ARRAY_PLANNERS = ("fast", "fast-numpy", "vectorized")
 
 
 def assert_same(a, b):
@@ -36,7 +37,7 @@ def assert_same(a, b):
 @pytest.mark.parametrize("name", SMALL_EXAMPLES)
 def test_fast_and_vectorized_equal_reference_on_examples(name, example_plans):
     model, params, reference = example_plans[name]
-    for planner in ("fast", "vectorized"):
+    for planner in ARRAY_PLANNERS:
         assert_same(plan(model, params, planner=planner), reference)
 
 
@@ -72,7 +73,7 @@ def test_four_fingers_and_all_segments_mode_agree():
     for p in (replace(params, n_fingers=4), replace(params, segment_mode="all")):
         ref = plan(model, p, planner="reference")
         assert ref.n_potential > 0
-        for planner in ("fast", "vectorized"):
+        for planner in ARRAY_PLANNERS:
             assert_same(plan(model, p, planner=planner), ref)
 
 
@@ -86,7 +87,8 @@ def test_inside_out_grasps_in_holes():
     ref = plan(model, params, planner="reference")
     assert ref.n_trials == 2 * ref.n_potential  # every contact on a hole: both types tried
     assert ref.immobilizing.inside_out.any()
-    assert_same(plan(model, params, planner="fast"), ref)
+    for planner in ARRAY_PLANNERS:
+        assert_same(plan(model, params, planner=planner), ref)
     no_io = plan(model, replace(params, inside_out=False), planner="fast")
     assert not no_io.immobilizing.inside_out.any()
 
@@ -109,45 +111,14 @@ def test_deterministic():
     assert a == b
 
 
-@st.composite
-def random_parts(draw):
-    """Rectangles with up to two semicircular notches and two circular holes (metres)."""
-    w = draw(st.floats(15, 40)) * MM
-    h = draw(st.floats(12, 30)) * MM
-    bottom = []
-    x = 0.0
-    notches = sorted(draw(st.lists(st.floats(0.15, 0.85), max_size=2)))
-    for f in notches:
-        r = draw(st.floats(1.5, 5.0)) * MM
-        cx = f * w
-        assume(cx - r > x + 1 * MM and cx + r < w - 1 * MM and r < 0.45 * h)
-        bottom += [Line((x, 0), (cx - r, 0)), Arc((cx, 0), r, math.pi, -math.pi)]
-        x = cx + r
-    loop = bottom + [Line((x, 0), (w, 0)), Line((w, 0), (w, h)), Line((w, h), (0, h)), Line((0, h), (0, 0))]
-    holes = []
-    for _ in range(draw(st.integers(0, 2))):
-        r = draw(st.floats(0.8, 5.0)) * MM
-        c = (draw(st.floats(0.2, 0.8)) * w, draw(st.floats(0.2, 0.8)) * h)
-        holes.append((c, r))
-    shape = Shape("random", tuple(loop), tuple(circle_loop(c, r) for c, r in holes))
-    poly = shape.polygon()
-    assume(poly.is_valid and all(poly.exterior.distance(shapely.Point(c)) > r + 1 * MM for c, r in holes))
-    assume(all(math.dist(a[0], b[0]) > a[1] + b[1] + 1 * MM for i, a in enumerate(holes) for b in holes[i + 1:]))
-    s = draw(st.sampled_from([1.0, 1.5, 2.0])) * MM
-    params = PlannerParams(finger_radius=draw(st.floats(0.8, 2.0)) * MM,
-                           path_displacement=draw(st.floats(0.5, 1.5)) * MM,
-                           segment_mode=draw(st.sampled_from(["concave-first", "all"])))
-    return shape, s, params
-
-
 @given(random_parts())
 def test_fast_equals_reference_on_random_parts(part):
     shape, s, params = part
     model = edge_model_from_shape(shape, s)
     assume(prepare(model, params).n_potential() <= 20000)
     ref = plan(model, params, planner="reference")
-    assert_same(plan(model, params, planner="fast"), ref)
-    assert_same(plan(model, params, planner="vectorized"), ref)
+    for planner in ARRAY_PLANNERS:
+        assert_same(plan(model, params, planner=planner), ref)
 
 
 @pytest.mark.parametrize("name", ["square-1", "triangle"])
@@ -157,7 +128,8 @@ def test_friction_equilibrium_agrees_with_a_linear_program_and_grows_with_mu(nam
     for mu in (0.05, 0.2, 0.5):
         p = replace(params, equilibrium_test="friction", friction_coefficient=mu)
         ref = plan(model, p, planner="reference")  # scipy's HiGHS linear program
-        assert_same(plan(model, p, planner="fast"), ref)  # basic solutions, vectorized
+        for planner in ("fast", "fast-numpy"):
+            assert_same(plan(model, p, planner=planner), ref)  # basic solutions, vectorized
         counts.append(ref.n_immobilizing)
     assert counts == sorted(counts) and counts[0] < counts[-1]
 
@@ -177,7 +149,7 @@ def test_a_ceva_margin_chooses_the_best_grasp_clear_of_the_tolerance(example_pla
     eligible = residual <= params.ceva_tolerance - margin
     assert result.best.quality == pytest.approx(plain.immobilizing.quality[eligible].max())
     assert result.best.quality < plain.best.quality
-    for planner in ("fast", "vectorized"):
+    for planner in ARRAY_PLANNERS:
         assert_same(plan(model, with_margin, planner=planner), result)
 
 
@@ -204,7 +176,7 @@ def test_a_tangent_error_chooses_the_best_grasp_that_passes_ceva_with_turned_tan
     assert result.best.quality == pytest.approx(found.quality[eligible].max())
     assert result.best.quality < plain.best.quality
     assert plain.best.ceva_worst_residual is None
-    for planner in ("fast", "vectorized"):
+    for planner in ARRAY_PLANNERS:
         assert_same(plan(model, robust, planner=planner), result)
 
 

@@ -28,6 +28,11 @@ cache and out of the allocator's page-mapping path. The tables use the same
 length formula, operands and tolerance as the other planners, so the three
 agree exactly, not just approximately. Other finger counts use the
 vectorized planner.
+
+Where the compiled kernel was built (:mod:`.kernel`), the tables, steps 1 to 4
+and the metrics run there instead, loop by loop the same arithmetic as the
+numpy functions here, which stay the readable version it is tested against
+bit for bit (``compiled=False``, planner ``"fast-numpy"``).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drakegrasp.planning import kernel
 from drakegrasp.planning.evaluation import Evaluation, PlanningContext
 from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths_xy, sides_pass_step3
 
@@ -142,9 +148,11 @@ def as_words(signed: np.ndarray) -> np.ndarray:
 
 
 def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed_pairs: list[tuple[int, int]],
-                      words: int, inside_out_pairs: set) -> PairTables:
+                      words: int, inside_out_pairs: set, compiled: bool = False) -> PairTables:
     """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too; the
-    sigma = -1 planes of ``inside_out_pairs`` as well when there are any."""
+    sigma = -1 planes of ``inside_out_pairs`` as well when there are any. ``compiled`` fills
+    them in the compiled kernel (the same values; no ``gather`` planes, which only the numpy
+    steps read)."""
     pts = ctx.points
     counts, starts = pts.counts().tolist(), pts.starts.tolist()
     small = [p for p in pairs if counts[p[0]] * counts[p[1]] < BROADCAST_MIN_ENTRIES]
@@ -157,10 +165,18 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
                    start_y=np.array([starts[y] for _, y in ordered], dtype=np.int64),
                    n_y=np.array([counts[y] for _, y in ordered], dtype=np.int64),
                    row0={}, stretch={}, packed={}, words=words, gather={})
+    n_rows = 0
+    for x, y in packed_pairs:
+        t.row0[(x, y)] = n_rows
+        n_rows += counts[x]
     sigmas = (+1, -1) if inside_out_pairs else (+1,)
     stretch = t.stretch
     for sigma in sigmas:
         stretch[sigma] = np.zeros((9, offset_list[-1]), dtype=bool)
+        t.packed[sigma] = np.zeros((9, n_rows * words), dtype=WORD)
+    if compiled:
+        kernel.fill_tables(ctx, t, ordered, inside_out_pairs)
+        return t
     tol = ctx.length_tolerance
     coords = [pts.by_axis[name] for name in ("g_minus", "g", "g_plus")]  # [motion -1, 0, +1][axis]
     n_small = offset_list[len(small)]
@@ -181,13 +197,8 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
             sx = slice(starts[x] + r, starts[x] + r1)
             _fill_stretch(signs, o + r * n_y, o + r1 * n_y, (r1 - r, n_y), tol,
                           [[c[k][sx][:, None] for k in range(2)] for c in coords], Y)
-    r = 0
-    for x, y in packed_pairs:
-        t.row0[(x, y)] = r
-        r += counts[x]
     for sigma in sigmas:
-        words_of = np.zeros((9, r, words), dtype=WORD)
-        as_bytes = words_of.view(np.uint8)
+        as_bytes = t.packed[sigma].view(np.uint8).reshape(9, n_rows, words * 8)
         for x, y in packed_pairs:
             if sigma < 0 and (x, y) not in inside_out_pairs:
                 continue
@@ -195,7 +206,6 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
             bits = np.packbits(stretch[sigma][:, o:o + n_x * n_y].reshape(9, n_x, n_y), axis=-1,
                                bitorder="little")
             as_bytes[:, r0:r0 + n_x, :bits.shape[-1]] = bits
-        t.packed[sigma] = words_of.reshape(9, r * words)
         t.gather[sigma] = GatherPlanes.of(stretch[sigma], t.packed[sigma])
     return t
 
@@ -227,10 +237,12 @@ class _Layout:
 
     def __init__(self, n_roles: np.ndarray, roles: np.ndarray, stride: np.ndarray, first: np.ndarray,
                  starts_of_roles: np.ndarray, pair_offsets: np.ndarray, packed_rows: np.ndarray):
+        self.n_roles = n_roles
         self.n_a, self.n_b, self.n_c = n_roles.T
         self.n_words = -(-self.n_c // WORD_BITS)
         self.unit_start = np.zeros(len(n_roles) + 1, dtype=np.int64)
         np.cumsum(self.n_a * self.n_b * self.n_words, out=self.unit_start[1:])
+        self.pair_offsets, self.packed_rows = pair_offsets, packed_rows
         self.off_ab, self.off_bc, self.off_ac = pair_offsets.T
         """First table entry of the sides AB, BC and AC."""
         self.row_bc, self.row_ac = packed_rows.T
@@ -327,12 +339,15 @@ class _Step3:
         unknown = entries[self.state[entries] == self.UNKNOWN]
         if len(unknown):
             self.state[unknown] = self.PENDING
-            todo = np.flatnonzero(self.state == self.PENDING)
-            rx, ry = entry_points(todo, self.tables)
-            gx, gy = self.ctx.points.by_axis["g"]
-            ok = sides_pass_step3(self.ctx, (gx[rx], gy[rx]), (gx[ry], gy[ry]), self.sigma)
-            self.state[todo] = np.where(ok, self.VALID, self.INVALID)
+            self.decide(np.flatnonzero(self.state == self.PENDING))
         return self.state[entries] == self.VALID
+
+    def decide(self, entries: np.ndarray) -> None:
+        """Decide step 3 of the given distinct entries now, exactly."""
+        rx, ry = entry_points(entries, self.tables)
+        gx, gy = self.ctx.points.by_axis["g"]
+        ok = sides_pass_step3(self.ctx, (gx[rx], gy[rx]), (gx[ry], gy[ry]), self.sigma)
+        self.state[entries] = np.where(ok, self.VALID, self.INVALID)
 
 
 def _candidates(units: _Units) -> tuple[np.ndarray, np.ndarray]:
@@ -370,8 +385,28 @@ def _step_3(units: _Units, lay: _Layout, step3: _Step3, io: bool, passed: list) 
     return rows, keys
 
 
-def evaluate_fast(ctx: PlanningContext) -> Evaluation:
-    """Exact LMG evaluation; three fingers by pair tables, other counts by the vectorized planner."""
+def _compiled_chunk(comb: np.ndarray, tables: PairTables, step3: _Step3, sigma: int, lo: int, hi: int,
+                    passed: list, with_step4: bool):
+    """Steps 1 to 3 (and 4, ``with_step4``) of units lo..hi-1 in the compiled kernel:
+    (rows, keys, Ceva residuals or None) of the survivors, or None."""
+    before = passed[1]
+    units = kernel.steps_1_and_2(comb, tables, sigma, lo, hi, passed)
+    if units is None:
+        return None
+    return kernel.step_3(units, comb, tables, step3, sigma < 0, passed[1] - before, passed, with_step4)
+
+
+def evaluate_fast(ctx: PlanningContext, compiled: bool | None = None) -> Evaluation:
+    """Exact LMG evaluation; three fingers by pair tables, other counts by the vectorized planner.
+
+    ``compiled``: fill the tables and run steps 1 to 4 and the metrics in the compiled kernel
+    (:mod:`.kernel`; step 4 only for Ceva's test); None uses it where it was built. The
+    results are the same to the bit either way.
+    """
+    if compiled is None:
+        compiled = kernel.available()
+    elif compiled and not kernel.available():
+        raise RuntimeError("the fast planner's compiled kernel was not built on this machine")
     if ctx.params.n_fingers != 3:
         return evaluate_vectorized(ctx)
     pts, counts = ctx.points, ctx.points.counts()
@@ -392,29 +427,42 @@ def evaluate_fast(ctx: PlanningContext) -> Evaluation:
     pairs = sorted({p for s in sides for p in s})
     inside_out_pairs = {p for s, io in zip(sides, inside_out.tolist()) if io for p in s}
     words = max(1, -(-int(counts[C].max()) // WORD_BITS))
-    tables = build_pair_tables(ctx, pairs, packed_pairs, words, inside_out_pairs)
+    tables = build_pair_tables(ctx, pairs, packed_pairs, words, inside_out_pairs, compiled)
     groups = [(+1, slice(None))] + ([(-1, np.flatnonzero(inside_out))] if inside_out_pairs else [])
     for sigma, chosen in groups:
         lay = _Layout.of(ctx, n[chosen], roles[chosen], role_segs[chosen],
                          sides if sigma > 0 else [sides[k] for k in chosen.tolist()], firsts[chosen], tables)
         step3 = _Step3(ctx, tables, sigma)
+        comb = kernel.combination_table(lay) if compiled else None
+        step4_compiled = compiled and ctx.params.equilibrium_test == "ceva"
         total = int(totals[chosen].sum())
         out.n_trials += total
-        passed = [0, 0, 0]
-        survivors, keys = [], []
+        passed = [0, 0, 0, 0]  # candidates that pass steps 1, 2, 3; step 4 rejections in the kernel
+        survivors, keys, residuals = [], [], []
         n_units = int(lay.unit_start[-1])
         for lo in range(0, n_units, UNIT_CHUNK):
-            units = _steps_1_and_2(lay, tables, sigma, lo, min(lo + UNIT_CHUNK, n_units), passed)
-            if units is not None:
-                rows, batch_keys = _step_3(units, lay, step3, sigma < 0, passed)
-                survivors.append(rows)
-                keys.append(batch_keys)
+            hi = min(lo + UNIT_CHUNK, n_units)
+            if compiled:
+                batch = _compiled_chunk(comb, tables, step3, sigma, lo, hi, passed, step4_compiled)
+            else:
+                units = _steps_1_and_2(lay, tables, sigma, lo, hi, passed)
+                batch = None if units is None else _step_3(units, lay, step3, sigma < 0, passed)
+            if batch is not None:
+                survivors.append(batch[0])
+                keys.append(batch[1])
+                residuals.append(batch[2] if step4_compiled else None)
             last = lo + UNIT_CHUNK >= n_units
             if keys and (last or sum(len(x) for x in keys) >= SURVIVOR_CHUNK):
-                out.finish_after_step3(ctx, np.concatenate(survivors), np.concatenate(keys), sigma)
-                survivors, keys = [], []
+                rows, batch_keys = np.concatenate(survivors), np.concatenate(keys)
+                if step4_compiled:
+                    out.finish_after_step4(ctx, rows, batch_keys, np.concatenate(residuals), sigma,
+                                           kernel.grasp_metrics)
+                else:
+                    out.finish_after_step3(ctx, rows, batch_keys, sigma)
+                survivors, keys, residuals = [], [], []
         out.rejected["step1"] += total - passed[0]
         out.rejected["step2"] += passed[0] - passed[1]
         out.rejected["step3"] += passed[1] - passed[2]
+        out.rejected["step4"] += passed[3]
     return Evaluation(n_potential=int(totals.sum()), n_trials=out.n_trials, rejected=out.rejected,
                       found=out.immobilizing_set())

@@ -53,7 +53,8 @@ class GraspPointSet:
     n_infeasible: int
     by_axis: dict = field(init=False)
     """name -> (x, y): the arrays g, g_plus, g_minus, tangents and normals axis by axis, and
-    "moved": g_plus and g_minus stacked, (2, n) per axis."""
+    "moved": g_plus and g_minus stacked, (2, n) per axis; "motions" is one (6, n) array, the x
+    of g moved by -dg, 0, +dg, then their y."""
 
     def __post_init__(self):
         object.__setattr__(self, "by_axis", coordinates_by_axis(self))
@@ -76,6 +77,8 @@ def coordinates_by_axis(points) -> dict:
     by_axis = {name: tuple(np.ascontiguousarray(getattr(points, name)[:, k]) for k in range(2))
                for name in ("g", "g_plus", "g_minus", "tangents", "normals")}
     by_axis["moved"] = tuple(np.stack([points.g_plus[:, k], points.g_minus[:, k]]) for k in range(2))
+    by_axis["motions"] = np.stack([points.g_minus[:, 0], points.g[:, 0], points.g_plus[:, 0],
+                                   points.g_minus[:, 1], points.g[:, 1], points.g_plus[:, 1]])
     return by_axis
 
 
@@ -92,7 +95,8 @@ class GrownObject:
         self.grown = model.material.buffer(params.finger_radius + self.tolerance,
                                            quad_segs=GROWN_OBJECT_QUAD_SEGMENTS)
         shapely.prepare(self.grown)
-        self._raster = ContainmentRaster(self.grown, RASTER_CELL_FRACTION * model.spacing)
+        self.raster = ContainmentRaster(self.grown, RASTER_CELL_FRACTION * model.spacing)
+        """Settles :meth:`contains` away from the boundary (the compiled kernel reads it too)."""
 
     def clearance(self, centres: np.ndarray) -> np.ndarray:
         """Gap between a finger disc centred at each point and the material (m; < 0 overlaps)."""
@@ -106,7 +110,11 @@ class GrownObject:
     def contains_exact(self, points: np.ndarray) -> np.ndarray:
         """Whether each point lies inside the grown object (within the clearance tolerance)."""
         points = np.asarray(points, float).reshape(-1, 2)
-        return self._shapely.contains_xy(self.grown, points[:, 0], points[:, 1])
+        return self.contains_exact_xy(points[:, 0], points[:, 1])
+
+    def contains_exact_xy(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """:meth:`contains_exact` of points given as 1-D arrays of their coordinates."""
+        return self._shapely.contains_xy(self.grown, x, y)
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Same answers as :meth:`contains_exact`; a raster settles points away from the boundary."""
@@ -115,7 +123,7 @@ class GrownObject:
 
     def contains_xy(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """:meth:`contains` of points given as 1-D arrays of their coordinates."""
-        state = self._raster.lookup_xy(x, y)
+        state = self.raster.lookup_xy(x, y)
         unknown = np.flatnonzero(state == ContainmentRaster.UNKNOWN)
         inside = state == ContainmentRaster.INSIDE
         if len(unknown):

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 import time
 from typing import Callable
 
 import numpy as np
 
-from drakegrasp.config import PlannerParams
+from drakegrasp.config import PLANNER_NAMES, PlannerParams
 from drakegrasp.edges import EdgeModel
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.planning.evaluation import Evaluation, PlanningContext, rank, resolve_false_minimum_offset
@@ -20,10 +21,9 @@ def implementations() -> dict[str, Callable[[PlanningContext], Evaluation]]:
     from drakegrasp.planning.reference import evaluate_reference
     from drakegrasp.planning.vectorized import evaluate_vectorized
 
-    return {"fast": evaluate_fast, "vectorized": evaluate_vectorized, "reference": evaluate_reference}
+    return {"fast": evaluate_fast, "fast-numpy": functools.partial(evaluate_fast, compiled=False),
+            "vectorized": evaluate_vectorized, "reference": evaluate_reference}
 
-
-PLANNER_NAMES = ("fast", "vectorized", "reference")
 
 
 def prepare(model: EdgeModel, params: PlannerParams) -> PlanningContext:
@@ -39,8 +39,8 @@ def prepare(model: EdgeModel, params: PlannerParams) -> PlanningContext:
 def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "fast") -> PlanResult:
     """Plan the optimal immobilizing grasp of ``model``.
 
-    ``planner`` picks the implementation: ``"fast"`` (default), ``"vectorized"``
-    or ``"reference"``; all three return the same result.
+    ``planner`` picks the implementation: ``"fast"`` (default), ``"fast-numpy"``,
+    ``"vectorized"`` or ``"reference"``; all of them return the same result.
     """
     params = params or PlannerParams()
     impls = implementations()

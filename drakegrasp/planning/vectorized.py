@@ -236,10 +236,14 @@ class FoundCollector:
         """Step 4 and the metrics on the survivors of steps 1 to 3."""
         ok4, residual = step4_rows(ctx, rows)
         self.rejected["step4"] += int(np.count_nonzero(~ok4))
-        rows, keys = rows[ok4], keys[ok4]
+        self.finish_after_step4(ctx, rows[ok4], keys[ok4], residual[ok4], sigma)
+
+    def finish_after_step4(self, ctx, rows, keys, residual, sigma, metrics=None):
+        """The metrics of the immobilizing grasps (the survivors of steps 1 to 4), by
+        ``metrics`` (same signature as :func:`grasp_metrics`, its default)."""
         if len(rows):
-            lam, area = grasp_metrics(ctx, rows, sigma)
-            self.parts.append((rows, keys, np.full(len(rows), sigma < 0), lam, area, residual[ok4]))
+            lam, area = (metrics or grasp_metrics)(ctx, rows, sigma)
+            self.parts.append((rows, keys, np.full(len(rows), sigma < 0), lam, area, residual))
 
     def immobilizing_set(self) -> ImmobilizingSet:
         if not self.parts:

@@ -1,5 +1,8 @@
 """Benchmark: the fast planner against the reference (and the vectorized) planner, side by side.
 
+"fast" is the fast planner as ``plan`` runs it (with the compiled kernel where it was built,
+reported as ``compiled_kernel``), "fast-numpy" the same algorithm in numpy only.
+
 Every case is planned by each implementation in the same process, in rounds
 that alternate the implementations so that machine noise hits all of them
 alike; within a round each runs a few times in a row, and medians of those
@@ -21,6 +24,7 @@ import numpy as np
 from drakegrasp.config import PlannerParams
 from drakegrasp.edges import edge_model_from_shape
 from drakegrasp.examples import get_example
+from drakegrasp.planning import kernel
 from drakegrasp.planning.evaluation import rank
 from drakegrasp.planning.planner import implementations, prepare
 
@@ -108,32 +112,35 @@ def run_bench(args) -> int:
     for name in (CASES[1:] if args.quick else CASES):
         ctx, prep_s = _context(name)
         big = ctx.n_potential() > 1_000_000
-        rounds = {"fast": repeats, "vectorized": repeats, "reference": 3 if big else repeats}
-        runs = {"fast": RUNS_PER_ROUND, "vectorized": 1 if big else RUNS_PER_ROUND, "reference": 1}
-        r = time_case(ctx, ["fast", "vectorized", "reference"], rounds, runs)
-        m = r["medians"]
+        rounds = {"fast": repeats, "fast-numpy": repeats, "vectorized": repeats, "reference": 3 if big else repeats}
+        runs = {"fast": RUNS_PER_ROUND, "fast-numpy": RUNS_PER_ROUND, "vectorized": 1 if big else RUNS_PER_ROUND,
+                "reference": 1}
+        r = time_case(ctx, ["fast", "fast-numpy", "vectorized", "reference"], rounds, runs)
+        m, cold = r["medians"], r["cold_medians"]
         case = {"name": name, "n_potential": r["evaluation"].n_potential, "n_trials": r["evaluation"].n_trials,
                 "n_immobilizing": len(r["evaluation"].found), "fast_s": m["fast"], "reference_s": m["reference"],
-                "ratio": m["reference"] / m["fast"], "vectorized_s": m["vectorized"],
-                "ratio_vectorized": m["vectorized"] / m["fast"], "fast_cold_s": r["cold_medians"]["fast"],
-                "prepare_s": prep_s, "identical": r["identical"],
+                "ratio": m["reference"] / m["fast"], "fast_numpy_s": m["fast-numpy"],
+                "ratio_fast_numpy": m["fast-numpy"] / m["fast"], "vectorized_s": m["vectorized"],
+                "ratio_vectorized": m["vectorized"] / m["fast"], "fast_cold_s": cold["fast"],
+                "fast_numpy_cold_s": cold["fast-numpy"], "prepare_s": prep_s, "identical": r["identical"],
                 "rounds": rounds, "runs_per_round": runs}
         cases.append(case)
         if not args.json:
-            print(f"{name:13s} n_pg {case['n_potential']:>10,d}  fast {m['fast'] * 1e3:8.2f} ms "
-                  f"(cold {case['fast_cold_s'] * 1e3:6.2f})  "
+            print(f"{name:13s} n_pg {case['n_potential']:>10,d}  fast {m['fast'] * 1e3:7.2f} ms "
+                  f"(cold {case['fast_cold_s'] * 1e3:6.2f})  fast-numpy {m['fast-numpy'] * 1e3:7.2f} ms  "
                   f"vectorized {m['vectorized'] * 1e3:9.2f} ms  reference {m['reference'] * 1e3:10.1f} ms  "
                   f"ratio {case['ratio']:7.0f}x  identical {case['identical']}", flush=True)
     sweep = []
     for k in (QUICK_SWEEP_SPACINGS if args.quick else SWEEP_SPACINGS):
         ctx, prep_s = _context("bench-1m", k)
         n = ctx.n_potential()
-        planners = ["fast"] + (["vectorized"] if n <= VECTORIZED_SWEEP_LIMIT else []) + \
+        planners = ["fast", "fast-numpy"] + (["vectorized"] if n <= VECTORIZED_SWEEP_LIMIT else []) + \
                    (["reference"] if n <= REFERENCE_SWEEP_LIMIT else [])
-        r = time_case(ctx, planners, {p: (3 if p == "fast" else 1) for p in planners}, {"fast": RUNS_PER_ROUND})
+        r = time_case(ctx, planners, {p: (3 if p.startswith("fast") else 1) for p in planners},
+                      {"fast": RUNS_PER_ROUND, "fast-numpy": RUNS_PER_ROUND})
         point = {"spacing": k, "n_potential": n, "prepare_s": prep_s, "identical": r["identical"],
                  "peak_rss_mb": _peak_rss_mb(),
-                 **{f"{p}_s": s for p, s in r["medians"].items()}}
+                 **{f"{p.replace('-', '_')}_s": s for p, s in r["medians"].items()}}
         sweep.append(point)
         if not args.json:
             times = "  ".join(f"{p} {s * 1e3:9.2f} ms" for p, s in r["medians"].items())
@@ -142,6 +149,7 @@ def run_bench(args) -> int:
     report = {"cases": cases, "sweep": sweep,
               "machine": {"python": platform.python_version(), "processor": platform.machine(),
                           "numpy": np.__version__},
+              "compiled_kernel": kernel.available(),
               "freed_memory_kept": bool(getattr(args, "freed_memory_kept", False))}
     if args.plot:
         from drakegrasp.cli import write_atomically
@@ -159,8 +167,9 @@ def plot_sweep(sweep: list[dict], path: str) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 5))
-    for planner, style in (("fast", "o-"), ("vectorized", "s--"), ("reference", "^:")):
-        pts = [(p["n_potential"], p[f"{planner}_s"]) for p in sweep if f"{planner}_s" in p]
+    for planner, style in (("fast", "o-"), ("fast-numpy", "d-"), ("vectorized", "s--"), ("reference", "^:")):
+        key = f"{planner.replace('-', '_')}_s"
+        pts = [(p["n_potential"], p[key]) for p in sweep if key in p]
         if pts:
             n, s = zip(*pts)
             ax.loglog(n, s, style, label=planner)

@@ -15,6 +15,8 @@ def test_quick_bench_reports_every_case_identical(capsys, tmp_path):
     for case in report["cases"]:
         assert case["identical"] is True
         assert case["fast_s"] > 0 and case["reference_s"] > 0 and case["ratio"] > 0
+        assert case["fast_numpy_s"] > 0 and case["ratio_fast_numpy"] > 0
+    assert isinstance(report["compiled_kernel"], bool)
     sweep = report["sweep"]
     assert [p["n_potential"] for p in sweep] == sorted(p["n_potential"] for p in sweep)
     assert all(p["identical"] for p in sweep)

@@ -25,6 +25,18 @@ def example_model(name: str, scale: float = 1.0):
     return ex, model, params
 
 
+def three_holes():
+    """(EdgeModel, PlannerParams) of a plate with three round holes, where every potential
+    grasp on the holes is also tried inside out."""
+    shape = Shape("three-holes", (Line((0, 0), (60 * MM, 0)), Line((60 * MM, 0), (60 * MM, 50 * MM)),
+                                  Line((60 * MM, 50 * MM), (0, 50 * MM)), Line((0, 50 * MM), (0, 0))),
+                  (circle_loop((15 * MM, 15 * MM), 5 * MM), circle_loop((45 * MM, 15 * MM), 5 * MM),
+                   circle_loop((30 * MM, 38 * MM), 5 * MM)))
+    model = edge_model_from_shape(shape, 1 * MM)
+    params = PlannerParams(finger_radius=1.5 * MM, path_displacement=1 * MM)
+    return model, params
+
+
 @st.composite
 def random_parts(draw):
     """Rectangles with up to two semicircular notches and two circular holes (metres)."""

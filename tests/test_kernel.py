@@ -7,15 +7,11 @@ import numpy as np
 import pytest
 from hypothesis import assume, given
 
-from core_support import SMALL_EXAMPLES, example_model, random_parts
-from drakegrasp.config import PlannerParams
+from core_support import SMALL_EXAMPLES, example_model, random_parts, three_holes
 from drakegrasp.edges import edge_model_from_shape
 from drakegrasp.planning import kernel
 from drakegrasp.planning.fast import evaluate_fast
 from drakegrasp.planning.planner import prepare
-from drakegrasp.shapes import Line, Shape, circle_loop
-
-MM = 1e-3
 
 needs_kernel = pytest.mark.skipif(not kernel.available(), reason="the compiled kernel was not built here")
 
@@ -52,12 +48,7 @@ def test_compiled_equals_numpy_on_the_examples(name):
 
 @needs_kernel
 def test_compiled_equals_numpy_with_inside_out_grasps_and_other_equilibrium_tests():
-    shape = Shape("three-holes", (Line((0, 0), (60 * MM, 0)), Line((60 * MM, 0), (60 * MM, 50 * MM)),
-                                  Line((60 * MM, 50 * MM), (0, 50 * MM)), Line((0, 50 * MM), (0, 0))),
-                  (circle_loop((15 * MM, 15 * MM), 5 * MM), circle_loop((45 * MM, 15 * MM), 5 * MM),
-                   circle_loop((30 * MM, 38 * MM), 5 * MM)))
-    model = edge_model_from_shape(shape, 1 * MM)
-    params = PlannerParams(finger_radius=1.5 * MM, path_displacement=1 * MM)
+    model, params = three_holes()
     for p in (params, replace(params, equilibrium_test="none"),
               replace(params, equilibrium_test="friction", friction_coefficient=0.3)):
         compiled, numpy_only = compiled_and_numpy(model, p)

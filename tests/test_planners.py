@@ -7,12 +7,11 @@ import numpy as np
 import pytest
 from hypothesis import assume, given
 
-from core_support import SMALL_EXAMPLES, example_model, random_parts
+from core_support import SMALL_EXAMPLES, example_model, random_parts, three_holes
 from drakegrasp.config import PlannerParams
 from drakegrasp.edges import edge_model_from_shape
 from drakegrasp.planning import plan
 from drakegrasp.planning.planner import prepare
-from drakegrasp.shapes import Line, Shape, circle_loop
 
 MM = 1e-3
 #: The array planners, each checked against the reference ("fast" is compiled where it was built).
@@ -78,12 +77,7 @@ def test_four_fingers_and_all_segments_mode_agree():
 
 
 def test_inside_out_grasps_in_holes():
-    shape = Shape("three-holes", (Line((0, 0), (60 * MM, 0)), Line((60 * MM, 0), (60 * MM, 50 * MM)),
-                                  Line((60 * MM, 50 * MM), (0, 50 * MM)), Line((0, 50 * MM), (0, 0))),
-                  (circle_loop((15 * MM, 15 * MM), 5 * MM), circle_loop((45 * MM, 15 * MM), 5 * MM),
-                   circle_loop((30 * MM, 38 * MM), 5 * MM)))
-    model = edge_model_from_shape(shape, 1 * MM)
-    params = PlannerParams(finger_radius=1.5 * MM, path_displacement=1 * MM)
+    model, params = three_holes()
     ref = plan(model, params, planner="reference")
     assert ref.n_trials == 2 * ref.n_potential  # every contact on a hole: both types tried
     assert ref.immobilizing.inside_out.any()

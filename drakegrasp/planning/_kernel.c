@@ -67,6 +67,36 @@ static int check_size(const Py_buffer *b, Py_ssize_t count, Py_ssize_t item, con
     return 0;
 }
 
+/* Release every buffer of a call (all were filled by PyArg_ParseTuple). */
+#define RELEASE(...)                                                                  \
+    do {                                                                              \
+        Py_buffer *all_[] = {__VA_ARGS__};                                            \
+        for (size_t i_ = 0; i_ < sizeof all_ / sizeof all_[0]; i_++)                  \
+            PyBuffer_Release(all_[i_]);                                               \
+    } while (0)
+
+/* The units of step 3's functions: combination k, row (a, b), word w and candidate bits. */
+static int check_units(const Py_buffer *k, const Py_buffer *a, const Py_buffer *b, const Py_buffer *w,
+                       const Py_buffer *bits, Py_ssize_t n) {
+    return check_size(k, n, 8, "k") || check_size(a, n, 8, "a") || check_size(b, n, 8, "b")
+           || check_size(w, n, 8, "w") || check_size(bits, n, 8, "bits");
+}
+
+/* The table entries of unit (k, a, b): side AB's, and the first of BC's and AC's rows (their
+ * entry for point c of C is base + c). NULL, with an exception set, for a bad k. */
+static const int64_t *unit_entries(const int64_t *comb, Py_ssize_t n_comb, int64_t k, int64_t a, int64_t b,
+                                   int64_t *e_ab, int64_t *base_bc, int64_t *base_ac) {
+    if (k < 0 || k >= n_comb) {
+        PyErr_SetString(PyExc_ValueError, "combination index out of range");
+        return NULL;
+    }
+    const int64_t *c = comb + k * N_FIELDS;
+    *e_ab = c[F_OFF_AB] + a * c[F_N_B] + b;
+    *base_bc = c[F_OFF_BC] + b * c[F_N_C];
+    *base_ac = c[F_OFF_AC] + a * c[F_N_C];
+    return c;
+}
+
 /* First combination whose units end after unit u. */
 static Py_ssize_t combination_of(const int64_t *comb, Py_ssize_t n_comb, int64_t u) {
     Py_ssize_t lo = 0, hi = n_comb;
@@ -149,12 +179,7 @@ static PyObject *fill_tables(PyObject *self, PyObject *args) {
         result = Py_None;
     }
 done:
-    PyBuffer_Release(&pairs_b);
-    PyBuffer_Release(&mot_b);
-    PyBuffer_Release(&sp_b);
-    PyBuffer_Release(&sn_b);
-    PyBuffer_Release(&pp_b);
-    PyBuffer_Release(&pn_b);
+    RELEASE(&pairs_b, &mot_b, &sp_b, &sn_b, &pp_b, &pn_b);
     return result;
 }
 
@@ -230,14 +255,7 @@ static PyObject *steps_1_2(PyObject *self, PyObject *args) {
         result = Py_BuildValue("nLL", n_out, passed1, passed2);
     }
 done:
-    PyBuffer_Release(&comb_b);
-    PyBuffer_Release(&stretch_b);
-    PyBuffer_Release(&packed_b);
-    PyBuffer_Release(&ok_b);
-    PyBuffer_Release(&oa_b);
-    PyBuffer_Release(&ob_b);
-    PyBuffer_Release(&ow_b);
-    PyBuffer_Release(&obits_b);
+    RELEASE(&comb_b, &stretch_b, &packed_b, &ok_b, &oa_b, &ob_b, &ow_b, &obits_b);
     return result;
 }
 
@@ -281,9 +299,7 @@ static PyObject *step3_mark(PyObject *self, PyObject *args) {
                           &state_b, &n_entries, &d, &grid_b, &rows, &cols, &ox, &oy, &cell, &pend_b, &tp_b, &cap))
         return NULL;
     PyObject *result = NULL;
-    if (check_size(&k_b, n, 8, "k") || check_size(&a_b, n, 8, "a") || check_size(&b_b, n, 8, "b")
-        || check_size(&w_b, n, 8, "w") || check_size(&bits_b, n, 8, "bits")
-        || check_size(&comb_b, n_comb * N_FIELDS, 8, "comb") || check_size(&off_b, n_pairs + 1, 8, "offset")
+    if (check_units(&k_b, &a_b, &b_b, &w_b, &bits_b, n) || check_size(&comb_b, n_comb * N_FIELDS, 8, "comb") || check_size(&off_b, n_pairs + 1, 8, "offset")
         || check_size(&ny_b, n_pairs, 8, "n_y") || check_size(&sx_b, n_pairs, 8, "start_x")
         || check_size(&sy_b, n_pairs, 8, "start_y") || check_size(&gx_b, n_points, 8, "gx")
         || check_size(&gy_b, n_points, 8, "gy") || check_size(&state_b, n_entries, 1, "state")
@@ -301,13 +317,10 @@ static PyObject *step3_mark(PyObject *self, PyObject *args) {
         Pairs t = {off_b.buf, ny_b.buf, sx_b.buf, sy_b.buf, n_pairs};
         Py_ssize_t n_pending = 0;
         for (Py_ssize_t j = 0; j < n; j++) {
-            if (K[j] < 0 || K[j] >= n_comb) {
-                PyErr_SetString(PyExc_ValueError, "combination index out of range");
+            int64_t e_ab, base_bc, base_ac;
+            const int64_t *c = unit_entries(comb, n_comb, K[j], A[j], B[j], &e_ab, &base_bc, &base_ac);
+            if (!c)
                 goto done;
-            }
-            const int64_t *c = comb + K[j] * N_FIELDS;
-            int64_t e_ab = c[F_OFF_AB] + A[j] * c[F_N_B] + B[j];
-            int64_t base_bc = c[F_OFF_BC] + B[j] * c[F_N_C], base_ac = c[F_OFF_AC] + A[j] * c[F_N_C];
             for (uint64_t rest = bits[j]; rest; rest &= rest - 1) {
                 int64_t cc = W[j] * 64 + __builtin_ctzll(rest);
                 int64_t entries[3] = {e_ab, base_bc + cc, base_ac + cc};
@@ -358,22 +371,8 @@ static PyObject *step3_mark(PyObject *self, PyObject *args) {
         result = PyLong_FromSsize_t(n_pending);
     }
 done:
-    PyBuffer_Release(&k_b);
-    PyBuffer_Release(&a_b);
-    PyBuffer_Release(&b_b);
-    PyBuffer_Release(&w_b);
-    PyBuffer_Release(&bits_b);
-    PyBuffer_Release(&comb_b);
-    PyBuffer_Release(&off_b);
-    PyBuffer_Release(&ny_b);
-    PyBuffer_Release(&sx_b);
-    PyBuffer_Release(&sy_b);
-    PyBuffer_Release(&gx_b);
-    PyBuffer_Release(&gy_b);
-    PyBuffer_Release(&state_b);
-    PyBuffer_Release(&grid_b);
-    PyBuffer_Release(&pend_b);
-    PyBuffer_Release(&tp_b);
+    RELEASE(&k_b, &a_b, &b_b, &w_b, &bits_b, &comb_b, &off_b, &ny_b, &sx_b, &sy_b, &gx_b, &gy_b, &state_b,
+            &grid_b, &pend_b, &tp_b);
     return result;
 }
 
@@ -409,9 +408,7 @@ static PyObject *step3_collect(PyObject *self, PyObject *args) {
         return NULL;
     PyObject *result = NULL;
     Py_ssize_t passed3 = 0;
-    if (check_size(&k_b, n, 8, "k") || check_size(&a_b, n, 8, "a") || check_size(&b_b, n, 8, "b")
-        || check_size(&w_b, n, 8, "w") || check_size(&bits_b, n, 8, "bits")
-        || check_size(&comb_b, n_comb * N_FIELDS, 8, "comb") || check_size(&state_b, n_entries, 1, "state")
+    if (check_units(&k_b, &a_b, &b_b, &w_b, &bits_b, n) || check_size(&comb_b, n_comb * N_FIELDS, 8, "comb") || check_size(&state_b, n_entries, 1, "state")
         || check_size(&rows_b, 3 * cap, 8, "rows") || check_size(&keys_b, cap, 8, "keys")
         || (step4 && (check_size(&gx_b, n_points, 8, "gx") || check_size(&gy_b, n_points, 8, "gy")
                       || check_size(&tx_b, n_points, 8, "tx") || check_size(&ty_b, n_points, 8, "ty")
@@ -425,13 +422,10 @@ static PyObject *step3_collect(PyObject *self, PyObject *args) {
         int64_t *rows = rows_b.buf, *keys = keys_b.buf;
         Py_ssize_t n_out = 0;
         for (Py_ssize_t j = 0; j < n; j++) {
-            if (K[j] < 0 || K[j] >= n_comb) {
-                PyErr_SetString(PyExc_ValueError, "combination index out of range");
+            int64_t e_ab, base_bc, base_ac;
+            const int64_t *c = unit_entries(comb, n_comb, K[j], A[j], B[j], &e_ab, &base_bc, &base_ac);
+            if (!c)
                 goto done;
-            }
-            const int64_t *c = comb + K[j] * N_FIELDS;
-            int64_t e_ab = c[F_OFF_AB] + A[j] * c[F_N_B] + B[j];
-            int64_t base_bc = c[F_OFF_BC] + B[j] * c[F_N_C], base_ac = c[F_OFF_AC] + A[j] * c[F_N_C];
             if (e_ab < 0 || e_ab >= n_entries) {
                 PyErr_SetString(PyExc_ValueError, "table entry out of range");
                 goto done;
@@ -474,22 +468,8 @@ static PyObject *step3_collect(PyObject *self, PyObject *args) {
         result = Py_BuildValue("nn", passed3, n_out);
     }
 done:
-    PyBuffer_Release(&k_b);
-    PyBuffer_Release(&a_b);
-    PyBuffer_Release(&b_b);
-    PyBuffer_Release(&w_b);
-    PyBuffer_Release(&bits_b);
-    PyBuffer_Release(&comb_b);
-    PyBuffer_Release(&state_b);
-    PyBuffer_Release(&rows_b);
-    PyBuffer_Release(&keys_b);
-    PyBuffer_Release(&gx_b);
-    PyBuffer_Release(&gy_b);
-    PyBuffer_Release(&tx_b);
-    PyBuffer_Release(&ty_b);
-    PyBuffer_Release(&nx_b);
-    PyBuffer_Release(&ny_b);
-    PyBuffer_Release(&res_b);
+    RELEASE(&k_b, &a_b, &b_b, &w_b, &bits_b, &comb_b, &state_b, &rows_b, &keys_b, &gx_b, &gy_b, &tx_b, &ty_b,
+            &nx_b, &ny_b, &res_b);
     return result;
 }
 
@@ -545,15 +525,7 @@ static PyObject *metrics3(PyObject *self, PyObject *args) {
         result = Py_None;
     }
 done:
-    PyBuffer_Release(&rows_b);
-    PyBuffer_Release(&gx_b);
-    PyBuffer_Release(&gy_b);
-    PyBuffer_Release(&px_b);
-    PyBuffer_Release(&py_b);
-    PyBuffer_Release(&mx_b);
-    PyBuffer_Release(&my_b);
-    PyBuffer_Release(&lam_b);
-    PyBuffer_Release(&area_b);
+    RELEASE(&rows_b, &gx_b, &gy_b, &px_b, &py_b, &mx_b, &my_b, &lam_b, &area_b);
     return result;
 }
 

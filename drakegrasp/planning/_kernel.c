@@ -23,9 +23,8 @@
 #include <Python.h>
 #include <math.h>
 #include <stdint.h>
-#include <string.h>
 
-/* Columns of the per-combination table (fast.py: KERNEL_COMBINATION_FIELDS). */
+/* Columns of the per-combination table (kernel.py: COMBINATION_FIELDS). */
 enum {
     F_UNIT_END, F_N_WORDS, F_N_B, F_N_C, F_OFF_AB, F_OFF_BC, F_OFF_AC, F_ROW_BC, F_ROW_AC,
     F_FIRST, F_STRIDE_A, F_STRIDE_B, F_STRIDE_C, F_ROLE_A, F_ROLE_B, F_ROLE_C,
@@ -110,7 +109,7 @@ static Py_ssize_t combination_of(const int64_t *comb, Py_ssize_t n_comb, int64_t
     return lo;
 }
 
-/* Columns of the pair table of fill_tables (fast.py: build_pair_tables). */
+/* Columns of the pair table of fill_tables (kernel.py: PAIR_FIELDS). */
 enum { P_START_X, P_N_X, P_START_Y, P_N_Y, P_OFFSET, P_ROW0, P_BOTH_SIGNS, N_PAIR_FIELDS };
 
 static double length(double px, double py, double qx, double qy) { /* vectorized.lengths_xy */

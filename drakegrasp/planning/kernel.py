@@ -1,13 +1,14 @@
 """The fast planner's compiled inner loops (``_kernel.c``), when they were built.
 
-``pip install`` compiles ``drakegrasp/planning/_kernel.c`` where a C compiler is
-available; without one the package installs all the same and the fast planner
-runs its numpy code, which gives identical results (tests compare both bit for bit). The
-compiled loops are the pair tables, steps 1 and 2 on candidate words, step 3
-with its bookkeeping, step 4 (Ceva's test) and the metrics of three-finger
-grasps; the exact polygon test for points near the grown object's boundary,
-the layout and the ranking stay in Python. ``planner="fast"`` uses them where
-they were built, ``planner="fast-numpy"`` never.
+``pip install`` compiles ``drakegrasp/planning/_kernel.c`` where a C compiler
+is available; without one the package installs all the same and the fast
+planner runs its numpy code, which gives identical results (tests compare
+both bit for bit). The compiled loops are the pair tables, steps 1 and 2 on
+candidate words, step 3 with its bookkeeping, step 4 (Ceva's test) and the
+metrics of three-finger grasps; the exact polygon test for points near the
+grown object's boundary, the layout and the ranking stay in Python.
+``planner="fast"`` uses them where they were built, ``planner="fast-numpy"``
+never.
 """
 
 from __future__ import annotations
@@ -61,10 +62,13 @@ def step_3(units, comb: np.ndarray, tables, step3, io: bool, n_candidates: int, 
            with_step4: bool):
     """Step 3 on the candidates of ``units`` (``n_candidates`` bits): survivors as point rows
     (in the combination's order) and keys, in enumeration order, and their Ceva residuals.
-    Entries whose test points fall in the containment raster's band are decided by the exact
-    polygon test. ``with_step4`` also applies step 4 (Ceva's test and
-    the normals' positive span); then residuals are of the survivors of both steps, and the
-    step 4 rejections are added to ``passed[3]``."""
+
+    Entries with a test point in the containment raster's band are decided by the exact
+    polygon test on both test points (where the raster says inside, the exact test agrees:
+    the raster's invariant, tested in test_grasp_points). ``with_step4`` also applies step 4
+    (Ceva's test and the normals' positive span); then the residuals are of the survivors of
+    both steps, and step 4's rejections are added to ``passed[3]``.
+    """
     k, a, b, w, bits = units
     ctx = step3.ctx
     gx, gy = ctx.points.by_axis["g"]

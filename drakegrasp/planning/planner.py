@@ -25,7 +25,6 @@ def implementations() -> dict[str, Callable[[PlanningContext], Evaluation]]:
             "vectorized": evaluate_vectorized, "reference": evaluate_reference}
 
 
-
 def prepare(model: EdgeModel, params: PlannerParams) -> PlanningContext:
     """Feasible grasp points, segment combinations and grown-object queries."""
     grown = GrownObject(model, params)

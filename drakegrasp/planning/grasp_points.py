@@ -53,8 +53,7 @@ class GraspPointSet:
     n_infeasible: int
     by_axis: dict = field(init=False)
     """name -> (x, y): the arrays g, g_plus, g_minus, tangents and normals axis by axis, and
-    "moved": g_plus and g_minus stacked, (2, n) per axis; "motions" is one (6, n) array, the x
-    of g moved by -dg, 0, +dg, then their y."""
+    "motions": one (6, n) array, the x of g moved by -dg, 0, +dg, then their y."""
 
     def __post_init__(self):
         object.__setattr__(self, "by_axis", coordinates_by_axis(self))
@@ -73,10 +72,9 @@ class GraspPointSet:
 def coordinates_by_axis(points) -> dict:
     """The coordinates of a point set (anything with g, g_plus, g_minus, tangents and normals
     as (n, 2) arrays) axis by axis, as contiguous 1-D arrays the array planners gather from;
-    "moved" stacks g_plus and g_minus, (2, n) per axis."""
+    "motions" stacks g_minus, g and g_plus, their x then their y, as one (6, n) array."""
     by_axis = {name: tuple(np.ascontiguousarray(getattr(points, name)[:, k]) for k in range(2))
                for name in ("g", "g_plus", "g_minus", "tangents", "normals")}
-    by_axis["moved"] = tuple(np.stack([points.g_plus[:, k], points.g_minus[:, k]]) for k in range(2))
     by_axis["motions"] = np.stack([points.g_minus[:, 0], points.g[:, 0], points.g_plus[:, 0],
                                    points.g_minus[:, 1], points.g[:, 1], points.g_plus[:, 1]])
     return by_axis

@@ -192,10 +192,11 @@ def grasp_metrics(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> tuple[n
     n = rows.shape[1]
     finger, neighbour, side_of_term, moved_row = _metric_terms(n)
     by_finger = rows.T
-    (gx, gy), (mx, my) = pts.by_axis["g"], (c.reshape(-1) for c in pts.by_axis["moved"])
+    (gx, gy), motions = pts.by_axis["g"], pts.by_axis["motions"].reshape(-1)
     X, Y = gx[by_finger], gy[by_finger]  # (finger, grasp)
-    moved = np.concatenate([by_finger, by_finger + len(gx)])  # rows of g_plus, then of g_minus
-    MX, MY = mx[moved], my[moved]
+    n_points = len(gx)
+    moved = np.concatenate([by_finger + 2 * n_points, by_finger])  # x of g_plus, then of g_minus
+    MX, MY = motions[moved], motions[moved + 3 * n_points]
     base = lengths_xy((X[finger], Y[finger]), (X[neighbour], Y[neighbour]))
     other = neighbour[side_of_term]
     grad = (lengths_xy((MX[moved_row], MY[moved_row]), (X[other], Y[other])) - base[side_of_term]) / dg

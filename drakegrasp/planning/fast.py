@@ -107,7 +107,7 @@ class PairTables:
     """
 
     index: dict
-    """(X, Y) -> pair number p."""
+    """(X, Y) -> pair number p, in the order of p."""
     offset: np.ndarray
     """int64[P + 1]: entries of pair p are offset[p] .. offset[p + 1] - 1."""
     start_x: np.ndarray
@@ -175,7 +175,7 @@ def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed
         stretch[sigma] = np.zeros((9, offset_list[-1]), dtype=bool)
         t.packed[sigma] = np.zeros((9, n_rows * words), dtype=WORD)
     if compiled:
-        kernel.fill_tables(ctx, t, ordered, inside_out_pairs)
+        kernel.fill_tables(ctx, t, inside_out_pairs)
         return t
     tol = ctx.length_tolerance
     coords = [pts.by_axis[name] for name in ("g_minus", "g", "g_plus")]  # [motion -1, 0, +1][axis]

@@ -102,18 +102,15 @@ def step_3(units, comb: np.ndarray, tables, step3, io: bool, n_candidates: int, 
 PAIR_FIELDS = ("start_x", "n_x", "start_y", "n_y", "offset", "row0", "both_signs")
 
 
-def fill_tables(ctx, tables, ordered: list, inside_out_pairs: set) -> None:
-    """Fill ``tables`` (zeroed, laid out by the numpy builder) for the pairs ``ordered``."""
-    pts = ctx.points
-    counts, starts = pts.counts(), pts.starts
-    x = np.array([p[0] for p in ordered], dtype=np.int64)
-    y = np.array([p[1] for p in ordered], dtype=np.int64)
-    pairs = np.empty((len(ordered), len(PAIR_FIELDS)), dtype=np.int64)
-    pairs[:, 0], pairs[:, 1], pairs[:, 2], pairs[:, 3] = starts[x], counts[x], starts[y], counts[y]
+def fill_tables(ctx, tables, inside_out_pairs: set) -> None:
+    """Fill ``tables`` (zeroed, laid out by the numpy builder), every pair in its order."""
+    pairs = np.empty((len(tables.index), len(PAIR_FIELDS)), dtype=np.int64)
+    pairs[:, 0], pairs[:, 2], pairs[:, 3] = tables.start_x, tables.start_y, tables.n_y
+    pairs[:, 1] = np.diff(tables.offset) // tables.n_y
     pairs[:, 4] = tables.offset[:-1]
-    pairs[:, 5] = [tables.row0.get(p, -1) for p in ordered]
-    pairs[:, 6] = [p in inside_out_pairs for p in ordered]
-    motions = pts.by_axis["motions"]
+    pairs[:, 5] = [tables.row0.get(p, -1) for p in tables.index]
+    pairs[:, 6] = [p in inside_out_pairs for p in tables.index]
+    motions = ctx.points.by_axis["motions"]
     negative = -1 in tables.stretch
     stretch, packed = tables.stretch[+1], tables.packed[+1]
     _kernel.fill_tables(pairs, len(pairs), motions, motions.shape[1], ctx.length_tolerance, int(negative),

@@ -264,7 +264,8 @@ class _Layout:
         offsets = tables.offset[[[tables.index[side] for side in abc] for abc in sides]]
         rows = np.array([[tables.row0[bc], tables.row0[ac]] for _, bc, ac in sides], dtype=np.int64)
         by_role = np.arange(len(n))[:, None], roles
-        return cls(n[by_role], roles, in_order[by_role], first, ctx.points.starts[role_segs], offsets.reshape(-1, 3), rows.reshape(-1, 2))
+        return cls(n[by_role], roles, in_order[by_role], first, ctx.points.starts[role_segs],
+                   offsets.reshape(-1, 3), rows.reshape(-1, 2))
 
 
 @dataclass
@@ -346,7 +347,10 @@ class _Step3:
         """Decide step 3 of the given distinct entries now, exactly."""
         rx, ry = entry_points(entries, self.tables)
         gx, gy = self.ctx.points.by_axis["g"]
-        ok = sides_pass_step3(self.ctx, (gx[rx], gy[rx]), (gx[ry], gy[ry]), self.sigma)
+        self.record(entries, sides_pass_step3(self.ctx, (gx[rx], gy[rx]), (gx[ry], gy[ry]), self.sigma))
+
+    def record(self, entries: np.ndarray, ok: np.ndarray) -> None:
+        """Step 3 of the given distinct entries, as decided: passes where ``ok``."""
         self.state[entries] = np.where(ok, self.VALID, self.INVALID)
 
 

@@ -83,8 +83,7 @@ def step_3(units, comb: np.ndarray, tables, step3, io: bool, n_candidates: int, 
     if n_pending:  # both test points inside, by the exact test
         inside = ctx.grown.contains_exact_xy(test_points[:, 0, :n_pending].ravel(),
                                              test_points[:, 1, :n_pending].ravel())
-        step3.state[pending[:n_pending]] = np.where(inside[:n_pending] & inside[n_pending:], step3.VALID,
-                                                    step3.INVALID)
+        step3.record(pending[:n_pending], inside[:n_pending] & inside[n_pending:])
     rows = np.empty((n_candidates, 3), dtype=np.int64)
     keys = np.empty(n_candidates, dtype=np.int64)
     residual = np.empty(n_candidates if with_step4 else 0)

@@ -44,6 +44,11 @@ REFERENCE_SWEEP_LIMIT = 30_000
 VECTORIZED_SWEEP_LIMIT = 3_000_000
 
 
+def seconds_key(planner: str) -> str:
+    """The report's key of a planner's median seconds: "fast-numpy" -> "fast_numpy_s"."""
+    return f"{planner.replace('-', '_')}_s"
+
+
 def _context(name: str, spacing: float | None = None):
     ex = get_example(name)
     model = edge_model_from_shape(ex.shape, ex.spacing if spacing is None else spacing)
@@ -140,7 +145,7 @@ def run_bench(args) -> int:
                       {"fast": RUNS_PER_ROUND, "fast-numpy": RUNS_PER_ROUND})
         point = {"spacing": k, "n_potential": n, "prepare_s": prep_s, "identical": r["identical"],
                  "peak_rss_mb": _peak_rss_mb(),
-                 **{f"{p.replace('-', '_')}_s": s for p, s in r["medians"].items()}}
+                 **{seconds_key(p): s for p, s in r["medians"].items()}}
         sweep.append(point)
         if not args.json:
             times = "  ".join(f"{p} {s * 1e3:9.2f} ms" for p, s in r["medians"].items())
@@ -168,7 +173,7 @@ def plot_sweep(sweep: list[dict], path: str) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 5))
     for planner, style in (("fast", "o-"), ("fast-numpy", "d-"), ("vectorized", "s--"), ("reference", "^:")):
-        key = f"{planner.replace('-', '_')}_s"
+        key = seconds_key(planner)
         pts = [(p["n_potential"], p[key]) for p in sweep if key in p]
         if pts:
             n, s = zip(*pts)

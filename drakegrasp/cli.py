@@ -15,7 +15,7 @@ import tempfile
 import time
 from typing import Callable, Optional
 
-from drakegrasp.config import PLANNER_NAMES
+from drakegrasp.config import EQUILIBRIUM_TESTS, PLANNER_NAMES, SEGMENT_MODES
 from drakegrasp.errors import DrakeGraspError, InvalidParameterError
 
 EXIT_BAD_INPUT = 2
@@ -95,8 +95,8 @@ def add_planner_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--weights", type=_float, nargs=2, metavar=("W1", "W2"),
                    help="Q_g weights of lambda_mean and area (>= 0, sum 1)")
     p.add_argument("--scale", type=_positive_float, metavar="K", help="scale an example and its lengths")
-    p.add_argument("--mode", choices=("concave-first", "all"), help="segment selection (default concave-first)")
-    p.add_argument("--equilibrium", choices=("ceva", "friction", "none"),
+    p.add_argument("--mode", choices=SEGMENT_MODES, help="segment selection (default concave-first)")
+    p.add_argument("--equilibrium", choices=EQUILIBRIUM_TESTS,
                    help="step-4 equilibrium test (default ceva: frictionless, three fingers)")
     p.add_argument("--mu", type=_positive_float, metavar="MU", help="friction coefficient of --equilibrium friction")
     p.add_argument("--ceva-margin", type=float, metavar="M",

@@ -14,7 +14,6 @@ the part that grows with n_potential; preparation is timed separately.
 
 from __future__ import annotations
 
-import json
 import platform
 import statistics
 import time
@@ -22,8 +21,8 @@ import time
 import numpy as np
 
 from drakegrasp.config import PlannerParams
-from drakegrasp.edges import edge_model_from_shape
-from drakegrasp.examples import get_example
+from drakegrasp.geometry.edges import edge_model_from_shape
+from drakegrasp.catalog import get_example
 from drakegrasp.planning import kernel
 from drakegrasp.planning.evaluation import rank
 from drakegrasp.planning.planner import implementations, prepare
@@ -111,10 +110,13 @@ def time_case(ctx, planners: list[str], repeats: dict, runs_per_round: dict | No
             "identical": identical, "evaluation": results[planners[0]][0]}
 
 
-def run_bench(args) -> int:
-    repeats = args.repeats
+def run_bench(repeats: int = 7, quick: bool = False, progress=None, freed_memory_kept: bool = False) -> dict:
+    """Time the planners side by side on the cases and the sweep; the report as a dict.
+
+    ``progress`` (e.g. ``print``) receives one line per case and sweep point as they finish.
+    """
     cases = []
-    for name in (CASES[1:] if args.quick else CASES):
+    for name in (CASES[1:] if quick else CASES):
         ctx, prep_s = _context(name)
         big = ctx.n_potential() > 1_000_000
         rounds = {"fast": repeats, "fast-numpy": repeats, "vectorized": repeats, "reference": 3 if big else repeats}
@@ -130,13 +132,13 @@ def run_bench(args) -> int:
                 "fast_numpy_cold_s": cold["fast-numpy"], "prepare_s": prep_s, "identical": r["identical"],
                 "rounds": rounds, "runs_per_round": runs}
         cases.append(case)
-        if not args.json:
-            print(f"{name:13s} n_pg {case['n_potential']:>10,d}  fast {m['fast'] * 1e3:7.2f} ms "
+        if progress is not None:
+            progress(f"{name:13s} n_pg {case['n_potential']:>10,d}  fast {m['fast'] * 1e3:7.2f} ms "
                   f"(cold {case['fast_cold_s'] * 1e3:6.2f})  fast-numpy {m['fast-numpy'] * 1e3:7.2f} ms  "
                   f"vectorized {m['vectorized'] * 1e3:9.2f} ms  reference {m['reference'] * 1e3:10.1f} ms  "
-                  f"ratio {case['ratio']:7.0f}x  identical {case['identical']}", flush=True)
+                  f"ratio {case['ratio']:7.0f}x  identical {case['identical']}")
     sweep = []
-    for k in (QUICK_SWEEP_SPACINGS if args.quick else SWEEP_SPACINGS):
+    for k in (QUICK_SWEEP_SPACINGS if quick else SWEEP_SPACINGS):
         ctx, prep_s = _context("bench-1m", k)
         n = ctx.n_potential()
         planners = ["fast", "fast-numpy"] + (["vectorized"] if n <= VECTORIZED_SWEEP_LIMIT else []) + \
@@ -147,44 +149,12 @@ def run_bench(args) -> int:
                  "peak_rss_mb": _peak_rss_mb(),
                  **{seconds_key(p): s for p, s in r["medians"].items()}}
         sweep.append(point)
-        if not args.json:
+        if progress is not None:
             times = "  ".join(f"{p} {s * 1e3:9.2f} ms" for p, s in r["medians"].items())
-            print(f"sweep s={k * 1e3:<6.3f}mm n_pg {n:>12,d}  {times}  peak RSS {point['peak_rss_mb']:.0f} MB",
-                  flush=True)
+            progress(f"sweep s={k * 1e3:<6.3f}mm n_pg {n:>12,d}  {times}  peak RSS {point['peak_rss_mb']:.0f} MB")
     report = {"cases": cases, "sweep": sweep,
               "machine": {"python": platform.python_version(), "processor": platform.machine(),
                           "numpy": np.__version__},
               "compiled_kernel": kernel.available(),
-              "freed_memory_kept": bool(getattr(args, "freed_memory_kept", False))}
-    if args.plot:
-        from drakegrasp.cli import write_atomically
-
-        write_atomically(args.plot, lambda tmp: plot_sweep(sweep, tmp))
-    if args.json:
-        print(json.dumps(report))
-    return 0 if all(c["identical"] for c in cases) and all(p["identical"] for p in sweep) else 1
-
-
-def plot_sweep(sweep: list[dict], path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for planner, style in (("fast", "o-"), ("fast-numpy", "d-"), ("vectorized", "s--"), ("reference", "^:")):
-        key = seconds_key(planner)
-        pts = [(p["n_potential"], p[key]) for p in sweep if key in p]
-        if pts:
-            n, s = zip(*pts)
-            ax.loglog(n, s, style, label=planner)
-    n = np.array([p["n_potential"] for p in sweep], float)
-    ax.loglog(n, n * (sweep[-1]["fast_s"] / n[-1]), "k-", lw=0.5, alpha=0.5, label="linear in n_potential")
-    ax.set_xlabel("n_potential")
-    ax.set_ylabel("planning core time (s, median)")
-    ax.set_title("bench-1m at spacings 8 to 0.17 mm: planning time against n_potential")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+              "freed_memory_kept": freed_memory_kept}
+    return report

@@ -24,3 +24,7 @@ class UnknownExampleError(DrakeGraspError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
+
+
+class ModelFileError(DrakeGraspError):
+    """A model, directives or scenario file of the cell is missing, broken or inconsistent."""

@@ -12,9 +12,9 @@ from dataclasses import dataclass, replace
 from typing import Optional
 
 from drakegrasp.config import PlannerParams, VisionParams
-from drakegrasp.edges import EdgeModel, edge_model_from_shape
+from drakegrasp.geometry.edges import EdgeModel, edge_model_from_shape
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.examples import Example, get_example
+from drakegrasp.catalog import Example, get_example
 
 
 @dataclass(frozen=True)

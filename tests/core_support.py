@@ -6,9 +6,9 @@ import shapely
 from hypothesis import assume, strategies as st
 
 from drakegrasp.config import PlannerParams
-from drakegrasp.edges import edge_model_from_shape
-from drakegrasp.examples import get_example
-from drakegrasp.shapes import Arc, Line, Shape, circle_loop
+from drakegrasp.geometry.edges import edge_model_from_shape
+from drakegrasp.catalog import get_example
+from drakegrasp.geometry.shapes import Arc, Line, Shape, circle_loop
 
 MM = 1e-3
 

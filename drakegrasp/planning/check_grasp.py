@@ -16,11 +16,11 @@ from typing import Optional
 
 import numpy as np
 
-from drakegrasp.edges import CONCAVE, HOLE, EdgeModel, outward_normals
+from drakegrasp.geometry.edges import CONCAVE, HOLE, EdgeModel, outward_normals
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.planning.evaluation import PlanningContext
+from drakegrasp.planning.context import PlanningContext
 from drakegrasp.planning.grasp_points import GraspPointSet, segment_grasp_points
-from drakegrasp.shapes import Line, Primitive
+from drakegrasp.geometry.shapes import Line, Primitive
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakegrasp.planning import kernel
-from drakegrasp.planning.evaluation import Evaluation, PlanningContext
+from drakegrasp.planning.context import PlanningContext
+from drakegrasp.planning.evaluation import Evaluation
 from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths_xy, sides_pass_step3
 
 WORD_BITS = 64

@@ -16,8 +16,8 @@ from itertools import combinations
 import numpy as np
 
 from drakegrasp.config import PlannerParams
-from drakegrasp.edges import CONCAVE, HOLE, EdgeModel, Segment, arc_offset_motion
-from drakegrasp.shapes import Line
+from drakegrasp.geometry.edges import CONCAVE, HOLE, EdgeModel, Segment, arc_offset_motion
+from drakegrasp.geometry.shapes import Line
 
 #: Segments of the grown object's round joins (per quarter circle) when the
 #: material is buffered by R_f for the false-minimum test; chord error

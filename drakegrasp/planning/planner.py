@@ -9,9 +9,10 @@ from typing import Callable
 import numpy as np
 
 from drakegrasp.config import PLANNER_NAMES, PlannerParams
-from drakegrasp.edges import EdgeModel
+from drakegrasp.geometry.edges import EdgeModel
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.planning.evaluation import Evaluation, PlanningContext, rank, resolve_false_minimum_offset
+from drakegrasp.planning.context import PlanningContext
+from drakegrasp.planning.evaluation import Evaluation, rank, resolve_false_minimum_offset
 from drakegrasp.planning.grasp_points import GrownObject, grasp_point_set, segment_combinations
 from drakegrasp.planning.result import INSIDE_OUT, OUTSIDE_IN, FingerContact, Grasp, PlanResult
 

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from drakegrasp.planning.evaluation import Evaluation, PlanningContext
+from drakegrasp.planning.context import PlanningContext
+from drakegrasp.planning.evaluation import Evaluation
 from drakegrasp.planning.result import ImmobilizingSet
 
 

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 
 if TYPE_CHECKING:
-    from drakegrasp.planning.evaluation import PlanningContext
+    from drakegrasp.planning.context import PlanningContext
     from drakegrasp.planning.grasp_points import GraspPointSet
 
 #: Keys of ``PlanResult.rejected``, in the order the tests run (method.md section 4).

@@ -13,7 +13,8 @@ import itertools
 
 import numpy as np
 
-from drakegrasp.planning.evaluation import Evaluation, PlanningContext
+from drakegrasp.planning.context import PlanningContext
+from drakegrasp.planning.evaluation import Evaluation
 from drakegrasp.planning.result import ImmobilizingSet
 
 #: Candidates per block; about 1 KB of temporaries per candidate for 3 fingers.

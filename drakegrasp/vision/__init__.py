@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from drakegrasp.config import VisionParams
-from drakegrasp.edges import EdgeModel
+from drakegrasp.geometry.edges import EdgeModel
 from drakegrasp.vision.camera import ImageScale
 from drakegrasp.vision.edges_from_mask import edge_model_from_mask
 from drakegrasp.vision.mask import coverage, depth_mask, grey_mask, load_image

@@ -20,7 +20,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from drakegrasp.config import VisionParams
-from drakegrasp.edges import CONCAVE, HOLE, NON_CONCAVE, OUTSIDE, Edge, EdgeModel, Segment, outward_normals
+from drakegrasp.geometry.edges import CONCAVE, HOLE, NON_CONCAVE, OUTSIDE, Edge, EdgeModel, Segment, outward_normals
 from drakegrasp.errors import ImageError
 from drakegrasp.vision.camera import ImageScale
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.shapes import Shape
+from drakegrasp.geometry.shapes import Shape
 from drakegrasp.vision.camera import ImageScale
 
 #: Supersampling factor per axis of the anti-aliased rendering.

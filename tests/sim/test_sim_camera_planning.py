@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drakegrasp.scene.scenario import PlanarPose, Scenario
+from drakegrasp.cell.scenario import PlanarPose, Scenario
 
 pytestmark = pytest.mark.sim
 
@@ -18,8 +18,8 @@ CONTACT_ON_OUTLINE_PIXELS = 1.5
 def test_camera_plan_sees_the_outline_segments_and_its_contacts_lie_on_the_outline(name):
     import shapely
 
-    from drakegrasp.examples import get_example
-    from drakegrasp.scene.camera_planning import plan_through_camera
+    from drakegrasp.catalog import get_example
+    from drakegrasp.cell.camera_planning import plan_through_camera
 
     result = plan_through_camera(Scenario(part=name, pose=PlanarPose(0.01, -0.005, 0.4)))
     assert result.camera.frame == "T" and result.outline.frame == "T"
@@ -48,7 +48,7 @@ def test_camera_plan_sees_the_outline_segments_and_its_contacts_lie_on_the_outli
     ("square-1", 0.99, True), ("square-2", 0.99, True), ("square-3", 0.99, True), ("triangle", 0.99, True),
     ("plate-holes", 0.94, True)])
 def test_example_through_the_camera_has_the_outline_edge_points(name, min_potential_ratio, best_holds):
-    from drakegrasp.scene.camera_planning import plan_through_camera
+    from drakegrasp.cell.camera_planning import plan_through_camera
 
     c = plan_through_camera(Scenario(part=name, seed=1)).comparison
     assert c["segments"]["camera"] == c["segments"]["outline"]
@@ -70,7 +70,7 @@ def test_real_part_through_the_camera_plans_like_its_outline(name, min_potential
     """The camera sees each bay and hole of the outline as one concave segment, in its place,
     and the best grasp's metrics within 3 % (measured: 2.1 % at most), its contacts within a
     pixel of the true outline (measured 0.47, 0.27 and 0.25 px)."""
-    from drakegrasp.scene.camera_planning import plan_through_camera
+    from drakegrasp.cell.camera_planning import plan_through_camera
 
     result = plan_through_camera(Scenario(part=name, seed=1))
     c = result.comparison
@@ -92,8 +92,8 @@ def test_real_part_through_the_camera_plans_like_its_outline(name, min_potential
 def test_segment_matching_finds_a_split_bay_and_a_concave_run_on_a_side():
     """Position matching counts what segment counts hide: here the camera has as many concave
     segments as the outline, but splits the bay and has a concave run on the straight side."""
-    from drakegrasp.edges import CONCAVE, NON_CONCAVE
-    from drakegrasp.scene.camera_planning import match_segments
+    from drakegrasp.geometry.edges import CONCAVE, NON_CONCAVE
+    from drakegrasp.cell.camera_planning import match_segments
 
     x = np.arange(40) * 1e-3
     points = np.column_stack([x, np.zeros_like(x)])
@@ -117,7 +117,7 @@ def test_a_ceva_margin_makes_the_camera_choice_hold_on_the_outline(name):
     0.163) that fails the test on the true outline (0.217); ranking with a 0.05 margin picks
     one that holds there, within 1 % of the outline's best Q_g (measured 0.999)."""
     from drakegrasp.config import PlannerParams
-    from drakegrasp.scene.camera_planning import plan_through_camera
+    from drakegrasp.cell.camera_planning import plan_through_camera
 
     plain = plan_through_camera(Scenario(part=name, seed=1)).comparison["camera_best_on_outline"]
     assert not plain["immobilizing"]
@@ -137,7 +137,7 @@ def test_a_tangent_error_makes_the_camera_choice_hold_on_the_outline(name, degre
     import math
 
     from drakegrasp.config import PlannerParams
-    from drakegrasp.scene.camera_planning import plan_through_camera
+    from drakegrasp.cell.camera_planning import plan_through_camera
 
     plain = plan_through_camera(Scenario(part=name, seed=1)).comparison["camera_best_on_outline"]
     assert not plain["immobilizing"] and plain["failed_step"] == "step4"
@@ -156,7 +156,7 @@ def test_edges_at_depth_remove_the_parallax_of_a_stepped_parts_lower_levels(name
     and 1.004; 0.981 and 0.957 on one plane), and every outline concave segment is matched,
     none split (the depth factor's steps spread along the border keep part2's bay whole
     where two levels meet in it)."""
-    from drakegrasp.scene.camera_planning import plan_through_camera
+    from drakegrasp.cell.camera_planning import plan_through_camera
 
     plane = plan_through_camera(Scenario(part=name, seed=1), edges_at_depth=False).comparison
     at_depth = plan_through_camera(Scenario(part=name, seed=1)).comparison

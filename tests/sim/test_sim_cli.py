@@ -26,9 +26,12 @@ def test_plan_through_the_scene_camera_reports_contacts_in_T(capsys, tmp_path):
 def test_show_exports_static_html(capsys, tmp_path):
     html = tmp_path / "scene.html"
     assert main(["show", "--scene", "triangle", "--seed", "2", "--html", str(html)]) == 0
-    text = html.read_text()
-    assert text.lstrip().lower().startswith("<!doctype html") or "<html" in text[:2000].lower()
-    assert len(text) > 100_000  # the scene's meshes are embedded
+    from test_sim_meshcat import meshcat_commands
+
+    paths = {c.get("path") for c in meshcat_commands(html.read_text()) if c.get("type") == "set_object"}
+    assert any(p.startswith("/drake/illustration/triangle/part/") for p in paths), "no part in the page"
+    assert {f"/drakegrasp/grasp/fingertip{i}" for i in range(3)} <= paths, "no grasp in the page"
+    assert capsys.readouterr().out.strip() == f"scene written to {html}"
 
 
 def test_scene_errors_are_one_line(capsys, tmp_path):

@@ -8,7 +8,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from drakegrasp.scene.scenario import PlanarPose, Scenario
+from drakegrasp.cell.scenario import PlanarPose, Scenario
 
 pytestmark = pytest.mark.sim
 
@@ -31,15 +31,16 @@ def _browser():
 @pytest.fixture(scope="module")
 def html_file(tmp_path_factory):
     from drakegrasp.config import PlannerParams
-    from drakegrasp.edges import edge_model_from_shape
-    from drakegrasp.examples import get_example
+    from drakegrasp.geometry.edges import edge_model_from_shape
+    from drakegrasp.catalog import get_example
     from drakegrasp.planning import plan
-    from drakegrasp.scene.cell import make_scene
-    from drakegrasp.scene.meshcat_view import (draw_edge_model, draw_grasp, look_at_part, start_meshcat,
-                                               write_static_html)
+    from drakegrasp.cell.station import make_station
+    from drakegrasp.viz.meshcat import (draw_edge_model, draw_grasp, look_at_part, publish_default_state,
+                                        start_meshcat, write_static_html)
 
     meshcat = start_meshcat()
-    scene = make_scene(Scenario(part="square-1", pose=PlanarPose(0.01, 0.0, 0.3)), meshcat=meshcat)
+    scene = make_station(Scenario(part="square-1", pose=PlanarPose(0.01, 0.0, 0.3)), meshcat=meshcat)
+    publish_default_state(scene)
     example = get_example("square-1")
     model = edge_model_from_shape(example.shape, example.spacing)
     result = plan(model, PlannerParams(finger_radius=example.finger_radius,
@@ -52,10 +53,48 @@ def html_file(tmp_path_factory):
     return write_static_html(meshcat, tmp_path_factory.mktemp("meshcat") / "cell.html")
 
 
+def meshcat_commands(text: str) -> list[dict]:
+    """The Meshcat commands embedded in a static HTML page (base64 msgpack blobs), decoded."""
+    import base64
+    import re
+
+    import msgpack
+
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", text)
+    return [msgpack.unpackb(base64.b64decode(b), ext_hook=lambda code, data: (code, data), strict_map_key=False)
+            for b in blobs]
+
+
+def transforms(commands: list[dict]) -> dict[str, np.ndarray]:
+    """Path -> the last 4 x 4 transform set on it."""
+    return {c["path"]: np.array(c["matrix"], float).reshape(4, 4).T for c in commands
+            if c.get("type") == "set_transform"}
+
+
 def test_static_html_is_self_contained(html_file):
     text = html_file.read_text()
     assert "<html" in text and "handle_command_bytearray" in text
     assert "<script src=" not in text.replace(" ", ""), "scripts are embedded, not fetched"
+
+
+def test_the_page_holds_the_part_where_it_lies_and_the_grasp_where_it_was_planned(tmp_path):
+    """Decode the page's commands: the part's visual at X_TP, one fingertip disc at each grasp point."""
+    from drakegrasp.viz.meshcat import GRASP_PATH, show_scenario
+
+    html = tmp_path / "show.html"
+    scenario = Scenario(part="square-2", pose=PlanarPose(0.0, 0.01, -0.2))
+    _, plan = show_scenario(scenario, html=html)
+    commands = meshcat_commands(html.read_text())
+    objects = {c["path"] for c in commands if c.get("type") == "set_object"}
+    poses = transforms(commands)
+    assert any(p.startswith("/drake/illustration/square-2/part/") for p in objects), "the part is not drawn"
+    np.testing.assert_allclose(poses["/drake/illustration/square-2/part"], plan.view.X_TP, atol=1e-9)
+    best = plan.camera.best
+    assert best is not None and f"{GRASP_PATH}/polygon" in objects
+    for i, finger in enumerate(best.fingers):
+        assert f"{GRASP_PATH}/fingertip{i}" in objects
+        np.testing.assert_allclose(poses[f"{GRASP_PATH}/fingertip{i}"][:2, 3], finger.grasp_point, atol=1e-9)
+    assert f"{GRASP_PATH}/fingertip{len(best.fingers)}" not in objects
 
 
 def test_headless_browser_draws_the_part_edges_and_grasp(html_file, tmp_path):
@@ -78,11 +117,3 @@ def test_headless_browser_draws_the_part_edges_and_grasp(html_file, tmp_path):
     assert light_part.sum() >= MIN_PART_PIXELS
     for name, pixels in (("concave edge", red), ("non-concave edge", blue), ("fingertip", orange)):
         assert pixels.sum() >= MIN_PLAN_PIXELS, f"no {name} drawn"
-
-
-def test_show_scenario_writes_html_with_the_camera_plan(tmp_path):
-    from drakegrasp.scene.meshcat_view import show_scenario
-
-    html = tmp_path / "show.html"
-    _, plan = show_scenario(Scenario(part="square-2", pose=PlanarPose(0.0, 0.01, -0.2)), html=html)
-    assert plan.camera.best is not None and html.stat().st_size > 100_000

@@ -7,8 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from drakegrasp import parts
-from drakegrasp.scene import hand, mesh, model_files, puma
+from drakegrasp.catalog import parts
+from drakegrasp import modelgen
+from drakegrasp.catalog.bodies import part_prisms
+from drakegrasp.geometry import mesh
+from drakegrasp.hardware import hand, package, puma
+from drakegrasp.hardware.fingertips import FINGERTIPS
 
 pytestmark = pytest.mark.sim
 
@@ -34,7 +38,7 @@ def _plant_with(*relative_paths):
 
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), DiagramBuilder())
     parser = Parser(plant)
-    parser.package_map().Add(model_files.PACKAGE_NAME, str(model_files.models_dir()))
+    parser.package_map().AddPackageXml(str(package.package_xml_path()))
     instances = [parser.AddModels(url=f"package://drakegrasp/{rel}")[0] for rel in relative_paths]
     return plant, instances
 
@@ -46,20 +50,21 @@ def _actuator(plant, i: int):
 
 
 def test_committed_models_are_what_the_generator_writes():
-    root = model_files.models_dir()
-    generated = model_files.generated_files()
+    root = package.package_dir()
+    generated = modelgen.generated_files()
     for rel, text in generated.items():
         assert (root / rel).read_text() == text, f"{rel} is stale: run tools/generate_models.py"
-    committed = {str(p.relative_to(root)) for p in root.rglob("*") if p.is_file()}
-    assert committed == set(generated), f"files the generator does not write: {committed - set(generated)}"
+    committed = {p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file()}
+    assert committed == set(generated) | set(modelgen.HAND_WRITTEN), \
+        f"files the generator does not write: {committed - set(generated)}"
 
 
 def test_generator_output_is_deterministic():
-    assert model_files.generated_files() == model_files.generated_files()
+    assert modelgen.generated_files() == modelgen.generated_files()
 
 
 def test_drake_forward_kinematics_equals_dh_product():
-    plant, (arm,) = _plant_with(model_files.ARM_URDF)
+    plant, (arm,) = _plant_with(package.ARM_URDF)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(puma.ARM_LINKS[0], arm))
     plant.Finalize()
     context = plant.CreateDefaultContext()
@@ -74,7 +79,7 @@ def test_drake_forward_kinematics_equals_dh_product():
 
 
 def test_arm_joint_limits_follow_the_dh_table():
-    plant, (arm,) = _plant_with(model_files.ARM_URDF)
+    plant, (arm,) = _plant_with(package.ARM_URDF)
     plant.Finalize()
     for name, row in zip(puma.ARM_JOINTS, puma.PUMA_DH):
         joint = plant.GetJointByName(name, arm)
@@ -85,11 +90,11 @@ def test_arm_joint_limits_follow_the_dh_table():
         assert body.default_mass() > 0
 
 
-@pytest.mark.parametrize("fingertip", hand.FINGERTIPS)
+@pytest.mark.parametrize("fingertip", FINGERTIPS)
 def test_hand_has_nine_actuated_prismatic_joints_and_a_downward_camera(fingertip):
     from pydrake.multibody.tree import PrismaticJoint
 
-    plant, (model,) = _plant_with(model_files.hand_sdf_path(fingertip))
+    plant, (model,) = _plant_with(package.hand_sdf_path(fingertip))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(hand.PALM_BODY, model))
     plant.Finalize()
     joints = [plant.GetJointByName(n, model) for n in hand.hand_joint_names()]
@@ -122,15 +127,15 @@ def test_part_model_parses_with_rigid_hydroelastic_mesh_and_drake_mass_propertie
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
     parser = Parser(plant)
-    parser.package_map().Add(model_files.PACKAGE_NAME, str(model_files.models_dir()))
-    (model,) = parser.AddModels(url=f"package://drakegrasp/{model_files.part_sdf_path(name)}")
+    parser.package_map().AddPackageXml(str(package.package_xml_path()))
+    (model,) = parser.AddModels(url=f"package://drakegrasp/{package.part_sdf_path(name)}")
     plant.Finalize()
     body = plant.GetBodyByName("part", model)
     (geometry,) = plant.GetCollisionGeometriesForBody(body)
     props = scene_graph.model_inspector().GetProximityProperties(geometry)
     assert props.HasProperty("hydroelastic", "compliance_type")
-    _, density = model_files.part_prisms(name)
-    expected = CalcSpatialInertia(Mesh(str(model_files.models_dir() / model_files.part_mesh_path(name))), density)
+    _, density = part_prisms(name)
+    expected = CalcSpatialInertia(Mesh(str(package.package_dir() / package.part_mesh_path(name))), density)
     actual = body.default_spatial_inertia()
     assert actual.get_mass() == pytest.approx(expected.get_mass(), rel=MASS_RTOL)
     np.testing.assert_allclose(actual.get_com(), expected.get_com(), atol=1e-9)
@@ -144,7 +149,7 @@ def test_part_model_parses_with_rigid_hydroelastic_mesh_and_drake_mass_propertie
 def test_part_mesh_is_closed_and_its_footprint_is_the_planner_outline(name):
     import shapely
 
-    prisms, _ = model_files.part_prisms(name)
+    prisms, _ = part_prisms(name)
     surface = mesh.prisms_mesh(prisms)
     edges = {}
     for tri in surface.triangles:
@@ -153,7 +158,7 @@ def test_part_mesh_is_closed_and_its_footprint_is_the_planner_outline(name):
     assert all(count == 1 for count in edges.values())
     assert all((b, a) in edges for a, b in edges), "an edge has no opposite: the surface is open"
     footprint = shapely.union_all([p.footprint for p in prisms])
-    from drakegrasp.examples import get_example
+    from drakegrasp.catalog import get_example
 
     outline = parts.PARTS[name].shape.polygon() if name in parts.PARTS else get_example(name).shape.polygon()
     assert footprint.hausdorff_distance(outline) < FOOTPRINT_TOLERANCE

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from drakegrasp import parts
-from drakegrasp.scene.camera import render_palm_camera
-from drakegrasp.scene.cell import make_scene
-from drakegrasp.scene.scenario import (REAL_PART_CAMERA_HEIGHT, RANDOM_XY_FRACTION, PlanarPose, Scenario,
-                                       load_scenario, part_pose)
+from drakegrasp.catalog import get_example, parts
+from drakegrasp.cell.camera import render_palm_camera
+from drakegrasp.cell.first_image import REAL_PART_CAMERA_HEIGHT, part_pose
+from drakegrasp.cell.scenario import RANDOM_XY_FRACTION, PlanarPose, Scenario
+from drakegrasp.cell.station import make_station
 
 pytestmark = pytest.mark.sim
 
@@ -32,35 +32,36 @@ DEPTH_TOLERANCE = 1e-4
 #: Fraction of the pixels away from the edge band that must be classified right.
 MIN_AGREEMENT = 0.999
 #: Small camera for the rendering tests (pixels, rad) to keep them fast.
-TEST_CAMERA = dict(width=640, height=480, fov_y=math.radians(45.0))
+TEST_CAMERA = dict(width=640, height=480, fov_y_deg=45.0)
 
 
-def _scenario(part: str, **kwargs) -> Scenario:
+def _scenario(part: str, fov_y_deg: float = TEST_CAMERA["fov_y_deg"], **kwargs) -> Scenario:
+    from pydrake.systems.sensors import CameraConfig
+
     scenario = Scenario(part=part, **kwargs)
-    for key, value in TEST_CAMERA.items():
-        setattr(scenario.camera, key, value)
+    scenario.palm_camera.width, scenario.palm_camera.height = TEST_CAMERA["width"], TEST_CAMERA["height"]
+    scenario.palm_camera.focal = CameraConfig.FovDegrees(y=fov_y_deg)
     return scenario
+
+
+def _part(name: str):
+    """The catalog shape of ``name`` and its height (m)."""
+    example = get_example(name)
+    return example.shape, example.height
 
 
 @pytest.fixture(scope="module", params=["part1", "part3", "square-1"])
 def rendered(request):
     scenario = _scenario(request.param, pose=PlanarPose(0.01, -0.005, 0.4))
-    scene = make_scene(scenario)
-    return scenario, scene, render_palm_camera(scene)
-
-
-def test_scenario_loads_from_yaml_with_defaults():
-    scenario = load_scenario("part: part3\nseed: 4\ncamera: {width: 320}\narm: {base_height: 0.7}")
-    assert scenario.part == "part3" and scenario.seed == 4 and scenario.pose is None
-    assert scenario.camera.width == 320 and scenario.camera.height == 960
-    assert scenario.arm.base_height == 0.7
-    assert load_scenario("pose: {x: 0.1, yaw: 1.0}").pose == PlanarPose(0.1, 0.0, 1.0)
+    station = make_station(scenario)
+    return scenario, station, render_palm_camera(station)
 
 
 def test_random_pose_is_reproducible_and_near_the_camera():
-    a, b = part_pose(Scenario(seed=11), 0.3), part_pose(Scenario(seed=11), 0.3)
-    assert a == b and a != part_pose(Scenario(seed=12), 0.3)
-    assert abs(a.x) <= RANDOM_XY_FRACTION * 0.3 and abs(a.y) <= RANDOM_XY_FRACTION * 0.3
+    a, b = part_pose(None, 11, (0.0, 0.0), 0.3), part_pose(None, 11, (0.0, 0.0), 0.3)
+    assert a == b and a != part_pose(None, 12, (0.0, 0.0), 0.3)
+    assert abs(a[0]) <= RANDOM_XY_FRACTION * 0.3 and abs(a[1]) <= RANDOM_XY_FRACTION * 0.3
+    assert part_pose(PlanarPose(0.1, 0.2, 0.3), 11, (0.0, 0.0), 0.3) == (0.1, 0.2, 0.3)
 
 
 def test_camera_looks_straight_down_from_the_requested_height(rendered):
@@ -88,10 +89,8 @@ def test_image_shows_the_light_part_on_black_where_the_part_is(rendered):
     p_T = image.pixel_to_table_depth(uv)
     X_PT = scene.cell.X_TP.inverse().GetAsMatrix4()
     p_P = p_T @ X_PT[:3, :3].T + X_PT[:3, 3]
-    from drakegrasp.scene.cell import resolve_part
-
-    outline = resolve_part(scenario.part, scenario.scale).shape.polygon(1e-4)
-    resolved = resolve_part(scenario.part, scenario.scale)
+    shape, height = _part(scenario.part)
+    outline = shape.polygon(1e-4)
     band = EDGE_BAND_PIXELS * image.pixel_footprint()
     # A tall part hides the table beside its far side: a ray that grazes its
     # top edge meets the table up to h r / (H - h) beyond the outline, r the
@@ -99,7 +98,7 @@ def test_image_shows_the_light_part_on_black_where_the_part_is(rendered):
     corners_P = np.column_stack([np.asarray(outline.exterior.coords), np.zeros(len(outline.exterior.coords))])
     corners_T = corners_P @ scene.cell.X_TP.rotation().matrix().T + scene.cell.X_TP.translation()
     r_max = np.max(np.hypot(corners_T[:, 0] - image.X_TC[0, 3], corners_T[:, 1] - image.X_TC[1, 3]))
-    overhang = resolved.height * r_max / (image.X_TC[2, 3] - resolved.height)
+    overhang = height * r_max / (image.X_TC[2, 3] - height)
     inside = shapely.contains_xy(outline.buffer(-band), p_P[:, 0], p_P[:, 1])
     outside = ~shapely.contains_xy(outline.buffer(band + overhang), p_P[:, 0], p_P[:, 1])
     lit = light.ravel()
@@ -117,64 +116,63 @@ def test_image_shows_the_light_part_on_black_where_the_part_is(rendered):
 def test_depth_puts_the_table_top_at_z_zero_and_the_part_on_it(rendered):
     import shapely
 
-    from drakegrasp.scene import model_files
-    from drakegrasp.scene.cell import resolve_part
+    from drakegrasp.hardware import table
 
     scenario, scene, image = rendered
     rows, cols = np.mgrid[0:image.depth.shape[0]:7, 0:image.depth.shape[1]:7]
     uv = np.column_stack([cols.ravel(), rows.ravel()]).astype(float)
     p_T = image.pixel_to_table_depth(uv)
     on_plane = image.pixel_to_table_plane(uv)
-    (cx, cy), (sx, sy) = model_files.TABLE_CENTER, model_files.TABLE_SIZE
+    (cx, cy), (sx, sy) = table.TABLE_CENTER, table.TABLE_SIZE
     on_table = (np.abs(on_plane[:, 0] - cx) < 0.45 * sx) & (np.abs(on_plane[:, 1] - cy) < 0.45 * sy)
     X_PT = scene.cell.X_TP.inverse().GetAsMatrix4()
     p_P = on_plane @ X_PT[:3, :3].T + X_PT[:3, 3]
-    resolved = resolve_part(scenario.part, scenario.scale)
+    shape, height = _part(scenario.part)
     # Rays that meet the table outside the part's outline, away from it by the part's height.
-    clear = ~shapely.contains_xy(resolved.shape.polygon(1e-4).buffer(resolved.height + 0.002),
+    clear = ~shapely.contains_xy(shape.polygon(1e-4).buffer(height + 0.002),
                                  p_P[:, 0], p_P[:, 1])
     table = on_table & clear
     assert table.sum() > 100
     np.testing.assert_allclose(p_T[table, 2], 0.0, atol=DEPTH_TOLERANCE)
     p_P_seen = p_T @ X_PT[:3, :3].T + X_PT[:3, 3]
-    over_part = shapely.contains_xy(resolved.shape.polygon(1e-4), p_P_seen[:, 0], p_P_seen[:, 1])
+    over_part = shapely.contains_xy(shape.polygon(1e-4), p_P_seen[:, 0], p_P_seen[:, 1])
     on_part = over_part & np.isfinite(p_T[:, 2]) & (p_T[:, 2] > DEPTH_TOLERANCE)
-    assert on_part.any() and p_T[on_part, 2].max() <= resolved.height + DEPTH_TOLERANCE
+    assert on_part.any() and p_T[on_part, 2].max() <= height + DEPTH_TOLERANCE
 
 
 def test_small_example_fills_the_image():
-    scene = make_scene(_scenario("square-2", seed=3))
-    image = render_palm_camera(scene)
+    image = render_palm_camera(make_station(_scenario("square-2", seed=3)))
     assert 0.05 < (image.gray >= LIGHT_LEVEL).mean() < 0.6
     assert image.pixel_footprint() < 0.2e-3
 
 
 def test_out_of_reach_automatic_height_rises_and_a_chosen_one_is_refused():
     from drakegrasp.errors import DrakeGraspError
-    from drakegrasp.scene.cell import FALLBACK_CAMERA_HEIGHTS
+    from drakegrasp.cell.station import FALLBACK_CAMERA_HEIGHTS
 
-    # bench-1m at scale 2 would fill the image from 0.91 m, where the arm cannot look straight down.
-    scene = make_scene(_scenario("bench-1m", scale=2.0, seed=1))
-    assert scene.cell.X_TC_first.translation()[2] == pytest.approx(FALLBACK_CAMERA_HEIGHTS[0])
-    with pytest.raises(DrakeGraspError, match="no arm posture"):
-        make_scene(_scenario("bench-1m", camera_height=0.8))
+    # bench-1m under a 30 degree camera would fill the image from 0.71 m, where the arm cannot
+    # look straight down (its elbow and wrist limits).
+    station = make_station(_scenario("bench-1m", fov_y_deg=30.0, seed=1))
+    assert station.cell.X_TC_first.translation()[2] == pytest.approx(FALLBACK_CAMERA_HEIGHTS[0])
+    with pytest.raises(DrakeGraspError, match="joint limits"):
+        make_station(_scenario("bench-1m", camera_height=0.8))
     with pytest.raises(DrakeGraspError, match="below the lowest"):
-        make_scene(_scenario("part3", camera_height=0.05))
+        make_station(_scenario("part3", camera_height=0.05))
 
 
 def test_unknown_part_and_bad_fingertip_are_refused():
-    from drakegrasp.errors import InvalidParameterError, UnknownExampleError
+    from drakegrasp.errors import InvalidParameterError
 
-    with pytest.raises(UnknownExampleError, match="no-such-part"):
-        make_scene(_scenario("no-such-part"))
+    with pytest.raises(InvalidParameterError, match="no-such-part"):
+        make_station(_scenario("no-such-part"))
     with pytest.raises(InvalidParameterError, match="knurled"):
-        make_scene(_scenario("part1", fingertip="knurled"))
+        make_station(_scenario("part1", fingertip="knurled"))
 
 
 def test_plane_mappings_agree_and_first_view_reports_the_pose(rendered):
     import json
 
-    from drakegrasp.scene.camera import FirstView
+    from drakegrasp.cell.camera import FirstView
 
     scenario, scene, image = rendered
     uv = np.array([[10.0, 20.0], [320.0, 240.0], [600.0, 400.0]])
@@ -183,7 +181,7 @@ def test_plane_mappings_agree_and_first_view_reports_the_pose(rendered):
     p_C = np.column_stack([(uv[:, 0] - cx) * distance / fx, (uv[:, 1] - cy) * distance / fy])
     # Equal up to the IK tolerance on the camera looking straight down.
     np.testing.assert_allclose(image.plane_to_table(p_C, z), image.pixel_to_table_plane(uv, z), atol=1e-5)
-    view = FirstView(image, scenario.part, 1.0, scene.cell.fingertip, scene.cell.finger_radius,
+    view = FirstView(image, scenario.part, scene.cell.fingertip, scene.cell.finger_radius,
                      scene.cell.planner_finger_radius, z, scene.cell.X_TP.GetAsMatrix4())
     assert json.loads(json.dumps(view.to_dict()))["X_TP"][0][3] == pytest.approx(0.01)
 
@@ -202,8 +200,6 @@ def test_mask_border_back_projects_onto_the_outline(rendered):
     import cv2
     import shapely
 
-    from drakegrasp.scene.cell import resolve_part
-
     scenario, scene, image = rendered
     mask = (image.gray >= LIGHT_LEVEL).astype(np.uint8)
     contours, _ = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
@@ -211,10 +207,10 @@ def test_mask_border_back_projects_onto_the_outline(rendered):
     p_T = image.pixel_to_table_nearest_surface(uv)
     X_PT = scene.cell.X_TP.inverse().GetAsMatrix4()
     p_P = p_T @ X_PT[:3, :3].T + X_PT[:3, 3]
-    resolved = resolve_part(scenario.part, scenario.scale)
-    outline = resolved.shape.polygon(1e-4)
+    shape, height = _part(scenario.part)
+    outline = shape.polygon(1e-4)
     distance = shapely.distance(outline.boundary, shapely.points(p_P[:, 0], p_P[:, 1]))
-    footprint = image.pixel_footprint(resolved.height)
+    footprint = image.pixel_footprint(height)
     assert np.quantile(distance, 0.99) < BORDER_TOLERANCE_PIXELS * footprint
     assert np.median(distance) < BORDER_MEDIAN_PIXELS * footprint
     signed = np.where(shapely.contains_xy(outline, p_P[:, 0], p_P[:, 1]), -distance, distance)

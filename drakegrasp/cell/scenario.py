@@ -1,0 +1,317 @@
+"""The typed scenario of a cell: the part and its pose, fingertips, plant, palm camera, visualization.
+
+A :class:`Scenario` is built from Drake's own config structs where they exist
+(``MultibodyPlantConfig``, ``CameraConfig``, ``VisualizationConfig``, model
+directives) and a few fields of ours (the part, its pose, the first image's
+camera placement). It loads from YAML with :func:`load_scenario` (Drake's
+``yaml_load_typed``): every field has a default, so a file names only what it
+changes, and a file may hold several named scenarios::
+
+    part3-close:
+      part: part3
+      pose: {x: 0.01, y: -0.02, yaw: 0.5}
+      palm_camera: {width: 640, height: 480}
+
+The named scenarios shipped with the models are in ``models/scenarios.yaml``
+(:func:`named_scenarios`). Every bad value is a :class:`DrakeGraspError`
+naming the field (:func:`validate_scenario`), before Drake sees it.
+
+The dataclasses are not frozen because Drake's YAML loader assigns fields one
+by one; treat them as values. Lengths in metres, angles in radians, frames in
+monogram notation (T: table top, P: part, C: palm camera, M: arm mount).
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.geometry import RenderEngineVtkParams, Rgba
+from pydrake.multibody.parsing import ModelDirective
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.sensors import CameraConfig
+from pydrake.visualization import VisualizationConfig
+
+from drakegrasp.catalog import example_names
+from drakegrasp.errors import InvalidParameterError
+from drakegrasp.hardware import hand, package
+from drakegrasp.hardware.fingertips import FINGERTIPS
+
+#: Name of the scene graph's renderer, and of the palm camera (its ports are ``<name>.rgb_image`` ...).
+RENDERER = "drakegrasp_vtk"
+PALM_CAMERA = "palm_camera"
+#: The palm camera's default image size (pixels) and vertical field of view (deg): 18 deg covers
+#: about 550 x 410 mm of table from the first image's 1.3 m (a 280 x 180 mm part at any yaw),
+#: 0.42 mm per pixel, as in the paper.
+CAMERA_WIDTH = 1280
+CAMERA_HEIGHT = 960
+CAMERA_FOV_Y_DEG = 18.0
+#: Clipping range (m) of the palm camera's colour and depth images.
+CAMERA_NEAR = 0.005
+CAMERA_FAR = 5.0
+#: Largest image side (pixels) a scenario may ask for, after supersampling (memory and time bound).
+MAX_RENDER_SIDE = 8192
+#: Samples per pixel and axis: the camera renders k x k samples per pixel and averages them, as a
+#: CCD pixel integrates the light over its area (anti-aliased edges, the sub-pixel information the
+#: vision stage uses).
+SUPERSAMPLING = 3
+#: The plant's discrete time step (s); SAP with hydroelastic contact (compliant fingertips and table,
+#: rigid part meshes, so that no pair falls back to point contact).
+TIME_STEP = 1e-3
+#: The values Drake accepts for the plant's contact settings.
+PLANT_CHOICES = {"contact_model": ("point", "hydroelastic", "hydroelastic_with_fallback"),
+                 "discrete_contact_approximation": ("", "tamsi", "sap", "similar", "lagged"),
+                 "contact_surface_representation": ("polygon", "triangle")}
+#: Half range of a random part position (fraction of the part's diagonal) and of its yaw (rad)
+#: when the pose is drawn from the seed.
+RANDOM_XY_FRACTION = 0.15
+RANDOM_YAW_RANGE = math.pi
+
+
+@dataclass
+class PlanarPose:
+    """A pose on the table: position x, y (m) of P's origin in T and yaw (rad) about z."""
+
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+
+def default_plant_config() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(time_step=TIME_STEP, discrete_contact_approximation="sap",
+                                contact_model="hydroelastic")
+
+
+def default_palm_camera() -> CameraConfig:
+    """The palm camera on the hand's frame ``palm_camera`` (looking along -Z of the palm), black background."""
+    config = CameraConfig(width=CAMERA_WIDTH, height=CAMERA_HEIGHT, clipping_near=CAMERA_NEAR,
+                          clipping_far=CAMERA_FAR, z_near=CAMERA_NEAR, z_far=CAMERA_FAR, name=PALM_CAMERA,
+                          renderer_name=RENDERER, renderer_class=RenderEngineVtkParams(),
+                          background=Rgba(0.0, 0.0, 0.0, 1.0), rgb=True, depth=True)
+    config.focal = CameraConfig.FovDegrees(y=CAMERA_FOV_Y_DEG)
+    config.X_PB.base_frame = f"{package.HAND_MODEL}::{hand.CAMERA_FRAME}"
+    return config
+
+
+@dataclass
+class Scenario:
+    """One cell: part, its pose, fingertips, plant, palm camera and visualization.
+
+    - ``part``: a real part (``part1``...) or any built-in example name.
+    - ``pose``: the part's pose in T; ``None`` draws one from ``seed``.
+    - ``fingertip``: ``"grooved"`` or ``"plain"``; ``None`` takes the part's default
+      (grooved for sheet parts and planar examples, plain for solid parts).
+    - ``directives``: the cell's model directives; empty means the cell of
+      ``models/`` for the part and fingertip (``cells/<part>.dmd.yaml``, or
+      ``cell_<fingertip>.dmd.yaml`` with ``parts/<part>.dmd.yaml``). Given ones
+      must use the instance names of :mod:`drakegrasp.hardware.package`.
+    - ``camera_height``: height of the palm camera above the table for the first
+      image (m); ``None`` chooses 1.3 m for the real parts and a height that
+      makes smaller shapes fill the image (see :mod:`drakegrasp.cell.first_image`).
+    - ``camera_xy``: position over the table (m, in T) of the first image.
+    - ``supersampling``: rendered samples per pixel and axis (averaged).
+    - ``plant_config``, ``palm_camera``, ``visualization``: Drake's config
+      structs (the camera's ``X_PB`` places it on the palm).
+    """
+
+    part: str = "part1"
+    pose: Optional[PlanarPose] = None
+    seed: int = 0
+    fingertip: Optional[str] = None
+    directives: list[ModelDirective] = field(default_factory=list)
+    camera_height: Optional[float] = None
+    camera_xy: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    supersampling: int = SUPERSAMPLING
+    plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
+    palm_camera: CameraConfig = field(default_factory=default_palm_camera)
+    visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
+
+
+def scenarios_file() -> Path:
+    """``models/scenarios.yaml``: the named scenarios shipped with the models."""
+    return package.package_dir() / package.SCENARIOS_YAML
+
+
+def named_scenarios() -> list[str]:
+    """The names of the scenarios in ``models/scenarios.yaml``."""
+    import yaml
+
+    root = yaml.compose(scenarios_file().read_text())
+    return [key.value for key, _ in root.value] if isinstance(root, yaml.MappingNode) else []
+
+
+def _first_line(error: Exception) -> str:
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__
+
+
+#: What Drake's YAML loader raises on a bad document (its messages name the key, or only the value).
+_LOADER_ERRORS = (RuntimeError, ValueError, TypeError, AssertionError, KeyError, AttributeError)
+
+
+def load_scenario(filename: Optional[str] = None, data: Optional[str] = None,
+                  scenario_name: Optional[str] = None) -> Scenario:
+    """A validated :class:`Scenario` from a YAML file and/or YAML text.
+
+    ``scenario_name`` picks one entry of a file of named scenarios (without a
+    ``filename``: of ``models/scenarios.yaml``); ``data`` (YAML text) overrides
+    fields of what the file gave, or of the defaults.
+    """
+    scenario = Scenario()
+    if scenario_name is not None and filename is None:
+        filename = str(scenarios_file())
+    if filename is not None:
+        path = Path(filename)
+        if not path.is_file():
+            raise InvalidParameterError(f"scenario file not found: {str(filename)!r}")
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError) as error:
+            raise InvalidParameterError(f"scenario file {str(filename)!r} cannot be read: {error}") from None
+        if scenario_name is not None:
+            _check_named(path, text, scenario_name)
+        scenario = _load_typed(text, scenario, f"scenario file {str(filename)!r}", scenario_name)
+    if data is not None:
+        if not isinstance(data, str):
+            raise InvalidParameterError(f"scenario data must be YAML text, got {type(data).__name__}")
+        scenario = _load_typed(data, scenario, "scenario data", None)
+    validate_scenario(scenario)
+    return scenario
+
+
+def _load_typed(text: str, defaults: Scenario, where: str, child_name: Optional[str]) -> Scenario:
+    """Drake's typed load of ``text`` over ``defaults``; an error names the top-level field at fault."""
+    import yaml
+
+    try:
+        return yaml_load_typed(schema=Scenario, data=text, child_name=child_name, defaults=defaults)
+    except yaml.YAMLError as error:
+        raise InvalidParameterError(f"{where} is not valid YAML: {_first_line(error)}") from None
+    except _LOADER_ERRORS as error:
+        field_name = _failing_field(text, child_name)
+        detail = _first_line(error)
+        if field_name is not None and field_name not in detail:
+            detail = f"field {field_name!r}: {detail}"
+        raise InvalidParameterError(f"{where}: {detail}") from None
+
+
+def _failing_field(text: str, child_name: Optional[str]) -> Optional[str]:
+    """The first top-level field of the scenario in ``text`` that does not load on its own.
+
+    The document is composed (not constructed: Drake's tags such as ``!FovDegrees`` stay
+    as they are) and each entry is loaded alone, cut from the text by its position.
+    """
+    import yaml
+
+    try:
+        root = yaml.compose(text)
+    except yaml.YAMLError:
+        return None
+    if child_name is not None and isinstance(root, yaml.MappingNode):
+        root = next((v for k, v in root.value if k.value == child_name), None)
+    if not isinstance(root, yaml.MappingNode):
+        return None
+    for key, value in root.value:
+        entry = text[key.start_mark.index:value.end_mark.index]
+        indent = " " * key.start_mark.column
+        entry = "\n".join(line[len(indent):] if line.startswith(indent) else line for line in entry.splitlines())
+        try:
+            yaml_load_typed(schema=Scenario, data=entry, defaults=Scenario())
+        except Exception:  # noqa: BLE001 - any failure of this entry alone points at it
+            return str(key.value)
+    return None
+
+
+def _check_named(path: Path, text: str, name: str) -> None:
+    """A named scenario that the file does not hold is an error naming the ones it does."""
+    import yaml
+
+    try:
+        names = yaml.compose(text)
+        names = {k.value: None for k, _ in names.value} if isinstance(names, yaml.MappingNode) else None
+    except yaml.YAMLError as error:
+        raise InvalidParameterError(f"scenario file {str(path)!r} is not valid YAML: "
+                                    f"{_first_line(error)}") from None
+    if not isinstance(names, dict) or name not in names:
+        known = ", ".join(names) if isinstance(names, dict) else "none"
+        raise InvalidParameterError(f"no scenario {name!r} in {str(path)!r}; known: {known}")
+
+
+def _finite(value, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InvalidParameterError(f"scenario {what} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def validate_scenario(scenario: Scenario) -> None:
+    """Raise :class:`InvalidParameterError` naming the first bad field of ``scenario``."""
+    names = example_names()
+    if scenario.part not in names:
+        raise InvalidParameterError(f"scenario part {scenario.part!r} is unknown; known: {', '.join(names)}")
+    if scenario.fingertip is not None and scenario.fingertip not in FINGERTIPS:
+        raise InvalidParameterError(f"scenario fingertip must be one of {FINGERTIPS}, got {scenario.fingertip!r}")
+    if scenario.pose is not None:
+        for key in ("x", "y", "yaw"):
+            _finite(getattr(scenario.pose, key), f"pose.{key}")
+    if isinstance(scenario.seed, bool) or not isinstance(scenario.seed, int) or scenario.seed < 0:
+        raise InvalidParameterError(f"scenario seed must be an integer >= 0, got {scenario.seed!r}")
+    if scenario.camera_height is not None and _finite(scenario.camera_height, "camera_height") <= 0:
+        raise InvalidParameterError(f"scenario camera_height must be positive, got {scenario.camera_height!r}")
+    if len(scenario.camera_xy) != 2:
+        raise InvalidParameterError(f"scenario camera_xy must be [x, y], got {scenario.camera_xy!r}")
+    for i, v in enumerate(scenario.camera_xy):
+        _finite(v, f"camera_xy[{i}]")
+    k = scenario.supersampling
+    if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= 8:
+        raise InvalidParameterError(f"scenario supersampling must be an integer from 1 to 8, got {k!r}")
+    for key, allowed in PLANT_CHOICES.items():
+        value = getattr(scenario.plant_config, key)
+        if value not in allowed:
+            raise InvalidParameterError(f"scenario plant_config.{key} must be one of {', '.join(map(repr, allowed))}, "
+                                        f"got {value!r}")
+    step = _finite(scenario.plant_config.time_step, "plant_config.time_step")
+    if step <= 0:
+        raise InvalidParameterError(f"scenario plant_config.time_step must be > 0 (a discrete plant), got {step!r}")
+    _validate_camera(scenario.palm_camera, k)
+
+
+def _validate_camera(camera: CameraConfig, supersampling: int) -> None:
+    for key in ("width", "height"):
+        side = getattr(camera, key)
+        if side < 1 or side * supersampling > MAX_RENDER_SIDE:
+            raise InvalidParameterError(f"scenario palm_camera.{key} must be from 1 to "
+                                        f"{MAX_RENDER_SIDE // supersampling} pixels at supersampling "
+                                        f"{supersampling} (at most {MAX_RENDER_SIDE} rendered), got {side!r}")
+    near, far = _finite(camera.clipping_near, "palm_camera.clipping_near"), _finite(
+        camera.clipping_far, "palm_camera.clipping_far")
+    if not 0 < near < far:
+        raise InvalidParameterError(f"scenario palm_camera clipping needs 0 < clipping_near < clipping_far, "
+                                    f"got {near!r}, {far!r}")
+    z_near, z_far = _finite(camera.z_near, "palm_camera.z_near"), _finite(camera.z_far, "palm_camera.z_far")
+    if not 0 < z_near < z_far:
+        raise InvalidParameterError(f"scenario palm_camera depth range needs 0 < z_near < z_far, "
+                                    f"got {z_near!r}, {z_far!r}")
+    if isinstance(camera.focal, CameraConfig.FovDegrees):
+        for axis in ("x", "y"):
+            fov = getattr(camera.focal, axis)
+            if fov is not None and not 0 < _finite(fov, f"palm_camera.focal.{axis}") < 180:
+                raise InvalidParameterError(f"scenario palm_camera field of view {axis} must be in (0, 180) "
+                                            f"deg, got {fov!r}")
+    else:
+        for axis in ("x", "y"):
+            f = getattr(camera.focal, axis)
+            if f is not None and not _finite(f, f"palm_camera.focal.{axis}") > 0:
+                raise InvalidParameterError(f"scenario palm_camera focal length {axis} must be > 0 pixels, "
+                                            f"got {f!r}")
+    if not camera.rgb or not camera.depth:
+        raise InvalidParameterError("scenario palm_camera must render both rgb and depth (the vision and the "
+                                    "placement of edges need both)")
+
+
+def with_changes(scenario: Scenario, **changes) -> Scenario:
+    """A copy of ``scenario`` with some fields replaced (validated)."""
+    out = dataclasses.replace(scenario, **changes)
+    validate_scenario(out)
+    return out

@@ -1,0 +1,152 @@
+"""``drakegrasp plan``: the optimal immobilizing grasp of an image, a built-in example or a scene.
+
+An image or example plans with the core only (no pydrake import); ``--scene``
+loads the Drake cell and plans through its palm camera.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+from drakegrasp.cli.common import (add_planner_flags, add_scene_flags, base_params, check_output_path, finite_float,
+                                   positive_float, save_figure, write_atomically)
+
+from drakegrasp.errors import InvalidParameterError
+
+
+def add_parser(sub) -> None:
+    plan = sub.add_parser("plan", help="plan the optimal immobilizing grasp of a part")
+    plan.add_argument("image", nargs="?", help="top-down image of a light part on a dark table")
+    plan.add_argument("--example", metavar="NAME", help="plan a built-in example instead of an image")
+    plan.add_argument("--scene", metavar="NAME", help="plan through the palm camera of a Drake cell holding "
+                      "part or example NAME (contacts in the table frame T)")
+    add_scene_flags(plan)
+    plan.add_argument("--save-image", metavar="FILE.png", help="with --scene: save the palm camera image")
+    plan.add_argument("--edges-at-depth", action=argparse.BooleanOptionalAction, default=None,
+                      help="with --scene: place each edge at the depth of its own level, read from the "
+                      "palm camera's depth image (the default), or with --no-edges-at-depth on the plane "
+                      "of the part's top")
+    plan.add_argument("--pixel-size", type=positive_float, metavar="M", help="metres per pixel on the table")
+    plan.add_argument("--intrinsics", type=positive_float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
+                      help="camera intrinsics in pixels (with --camera-height)")
+    plan.add_argument("--camera-height", type=positive_float, metavar="M", help="camera height above the table")
+    plan.add_argument("--depth", action="store_true", help="the image is a depth image (.npy metres or 16-bit mm)")
+    plan.add_argument("--threshold", type=finite_float, metavar="LEVEL", help="fixed grey threshold (default Otsu)")
+    add_planner_flags(plan)
+    plan.set_defaults(run=run)
+
+
+def summary(result, name: str) -> str:
+    """The plan as a few lines for people (mm in text, SI in JSON)."""
+    lines = [f"{name}: {result.edge_summary['n_concave_segments']} concave and "
+             f"{result.edge_summary['n_non_concave_segments']} non-concave segments, "
+             f"{result.n_potential} potential grasps, {result.n_immobilizing} immobilizing"]
+    rejected = ", ".join(f"{k} {v}" for k, v in result.rejected.items())
+    lines.append(f"rejected: {rejected}; unreachable contacts: {result.n_infeasible_contacts}")
+    if result.best is None:
+        lines.append(result.message)
+    else:
+        b = result.best
+        lines.append(f"best: {b.type}, Q_g = {b.quality:.3f}, lambda_mean = {b.lambda_mean:.4f}, "
+                     f"area = {b.area * 1e6:.2f} mm^2 (frame {result.frame})")
+        for i, f in enumerate(b.fingers):
+            lines.append(f"  finger {i + 1}: contact ({f.contact[0] * 1e3:.2f}, {f.contact[1] * 1e3:.2f}) mm "
+                         f"on segment {f.segment_index} ({f.segment_kind}, {f.edge_kind} edge)")
+    planning = sum(v for k, v in result.timings_s.items() if k != "plot")
+    plot = f", plot {result.timings_s['plot'] * 1e3:.0f} ms" if "plot" in result.timings_s else ""
+    lines.append(f"time: {planning * 1e3:.1f} ms{plot}")
+    return "\n".join(lines)
+
+
+def emit_plan(args, model, result, name: str, extra_timings: dict) -> None:
+    """Print (summary or JSON) and plot a plan result."""
+    result.timings_s = {**extra_timings, **result.timings_s}
+    if args.plot:
+        from drakegrasp.viz.plot import plan_figure
+
+        t = time.perf_counter()
+        save_figure(args.plot, plan_figure(model, result, title=name))
+        result.timings_s["plot"] = time.perf_counter() - t
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(summary(result, name))
+        if args.plot:
+            print(f"plot: {args.plot}")
+
+
+def run(args) -> int:
+    from drakegrasp.inputs import load_planning_input
+    from drakegrasp.planning import plan
+
+    check_output_path(args.plot, "--plot", ".png")
+    check_output_path(args.save_image, "--save-image", ".png")
+    sources = [x for x in (args.image, args.example, args.scene) if x is not None]
+    if len(sources) != 1 and not (args.scenario_name and not sources):
+        raise InvalidParameterError("give exactly one of an IMAGE file, --example NAME or --scene NAME")
+    scene_flags = (args.pose or args.seed is not None or args.fingertip or args.scenario or args.scenario_name
+                   or args.save_image or args.edges_at_depth is not None)
+    if args.scene is None and args.scenario_name is None and scene_flags:
+        raise InvalidParameterError("--pose, --seed, --fingertip, --scenario, --scenario-name, --save-image and "
+                                    "--edges-at-depth (or --no-edges-at-depth) go with --scene")
+    if args.scene is not None or args.scenario_name is not None:
+        return _run_scene(args)
+    intrinsics = tuple(args.intrinsics) if args.intrinsics else None
+    inp = load_planning_input(
+        image=args.image, example=args.example, pixel_size=args.pixel_size, intrinsics=intrinsics,
+        camera_height=args.camera_height, depth=args.depth, finger_radius=args.finger_radius,
+        spacing=args.spacing, path_displacement=args.delta_g, n_fingers=args.fingers, scale=args.scale,
+        threshold_level=args.threshold, planner_params=base_params(args))
+    result = plan(inp.model, inp.planner_params, planner=args.planner)
+    name = args.example or os.path.basename(args.image)
+    stage = "vision" if args.image is not None else "edge_model"
+    emit_plan(args, inp.model, result, name, {stage: inp.seconds})
+    return 0
+
+
+def _scene_overrides(args) -> dict:
+    given = {"finger_radius": args.finger_radius, "path_displacement": args.delta_g, "spacing": args.spacing,
+             "n_fingers": args.fingers}
+    return {k: v for k, v in given.items() if v is not None}
+
+
+def _run_scene(args) -> int:
+    from drakegrasp.cell.camera_planning import plan_through_camera
+    from drakegrasp.cli.scene import scenario_from_args
+
+    t = time.perf_counter()
+    scenario = scenario_from_args(args)
+    result = plan_through_camera(scenario, base_params(args), planner=args.planner,
+                                 edges_at_depth=args.edges_at_depth is not False, **_scene_overrides(args))
+    seconds = time.perf_counter() - t
+    if args.save_image:
+        write_atomically(args.save_image, lambda tmp: result.view.image.save_png(tmp))
+    camera = result.camera
+    name = scenario.part
+    if args.json:
+        camera.timings_s = {"scene_and_plans": seconds, **camera.timings_s}
+        print(json.dumps({**camera.to_dict(), "scene": result.view.to_dict(), "comparison": result.comparison,
+                          "outline": result.outline.to_dict()}))
+    else:
+        print(summary(camera, f"{name} through the palm camera"))
+        c = result.comparison
+        if c.get("best"):
+            print(f"outline plan: {result.outline.n_potential} potential, best lambda_mean "
+                  f"{c['best']['lambda_mean']['outline']:.4f}, area {c['best']['area']['outline'] * 1e6:.2f} mm^2; "
+                  f"the two best grasps' contacts lie within {c['contact_distance']['max'] * 1e3:.2f} mm "
+                  f"({c['contact_distance']['max_pixels']:.2f} px)")
+        on = c.get("camera_best_on_outline")
+        if on:
+            verdict = (f"immobilizing there, Q_g {on['quality_ratio']:.3f} of the outline's best"
+                       if on["immobilizing"] else f"not immobilizing there (fails {on['failed_step']})")
+            print(f"the camera's best grasp on the true outline: {verdict}; its contacts lie within "
+                  f"{on['contact_offset_pixels']:.2f} px of the part's edge")
+    if args.plot:
+        from drakegrasp.viz.plot import plan_figure
+
+        save_figure(args.plot, plan_figure(result.camera_model, result.camera_in_model_frame(),
+                                           title=f"{name} (palm camera)"))
+    return 0

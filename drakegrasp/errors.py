@@ -28,3 +28,12 @@ class UnknownExampleError(DrakeGraspError, KeyError):
 
 class ModelFileError(DrakeGraspError):
     """A model, directives or scenario file of the cell is missing, broken or inconsistent."""
+
+
+class InvalidShapeError(InvalidParameterError):
+    """A shape's geometry is not a valid part: an open or self-intersecting loop, a
+    non-finite number, a zero-length side, a hole outside the part or touching another."""
+
+
+class OutlineFileError(DrakeGraspError):
+    """An outline file (DXF or SVG) cannot be read or holds no usable closed outline."""

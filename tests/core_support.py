@@ -57,10 +57,12 @@ def random_parts(draw):
         r = draw(st.floats(0.8, 5.0)) * MM
         c = (draw(st.floats(0.2, 0.8)) * w, draw(st.floats(0.2, 0.8)) * h)
         holes.append((c, r))
-    shape = Shape("random", tuple(loop), tuple(circle_loop(c, r) for c, r in holes))
-    poly = shape.polygon()
-    assume(poly.is_valid and all(poly.exterior.distance(shapely.Point(c)) > r + 1 * MM for c, r in holes))
+    # holes well inside the outline and apart, decided before the shape is made (a Shape validates)
+    outline = Shape("random", tuple(loop)).polygon()
+    assume(all(outline.contains(shapely.Point(c)) and outline.exterior.distance(shapely.Point(c)) > r + 1 * MM
+               for c, r in holes))
     assume(all(math.dist(a[0], b[0]) > a[1] + b[1] + 1 * MM for i, a in enumerate(holes) for b in holes[i + 1:]))
+    shape = Shape("random", tuple(loop), tuple(circle_loop(c, r) for c, r in holes))
     s = draw(st.sampled_from([1.0, 1.5, 2.0])) * MM
     params = PlannerParams(finger_radius=draw(st.floats(0.8, 2.0)) * MM,
                            path_displacement=draw(st.floats(0.5, 1.5)) * MM,

@@ -7,6 +7,8 @@ outline extruded to the example's height, in aluminium plate.
 
 from __future__ import annotations
 
+import functools
+
 from drakegrasp.catalog import get_example, is_real_part
 from drakegrasp.catalog.parts import BODY_CHORD_ERROR_FRACTION, PARTS, prisms_of
 
@@ -14,10 +16,21 @@ from drakegrasp.catalog.parts import BODY_CHORD_ERROR_FRACTION, PARTS, prisms_of
 EXAMPLE_DENSITY = 2700.0
 
 
-def part_prisms(name: str) -> tuple[list, float]:
-    """The 3D body of a catalog shape as prisms (m, in P), and its density (kg/m^3)."""
+@functools.lru_cache(maxsize=None)
+def part_prisms(name: str) -> tuple[tuple, float]:
+    """The 3D body of a catalog shape as prisms (m, in P), and its density (kg/m^3) (computed once)."""
     if is_real_part(name):
         spec = PARTS[name]
-        return spec.prisms(), spec.density
+        return tuple(spec.prisms()), spec.density
     example = get_example(name)
-    return prisms_of(example.shape.polygon(BODY_CHORD_ERROR_FRACTION), 0.0, example.height), EXAMPLE_DENSITY
+    return tuple(prisms_of(example.shape.polygon(BODY_CHORD_ERROR_FRACTION), 0.0, example.height)), EXAMPLE_DENSITY
+
+
+def top_height_at(name: str, p_P) -> float:
+    """Height (m) of the highest top surface of catalog shape ``name`` above the point p_P (x, y in P),
+    0 off the part (the table)."""
+    import shapely
+
+    prisms, _ = part_prisms(name)
+    x, y = float(p_P[0]), float(p_P[1])
+    return max((p.z_top for p in prisms if shapely.contains_xy(p.footprint, x, y)), default=0.0)

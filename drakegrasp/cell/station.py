@@ -54,10 +54,6 @@ from drakegrasp.hardware import hand, package, puma
 from drakegrasp.hardware.fingertips import FINGERTIP_RADIUS
 from drakegrasp.modelgen import default_fingertip
 
-#: Parked finger positions p_HF (m) in the palm for the first image: the palm's corners,
-#: retracted, far outside the camera's view of the part.
-PARKED_FINGERTIPS = ((hand.FINGER_REACH_XY[0], 0.0), (-hand.FINGER_REACH_XY[0], hand.FINGER_REACH_XY[1]),
-                     (-hand.FINGER_REACH_XY[0], -hand.FINGER_REACH_XY[1]))
 #: Camera heights above the table (m) tried, upwards, when the automatic first-image height is out
 #: of the arm's reach: the Puma cannot look straight down with its wrist a little below its
 #: shoulder (camera heights of about 0.6 to 0.9 m over the table's middle).
@@ -143,6 +139,7 @@ class Station(Diagram):
         instances = _instances(plant, scenario.part)
         _check_position_controlled(plant, (instances["arm"], instances["hand"]))
         plant.Finalize()
+        _filter_collisions(plant, scene_graph, instances)
         self.cell = _lay_out(scenario, plant, scene_graph, instances)
         self.cell.camera = _add_camera(builder, plant, scene_graph, self.cell)
         self._wire(builder, plant, scene_graph)
@@ -191,8 +188,11 @@ class Station(Diagram):
         self.GetInputPort("hand.position").FixValue(context, self.cell.q_hand)
 
     def plant_context(self, context):
-        """The plant's context inside a station context."""
-        return self.cell.plant.GetMyContextFromRoot(context)
+        """The plant's context inside this station's context, or inside a root context that holds it."""
+        try:
+            return self.GetSubsystemContext(self.cell.plant, context)
+        except RuntimeError:
+            return self.cell.plant.GetMyContextFromRoot(context)
 
 
 def make_station(scenario: Scenario, meshcat=None) -> Station:
@@ -211,6 +211,37 @@ def _instances(plant, part: str) -> dict:
     return out
 
 
+def _filter_collisions(plant, scene_graph, instances) -> None:
+    """Keep the part's two collision geometries to their partners, and the hand's carriages apart.
+
+    The part's full mesh meets the fingertips (and the palm), never the table; its coarse foot
+    meets the table only (modelgen/part_sdf.py says why). The palm and the finger carriages meet
+    the part and the table, not the hand itself (the slides overlap by design, and a retracted
+    fingertip reaches up into the carriages' layer); the fingertips still meet each other.
+    """
+    from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+
+    inspector = scene_graph.model_inspector()
+
+    def geometries(model, keep=lambda name: True):
+        ids = []
+        for index in plant.GetBodyIndices(model):
+            ids += [g for g in plant.GetCollisionGeometriesForBody(plant.get_body(index))
+                    if keep(inspector.GetName(g))]
+        return GeometrySet(ids)
+
+    part_mesh = geometries(instances["part"], lambda n: n.endswith(package.PART_MESH_COLLISION))
+    part_foot = geometries(instances["part"], lambda n: n.endswith(package.PART_FOOT_COLLISION))
+    slides = GeometrySet([g for index in plant.GetBodyIndices(instances["hand"])
+                          if "finger" not in plant.get_body(index).name() or "carriage" in plant.get_body(index).name()
+                          for g in plant.GetCollisionGeometriesForBody(plant.get_body(index))])
+    manager = scene_graph.collision_filter_manager()
+    manager.Apply(CollisionFilterDeclaration()
+                  .ExcludeBetween(part_mesh, geometries(instances["table"]))
+                  .ExcludeBetween(part_foot, geometries(instances["hand"]))
+                  .ExcludeBetween(slides, geometries(instances["hand"])))
+
+
 def _check_position_controlled(plant, models) -> None:
     """Every actuator of the arm and the hand carries in-plant PD gains (from its model file)."""
     for model in models:
@@ -224,7 +255,7 @@ def _lay_out(scenario: Scenario, plant, scene_graph, instances) -> CellLayout:
     """Default positions: parked fingers, the part posed on the table, the first image's arm posture."""
     example = get_example(scenario.part)
     fingertip = scenario.fingertip or default_fingertip(scenario.part)
-    p_HF = np.array([(x, y, hand.FINGER_HOMES[i][2]) for i, (x, y) in enumerate(PARKED_FINGERTIPS)])
+    p_HF = np.array([(x, y, hand.FINGER_HOMES[i][2]) for i, (x, y) in enumerate(hand.PARKED_XY)])
     q_hand = hand.fingertip_joint_positions(p_HF)
     for name, q in zip(hand.hand_joint_names(), q_hand):
         plant.GetJointByName(name, instances["hand"]).set_default_translation(float(q))

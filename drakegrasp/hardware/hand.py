@@ -54,6 +54,10 @@ RETRACTED_TIP_BELOW_CAMERA = FINGER_RETRACTED_DEPTH + P_HC[2]
 #: stroke of 100 mm below its retracted height.
 FINGER_REACH_XY = (0.17, 0.12)
 FINGER_Z_STROKE = 0.10
+#: Parked fingertips (x, y in H, m) for the first image: the palm's corners, retracted, far
+#: outside the camera's view of the part.
+PARKED_XY = ((FINGER_REACH_XY[0], 0.0), (-FINGER_REACH_XY[0], FINGER_REACH_XY[1]),
+             (-FINGER_REACH_XY[0], -FINGER_REACH_XY[1]))
 #: Masses (kg) of an X carriage, a Y carriage and a Z slide with its fingertip.
 CARRIAGE_MASS = 0.3
 SLIDE_MASS = 0.2

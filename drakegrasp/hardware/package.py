@@ -22,8 +22,11 @@ TABLE_MODEL = "table"
 ARM_MODEL = "puma762"
 PEDESTAL_MODEL = "pedestal"
 HAND_MODEL = "drakegrasp_hand"
-#: The part's body, and the table-top frame T, in their model files.
+#: The part's body, its two collision geometries (the full mesh, met by the fingertips; the
+#: coarse foot, met by the table), and the table-top frame T, in their model files.
 PART_BODY = "part"
+PART_MESH_COLLISION = "collision"
+PART_FOOT_COLLISION = "table_contact"
 TABLE_TOP_FRAME = "table_top"
 #: Frames the cell directives add: the arm's mount M and the hand's mount on the flange.
 ARM_MOUNT_FRAME = "arm_mount"
@@ -58,6 +61,11 @@ def hand_sdf_path(fingertip: str) -> str:
 
 def part_mesh_path(name: str) -> str:
     return f"parts/{name}.obj"
+
+
+def part_foot_path(name: str) -> str:
+    """The part's coarse foot mesh: the only geometry of the part that touches the table."""
+    return f"parts/{name}_foot.obj"
 
 
 def part_sdf_path(name: str) -> str:

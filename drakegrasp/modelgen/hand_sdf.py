@@ -114,6 +114,8 @@ def hand_sdf(fingertip: str) -> str:
              f'{_box_inertia(PALM_MASS, PALM_SIZE).replace("<inertial>", "<inertial>" + _pose((0, 0, -pz / 2)))}'
              + _visual("palm_visual", f"<box><size>{_f(px)} {_f(py)} {_f(pz)}</size></box>",
                        (0, 0, -pz / 2), PALM_RGBA)
+             + _compliant("palm", f"<box><size>{_f(px)} {_f(py)} {_f(pz)}</size></box>", (0, 0, -pz / 2),
+                          FINGERTIP_FRICTION[fingertip])
              + "</link>",
              f'<frame name="{CAMERA_FRAME}" attached_to="{PALM_BODY}">{_pose(P_HC, (math.pi, 0, 0))}</frame>']
     joints = []
@@ -126,11 +128,15 @@ def hand_sdf(fingertip: str) -> str:
         links.append(f'<link name="{bodies[0]}">{_pose((home[0], home[1], carriage_z))}'
                      f"{_box_inertia(CARRIAGE_MASS, small)}"
                      + _visual("visual", f"<box><size>{' '.join(map(_f, small))}</size></box>", (0, 0, 0),
-                               SLIDE_RGBA) + "</link>")
+                               SLIDE_RGBA)
+                     + _compliant("carriage", f"<box><size>{' '.join(map(_f, small))}</size></box>", (0, 0, 0),
+                                  FINGERTIP_FRICTION[fingertip]) + "</link>")
         links.append(f'<link name="{bodies[1]}">{_pose((home[0], home[1], carriage_z - 0.008))}'
                      f"{_box_inertia(CARRIAGE_MASS, small)}"
                      + _visual("visual", f"<box><size>{' '.join(map(_f, small))}</size></box>", (0, 0, 0),
-                               SLIDE_RGBA) + "</link>")
+                               SLIDE_RGBA)
+                     + _compliant("carriage", f"<box><size>{' '.join(map(_f, small))}</size></box>", (0, 0, 0),
+                                  FINGERTIP_FRICTION[fingertip]) + "</link>")
         rod_center = (0, 0, FINGERTIP_LENGTH + ROD_LENGTH / 2)
         links.append(f'<link name="{bodies[2]}">{_pose(home)}'
                      f"<inertial>{_pose((0, 0, FINGERTIP_LENGTH))}<mass>{_f(SLIDE_MASS)}</mass><inertia>"

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 from drakegrasp.catalog.bodies import part_prisms
 from drakegrasp.geometry import mesh
-from drakegrasp.hardware.package import PART_BODY, part_mesh_path, url
+from drakegrasp.hardware.package import PART_BODY, PART_FOOT_COLLISION, PART_MESH_COLLISION, part_foot_path, \
+    part_mesh_path, url
+
+#: The foot: the part's resting footprint (the outside of its lowest prisms, holes left out),
+#: simplified to this tolerance (m) and FOOT_HEIGHT (m) high. It alone touches the table, so
+#: that a part's contact with the table costs tens of contact polygons, not thousands (a 40 mm
+#: solid part rests on its whole finely meshed bottom); the full mesh meets the fingertips.
+FOOT_SIMPLIFY_TOLERANCE = 0.5e-3
+FOOT_HEIGHT = 1e-3
 from drakegrasp.hardware.table import PART_FRICTION, PART_RGBA
 
 
@@ -18,11 +26,23 @@ def part_mesh(name: str) -> mesh.TriangleMesh:
     return mesh.prisms_mesh(prisms)
 
 
+def foot_mesh(name: str) -> mesh.TriangleMesh:
+    """The foot of catalog shape ``name`` (see FOOT_SIMPLIFY_TOLERANCE), in P."""
+    import shapely
+
+    prisms, _ = part_prisms(name)
+    resting = shapely.union_all([p.footprint for p in prisms if abs(p.z_bottom) < 1e-12])
+    pieces = list(getattr(resting, "geoms", [resting]))
+    outlines = [shapely.Polygon(piece.exterior).simplify(FOOT_SIMPLIFY_TOLERANCE) for piece in pieces]
+    return mesh.merge(mesh.extrude(outline, 0.0, FOOT_HEIGHT) for outline in outlines if outline.area > 0)
+
+
 def part_sdf(name: str, mass_properties: mesh.MassProperties | None = None) -> str:
     """SDFormat text of a part as a free body ``part`` in model ``name``.
 
     The body frame is the part frame P (z = 0 on the table). Collision: the
-    non-convex surface mesh as rigid hydroelastic geometry.
+    non-convex surface mesh as rigid hydroelastic geometry (``collision``, for the fingertips), and
+    the coarse foot (``table_contact``, for the table); the station keeps each to its own partners.
     """
     if mass_properties is None:
         prisms, density = part_prisms(name)
@@ -39,9 +59,11 @@ def part_sdf(name: str, mass_properties: mesh.MassProperties | None = None) -> s
             f"</inertia></inertial>\n"
             f'      <visual name="visual"><geometry>{geometry}</geometry>'
             f"<material><diffuse>{' '.join(_f(v) for v in PART_RGBA)}</diffuse></material></visual>\n"
-            f'      <collision name="collision"><geometry>{geometry}</geometry>'
-            f"<drake:proximity_properties><drake:rigid_hydroelastic/>"
-            f"<drake:mu_dynamic>{_f(PART_FRICTION)}</drake:mu_dynamic>"
-            f"<drake:mu_static>{_f(PART_FRICTION)}</drake:mu_static>"
-            f"</drake:proximity_properties></collision>\n"
+            + "".join(f'      <collision name="{collision}"><geometry><mesh><uri>{url(uri)}</uri></mesh></geometry>'
+                      f"<drake:proximity_properties><drake:rigid_hydroelastic/>"
+                      f"<drake:mu_dynamic>{_f(PART_FRICTION)}</drake:mu_dynamic>"
+                      f"<drake:mu_static>{_f(PART_FRICTION)}</drake:mu_static>"
+                      f"</drake:proximity_properties></collision>\n"
+                      for collision, uri in ((PART_MESH_COLLISION, part_mesh_path(name)),
+                                             (PART_FOOT_COLLISION, part_foot_path(name)))) +
             "    </link>\n  </model>\n</sdf>\n")

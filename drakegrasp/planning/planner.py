@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 import time
-from typing import Callable
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -99,3 +99,23 @@ def _grasp(ctx: PlanningContext, evaluation: Evaluation, index: int) -> Grasp:
 
 def _finite_or_none(values, index: int):
     return float(values[index]) if len(values) > index and np.isfinite(values[index]) else None
+
+
+def ranked_grasps(result: PlanResult, count: Optional[int] = None) -> list[Grasp]:
+    """The immobilizing grasps of ``result`` best first, as Grasps in the model's frame.
+
+    The first is the planner's optimum (``result.best``, before any move to another frame);
+    the others follow by decreasing Q_g, ties broken by enumeration order as in ranking.
+    ``count`` limits how many are built.
+    """
+    found, ctx = result.immobilizing, result.context
+    if found is None or ctx is None or len(found) == 0:
+        return []
+    best = rank(found, ctx.params)
+    order = [i for i in np.lexsort((found.key, -found.quality)) if i != best]
+    order = [best] + order
+    if count is not None:
+        order = order[:count]
+    holder = Evaluation(n_potential=result.n_potential, n_trials=result.n_trials, rejected=result.rejected,
+                        found=found)
+    return [_grasp(ctx, holder, int(i)) for i in order]

@@ -14,7 +14,8 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[2] / "drakegrasp"
 #: The core: stages and data that never need Drake (architecture.md).
 CORE = ("drakegrasp.geometry", "drakegrasp.catalog", "drakegrasp.hardware", "drakegrasp.vision",
-        "drakegrasp.planning", "drakegrasp.modelgen", "drakegrasp.config", "drakegrasp.errors",
+        "drakegrasp.planning", "drakegrasp.modelgen", "drakegrasp.execution", "drakegrasp.verification",
+        "drakegrasp.config", "drakegrasp.errors",
         "drakegrasp.inputs", "drakegrasp.bench", "drakegrasp.heap", "drakegrasp.viz.plot",
         "drakegrasp.cli.plan", "drakegrasp.cli.common", "drakegrasp.cli.bench")
 #: Modules the core reaches only on a path that needs Drake (plan --scene): checked separately.

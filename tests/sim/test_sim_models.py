@@ -114,6 +114,8 @@ def test_hand_has_nine_actuated_prismatic_joints_and_a_downward_camera(fingertip
     np.testing.assert_allclose(X_HC.rotation().matrix() @ [0, 0, 1], [0, 0, -1], atol=1e-14)
     inspector_geometries = plant.GetCollisionGeometriesForBody(plant.GetBodyByName("finger1", model))
     assert len(inspector_geometries) == (1 if fingertip == "plain" else 4)
+    for body in ("palm", "finger1_x_carriage", "finger1_y_carriage"):  # checked against the part and table
+        assert len(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(body, model))) == 1
 
 
 @pytest.mark.parametrize("name", list(parts.PARTS) + ["square-1", "plate-holes"])
@@ -131,9 +133,12 @@ def test_part_model_parses_with_rigid_hydroelastic_mesh_and_drake_mass_propertie
     (model,) = parser.AddModels(url=f"package://drakegrasp/{package.part_sdf_path(name)}")
     plant.Finalize()
     body = plant.GetBodyByName("part", model)
-    (geometry,) = plant.GetCollisionGeometriesForBody(body)
-    props = scene_graph.model_inspector().GetProximityProperties(geometry)
-    assert props.HasProperty("hydroelastic", "compliance_type")
+    inspector = scene_graph.model_inspector()
+    geometries = {inspector.GetName(g).split("::")[-1]: g for g in plant.GetCollisionGeometriesForBody(body)}
+    assert set(geometries) == {package.PART_MESH_COLLISION, package.PART_FOOT_COLLISION}
+    for geometry in geometries.values():
+        props = inspector.GetProximityProperties(geometry)
+        assert props.HasProperty("hydroelastic", "compliance_type")
     _, density = part_prisms(name)
     expected = CalcSpatialInertia(Mesh(str(package.package_dir() / package.part_mesh_path(name))), density)
     actual = body.default_spatial_inertia()
@@ -173,3 +178,18 @@ def test_sheet_parts_have_three_levels_and_solid_part_is_forty_mm():
         assert min(p.z_bottom for p in spec.prisms()) == pytest.approx(0.0, abs=1e-12)
     assert parts.PARTS["part3"].height == pytest.approx(0.040)
     assert math.isclose(parts.PARTS["part3"].finger_radius, 6.4e-3)
+
+
+@pytest.mark.parametrize("name", ["part1", "part3", "plate-holes"])
+def test_the_foot_is_coarse_and_lies_under_the_part(name):
+    """The table meets only the foot: a few tens of faces under the resting footprint, 1 mm high."""
+    import shapely
+
+    from drakegrasp.modelgen.part_sdf import FOOT_HEIGHT, FOOT_SIMPLIFY_TOLERANCE, foot_mesh
+
+    foot, body = foot_mesh(name), mesh.prisms_mesh(part_prisms(name)[0])
+    assert len(foot.triangles) < 0.1 * len(body.triangles)
+    assert foot.vertices[:, 2].min() == 0.0 and foot.vertices[:, 2].max() == pytest.approx(FOOT_HEIGHT)
+    resting = shapely.union_all([p.footprint for p in part_prisms(name)[0] if p.z_bottom == 0.0])
+    outline = shapely.MultiPoint(foot.vertices[:, :2]).convex_hull
+    assert shapely.Polygon(resting.convex_hull).buffer(FOOT_SIMPLIFY_TOLERANCE).contains(outline)

@@ -1,0 +1,65 @@
+"""``drakegrasp execute``: plan through the palm camera, then probe, grasp and lift in the simulated cell."""
+
+from __future__ import annotations
+
+import json
+
+from drakegrasp.cli.common import add_scene_flags, check_output_path, write_atomically
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("execute", help="plan a scene's grasp and execute it in simulation: probe, grasp, lift")
+    p.add_argument("--scene", metavar="NAME", help="part or built-in example on the table")
+    add_scene_flags(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+    p.add_argument("--html", metavar="FILE", help="write the simulation as a Meshcat recording in one HTML file")
+    p.set_defaults(run=run)
+
+
+def summary(result) -> str:
+    lines = [result.camera_plan.camera.message]
+    plan = result.plan
+    if not plan.executable:
+        return "\n".join(lines + [result.message])
+    x, y, z = plan.palm.X_TH[:3, 3]
+    lines.append(f"executing grasp of rank {plan.grasp_rank} ({len(plan.skipped)} better ones not executable); "
+                 f"palm at ({x * 1e3:.1f}, {y * 1e3:.1f}, {z * 1e3:.1f}) mm, yaw {plan.palm.yaw:.3f} rad")
+    for probe in result.probes:
+        found = "nothing" if probe.probed_height is None else f"{probe.probed_height * 1e3:.2f} mm"
+        lines.append(f"  finger {probe.finger}: probed {found} (true {probe.true_height * 1e3:.2f} mm), "
+                     f"largest probe force {probe.max_force:.1f} N")
+    lines.append(f"outcome: {result.message}")
+    if result.touches_before_grasp:
+        lines.append("touches before the grasp: " + "; ".join(result.touches_before_grasp))
+    t = result.timings_s
+    lines.append(f"time: execution planning {t['execution_planning'] * 1e3:.0f} ms, simulation "
+                 f"{t.get('simulation', 0.0):.1f} s for {t.get('simulated_s', 0.0):.1f} s simulated")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from drakegrasp.cli.scene import scenario_from_args
+    from drakegrasp.errors import InvalidParameterError
+    from drakegrasp.sim.execute import execute
+
+    if args.scene is None and args.scenario_name is None:
+        raise InvalidParameterError("execute needs --scene NAME or --scenario-name NAME")
+    check_output_path(args.html, "--html")
+    scenario = scenario_from_args(args)
+    meshcat = None
+    if args.html is not None:
+        from drakegrasp.viz.meshcat import start_meshcat
+
+        meshcat = start_meshcat()
+    result = execute(scenario, meshcat=meshcat)
+    if args.html is not None:
+        from pathlib import Path
+
+        write_atomically(args.html, lambda tmp: Path(tmp).write_text(meshcat.StaticHtml()))
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(summary(result))
+        if args.html:
+            print(f"recording written to {args.html}")
+    return 0

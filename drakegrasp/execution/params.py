@@ -1,0 +1,118 @@
+"""The choices of execution planning (method.md section 6), one named field each; and the part's facts.
+
+Every length in metres, every force in newtons, every speed in m/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from drakegrasp.errors import InvalidParameterError
+
+
+@dataclass(frozen=True)
+class ExecutionParams:
+    """How the six finger positions, the palm placement and the guarded moves are chosen."""
+
+    probe_margin: float = 1.0e-3
+    """Clearance (m) of the fingertip's disc from every edge of the material at the Probe point
+    (the disc of radius R + probe_margin lies on material)."""
+    probe_inset: float = 1.0e-3
+    """Extra inset (m) of the first Probe point tried, beyond R + probe_margin from the contact,
+    along the inward normal."""
+    probe_search_distance: float = 15e-3
+    """Farthest (m) from the contact that a Probe point is searched for."""
+    safe_clearance: float = 15e-3
+    """Height (m) of the fingertip's bottom above the part's top at Probe, Retract and Drop."""
+    drop_clearance: float = 3e-3
+    """Largest gap (m) between the fingertip and the part's edge at Drop and Approach."""
+    drop_gap_min: float = 0.5e-3
+    """Least room (m) around the fingertip at Drop: in a hole barely wider than the tip the Drop
+    point is where the room is largest."""
+    push_sheet: float = 0.8e-3
+    """Push (m) past the contact of the Grasp command for a sheet part held by the groove."""
+    push_solid_min: float = 0.5e-3
+    """Smallest push (m) for a solid part held by friction."""
+    grip_safety: float = 2.0
+    """Safety factor on the friction grip that holds a solid part's weight."""
+    servo_stiffness: float = 1.0e5
+    """Stiffness (N/m) of a finger axis' position servo: force = stiffness x push."""
+    solid_grip_height_fraction: float = 0.5
+    """A solid part is gripped at this fraction of its height (the middle of the fingertip there)."""
+    table_clearance: float = 2e-3
+    """Least height (m) of a fingertip's bottom above the table."""
+    joint_margin: float = 5e-3
+    """Margin (m) kept from the ends of every finger axis' range."""
+    palm_clearance: float = 10e-3
+    """Gap (m) between the lowest point of the palm and its carriages and the part's top."""
+    fingertip_clearance: float = 2e-3
+    """Least gap (m) between two fingertips' discs; closer probe points are probed one at a time."""
+    yaw_steps: int = 72
+    """Palm yaws tried, evenly spread over a turn."""
+    probe_start_gap: float = 5e-3
+    """Height (m) above the estimated top at which the guarded move starts; the finger gets there
+    from the safe height at its free speed."""
+    probe_speed: float = 0.02
+    """Speed (m/s) of the guarded move down."""
+    probe_force: float = 1.0
+    """Force (N) of the servo's estimate that ends a guarded move."""
+    probe_blanking: float = 0.05
+    """Time (s) at the start of a guarded move during which the force estimate is not read: the
+    servo's force while the finger speeds up to probe_speed is not a contact."""
+    probe_depth: float = 20e-3
+    """How far (m) below the estimated top a guarded move goes before it gives up."""
+    lift_height: float = 0.08
+    """Lift (m) of the palm after the grasp."""
+
+    def __post_init__(self):
+        for name, value in self.__dict__.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value == value \
+                    or value in (float("inf"), float("-inf")):
+                raise InvalidParameterError(f"execution parameter {name} must be a finite number, got {value!r}")
+            if value < 0 or (value == 0 and name in ("servo_stiffness", "probe_speed", "yaw_steps",
+                                                      "probe_force", "grip_safety")):
+                raise InvalidParameterError(f"execution parameter {name} must be positive, got {value!r}")
+
+
+@dataclass(frozen=True)
+class PartFacts:
+    """What execution needs to know of the part: its kind, sheet thickness, mass, friction, top height.
+
+    ``kind``: ``"sheet"`` (held by the fingertip's groove) or ``"solid"`` (held by friction);
+    ``thickness`` (m) of a sheet; ``mass`` (kg); ``friction`` the Coulomb coefficient at the
+    fingertips; ``top`` (m) the highest top surface above the table (an estimate: the probes
+    measure the true heights).
+    """
+
+    kind: str
+    thickness: float
+    mass: float
+    friction: float
+    top: float
+
+    def __post_init__(self):
+        if self.kind not in ("sheet", "solid"):
+            raise InvalidParameterError(f"part kind must be 'sheet' or 'solid', got {self.kind!r}")
+
+
+@dataclass(frozen=True)
+class Fingertip:
+    """The fingertip's geometry (m): radius, length, and for a grooved tip the groove's
+    centre height above the tip's bottom and depth (0 for a plain tip)."""
+
+    name: str
+    radius: float
+    length: float
+    groove_center: float = 0.0
+    groove_depth: float = 0.0
+
+    def contact_radius(self, part: PartFacts) -> float:
+        """Distance (m) from the tip's axis to the part's edge at contact.
+
+        A sheet of thickness t centred in a 90-degree V-groove touches its flanks at the root
+        radius plus t/2 (3.05 mm for a 1.5 mm sheet in the 3.3 mm tip with a 1 mm groove),
+        not at the tip's radius.
+        """
+        if part.kind == "sheet" and self.groove_depth > 0:
+            return self.radius - self.groove_depth + 0.5 * part.thickness
+        return self.radius

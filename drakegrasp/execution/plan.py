@@ -1,0 +1,145 @@
+"""Execution planning: a planned grasp -> the palm pose, the six positions of every finger, the checks.
+
+:func:`plan_execution` tries the planner's immobilizing grasps best first; the first that can be
+executed (a probe point and a drop point for every contact, the palm placed with every position
+inside the joint ranges, no fingertip meeting another, the arm reaching the palm) is the plan,
+and the result says why each better one could not be. "No executable grasp" is a result.
+Numbers and shapely only: no pydrake.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+import shapely
+
+from drakegrasp.execution.palm import PalmPlacement, finger_joint_positions, place_palm, to_palm
+from drakegrasp.execution.params import ExecutionParams, Fingertip, PartFacts
+from drakegrasp.hardware import hand
+from drakegrasp.execution.positions import POSITION_NAMES, FingerPlan, MaterialQueries, finger_plan
+
+#: How many of the best grasps are tried before giving up.
+MAX_GRASPS_TRIED = 20
+
+
+@dataclass
+class ExecutionPlan:
+    """The palm placement and, per finger (in finger order), its six positions in T.
+
+    ``grasp_rank`` is the rank (0 = the planner's optimum) of the grasp executed; ``skipped`` says
+    why each better grasp could not be executed. ``fingers`` is empty and ``palm`` None when no
+    grasp can be (``reason`` then says why the last one tried failed).
+    """
+
+    palm: Optional[PalmPlacement]
+    fingers: list[FingerPlan]
+    grasp_rank: Optional[int]
+    skipped: list[dict] = field(default_factory=list)
+    reason: str = ""
+    seconds: float = 0.0
+
+    @property
+    def executable(self) -> bool:
+        return self.palm is not None
+
+    def hand_joint_positions(self, name: str) -> np.ndarray:
+        """The nine finger joint positions (m) that put every finger at its position ``name``."""
+        q = np.zeros(3 * len(self.fingers))
+        for plan in self.fingers:
+            p_HF = to_palm(getattr(plan, name), self.palm.X_TH)[0]
+            q[3 * (plan.finger - 1):3 * plan.finger] = finger_joint_positions(plan.finger, p_HF)
+        return q
+
+    def to_dict(self) -> dict:
+        return {"executable": self.executable, "grasp_rank": self.grasp_rank, "skipped": self.skipped,
+                "reason": self.reason, "palm": None if self.palm is None else self.palm.to_dict(),
+                "fingers": [f.to_dict() for f in self.fingers]}
+
+
+def _segments_apart(a0, a1, b0, b1) -> float:
+    return float(shapely.LineString([a0, a1]).distance(shapely.LineString([b0, b1]))) if \
+        not (np.allclose(a0, a1) and np.allclose(b0, b1)) else float(np.linalg.norm(np.subtract(a0, b0)))
+
+
+def fingertip_conflicts(plans: list[FingerPlan], parked_T: dict[int, np.ndarray], tip: Fingertip,
+                        params: ExecutionParams) -> str:
+    """Why the fingers' moves would bring two fingertips together, or "".
+
+    Fingers probe one at a time (parked -> Probe -> Contact -> Retract -> Drop), the others
+    waiting at their parked corners or Drop points, all at the safe height; then all move
+    together Drop -> Approach -> Grasp.
+    """
+    gap = 2 * tip.radius + params.fingertip_clearance
+    waiting = {p.finger: np.asarray(parked_T[p.finger]) for p in plans}
+    for plan in plans:
+        moves = [(waiting[plan.finger], np.asarray(plan.probe[:2])), (np.asarray(plan.probe[:2]),
+                                                                       np.asarray(plan.drop[:2]))]
+        for other in plans:
+            if other.finger == plan.finger:
+                continue
+            for start, end in moves:
+                if _segments_apart(start, end, waiting[other.finger], waiting[other.finger]) < gap:
+                    return f"fingers {plan.finger} and {other.finger} would meet while finger {plan.finger} probes"
+        waiting[plan.finger] = np.asarray(plan.drop[:2])
+    for i, a in enumerate(plans):
+        for b in plans[i + 1:]:
+            if _segments_apart(a.drop[:2], a.grasp[:2], b.drop[:2], b.grasp[:2]) < gap:
+                return f"fingers {a.finger} and {b.finger} would meet on the way to the grasp"
+    return ""
+
+
+def plan_grasp_execution(contacts_T, normals_T, queries: MaterialQueries, part: PartFacts, tip: Fingertip,
+                         height_at: Callable[[np.ndarray], float], params: ExecutionParams,
+                         q_reference=None) -> tuple[Optional[PalmPlacement], list[FingerPlan], str]:
+    """Palm placement and finger plans for one grasp (contacts and normals in T), or a reason."""
+    n = len(contacts_T)
+    plans = []
+    for k, (c, normal) in enumerate(zip(contacts_T, normals_T)):
+        plan, why = finger_plan(k + 1, c, normal, queries, part, tip, n, params, height_at)
+        if plan is None:
+            return None, [], why.replace(f"finger {k + 1}", f"contact {k + 1}")
+        plans.append(plan)
+    xy = [np.array([getattr(p, name)[:2] for name in POSITION_NAMES]) for p in plans]
+    z_low = min(min(p.grasp[2], p.height_estimate - params.probe_depth) for p in plans)
+    z_low = max(z_low, params.table_clearance)
+    z_high = max(p.probe[2] for p in plans)
+    palm, why = place_palm(xy, (z_low, z_high), part.top, params.joint_margin, params.palm_clearance,
+                           params.yaw_steps, q_reference)
+    if palm is None:
+        return None, [], why
+    plans = sorted((_renumbered(p, palm.fingers[k]) for k, p in enumerate(plans)), key=lambda p: p.finger)
+    parked_T = {f: palm.X_TH[:2, :2] @ np.asarray(home[:2]) + palm.X_TH[:2, 3]
+                for f, home in enumerate(hand.PARKED_XY, start=1)}
+    conflict = fingertip_conflicts(plans, parked_T, tip, params)
+    if conflict:
+        return None, [], conflict
+    return palm, plans, ""
+
+
+def _renumbered(plan: FingerPlan, finger: int) -> FingerPlan:
+    from dataclasses import replace
+
+    return replace(plan, finger=finger)
+
+
+def plan_execution(grasps_T: list[tuple[np.ndarray, np.ndarray]], material_T, part: PartFacts, tip: Fingertip,
+                   height_at: Callable[[np.ndarray], float], params: ExecutionParams | None = None,
+                   q_reference=None) -> ExecutionPlan:
+    """The execution of the best executable grasp of ``grasps_T`` (best first: (contacts, normals)
+    per grasp, N x 2 each, m, in T) on the part whose material (a shapely geometry in T) and top
+    heights (``height_at(p_T) -> z``, m: an estimate such as the palm camera's depth) are given."""
+    params = params or ExecutionParams()
+    t = time.perf_counter()
+    skipped = []
+    why = "the planner found no immobilizing grasp"
+    queries = MaterialQueries(material_T, tip.radius + params.probe_margin)
+    for rank, (contacts, normals) in enumerate(grasps_T[:MAX_GRASPS_TRIED]):
+        palm, plans, why = plan_grasp_execution(np.asarray(contacts), np.asarray(normals), queries, part, tip,
+                                                height_at, params, q_reference)
+        if palm is not None:
+            return ExecutionPlan(palm, plans, rank, skipped, "", time.perf_counter() - t)
+        skipped.append({"rank": rank, "reason": why})
+    return ExecutionPlan(None, [], None, skipped, why, time.perf_counter() - t)

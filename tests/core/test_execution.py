@@ -1,0 +1,159 @@
+"""Execution planning, pure: six finger positions, palm placement, checks, fall-back to the next grasp."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+import shapely.affinity
+
+from drakegrasp.catalog import PARTS, get_example
+from drakegrasp.catalog.bodies import part_prisms, top_height_at
+from drakegrasp.execution.palm import PALM_ASSEMBLY_BOTTOM, X_FH, X_TM, finger_z_range, to_palm
+from drakegrasp.execution.params import ExecutionParams, Fingertip, PartFacts
+from drakegrasp.execution.plan import plan_execution
+from drakegrasp.hardware import hand, puma
+from drakegrasp.hardware.fingertips import FINGERTIP_RADIUS
+from drakegrasp.inputs import load_planning_input
+from drakegrasp.planning import plan, ranked_grasps
+
+PARAMS = ExecutionParams()
+#: Poses (x, y, yaw) of the parts on the table in these tests.
+POSES = {"part1": (0.012, -0.004, 0.7), "part2": (-0.01, 0.006, -2.2), "part3": (0.0, 0.01, 2.9),
+         "square-1": (0.004, -0.002, -0.9)}
+
+
+def tip_for(name: str) -> Fingertip:
+    tip = PARTS[name].fingertip if name in PARTS else "grooved"
+    grooved = tip == "grooved"
+    return Fingertip(tip, FINGERTIP_RADIUS[tip], hand.FINGERTIP_LENGTH,
+                     hand.GROOVE_CENTER_HEIGHT if grooved else 0.0, hand.GROOVE_DEPTH if grooved else 0.0)
+
+
+def facts_for(name: str) -> PartFacts:
+    prisms, density = part_prisms(name)
+    mass = density * sum(p.footprint.area * (p.z_top - p.z_bottom) for p in prisms)
+    spec = PARTS.get(name)
+    kind = spec.kind if spec is not None else "solid"
+    return PartFacts(kind, spec.thickness if spec is not None else 0.0, mass, 0.35, get_example(name).height)
+
+
+def planned(name: str):
+    """The part's grasps (best first) in T at its test pose, its material in T and its true heights."""
+    x, y, yaw = POSES[name]
+    R = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    t = np.array([x, y])
+    inp = load_planning_input(example=name, finger_radius=tip_for(name).contact_radius(facts_for(name)))
+    result = plan(inp.model, inp.planner_params)
+    grasps = [(np.array([R @ f.contact + t for f in g.fingers]), np.array([R @ f.normal for f in g.fingers]))
+              for g in ranked_grasps(result, 20)]
+    material = shapely.affinity.translate(shapely.affinity.rotate(
+        get_example(name).shape.polygon(1e-4), yaw, origin=(0, 0), use_radians=True), x, y)
+    return grasps, material, (lambda p: top_height_at(name, R.T @ (np.asarray(p) - t)))
+
+
+@pytest.fixture(scope="module", params=list(POSES))
+def executed(request):
+    name = request.param
+    grasps, material, height_at = planned(name)
+    tip, facts = tip_for(name), facts_for(name)
+    return name, plan_execution(grasps, material, facts, tip, height_at, PARAMS), material, tip, facts, height_at
+
+
+def test_a_grasp_of_every_part_can_be_executed(executed):
+    name, ep, *_ = executed
+    assert ep.executable, ep.reason
+    assert len(ep.fingers) == 3 and sorted(f.finger for f in ep.fingers) == [1, 2, 3]
+    assert ep.grasp_rank == len(ep.skipped)
+
+
+def test_probe_points_lie_on_material_clear_of_edges_and_drop_points_beside_the_part(executed):
+    name, ep, material, tip, facts, height_at = executed
+    for f in ep.fingers:
+        probe = shapely.Point(f.probe[:2])
+        assert material.contains(probe.buffer(tip.radius + PARAMS.probe_margin - 1e-9))
+        assert material.distance(shapely.Point(f.drop[:2])) >= tip.radius + PARAMS.drop_gap_min - 1e-9
+        assert f.probe[2] == f.retract[2] == f.drop[2] >= facts.top + PARAMS.safe_clearance - 1e-12
+        # the Grasp command: on the contact's normal, the contact radius minus the push from the edge
+        offset = np.subtract(f.grasp[:2], f.contact_T)
+        assert np.allclose(offset, (tip.contact_radius(facts) - f.push) * np.asarray(f.normal_T), atol=1e-12)
+        assert f.approach[2] == f.grasp[2] >= PARAMS.table_clearance
+
+
+def test_grasp_heights_follow_the_part_kind(executed):
+    name, ep, material, tip, facts, height_at = executed
+    for f in ep.fingers:
+        if facts.kind == "sheet":  # the groove's middle on the sheet's middle, at the probe's level
+            assert f.grasp[2] + tip.groove_center == pytest.approx(f.height_estimate - 0.5 * facts.thickness)
+        else:
+            assert f.grasp[2] == pytest.approx(max(PARAMS.table_clearance, 0.5 * f.height_estimate - 0.5 * tip.length))
+
+
+def test_every_position_is_inside_the_joint_ranges_and_the_arm_reaches_the_palm(executed):
+    name, ep, material, tip, facts, height_at = executed
+    X_TH = ep.palm.X_TH
+    lowest, highest = finger_z_range()
+    for f in ep.fingers:
+        for p in f.positions().values():
+            p_H = to_palm(p, X_TH)[0]
+            assert abs(p_H[0]) <= hand.FINGER_REACH_XY[0] - PARAMS.joint_margin + 1e-9
+            assert abs(p_H[1]) <= hand.FINGER_REACH_XY[1] - PARAMS.joint_margin + 1e-9
+        for name_ in ("probe", "approach"):
+            z_H = to_palm(f.positions()[name_], X_TH)[0][2]
+            assert lowest + PARAMS.joint_margin - 1e-9 <= z_H <= highest - PARAMS.joint_margin + 1e-9
+    assert X_TH[2, 3] + PALM_ASSEMBLY_BOTTOM >= facts.top + PARAMS.palm_clearance - 1e-9
+    X_MF = puma.flange_pose_in_mount(ep.palm.q_arm)
+    np.testing.assert_allclose(X_TM() @ X_MF @ X_FH, X_TH, atol=1e-9)
+    q = ep.hand_joint_positions("grasp")
+    for i in range(1, 4):
+        for value, (lo, hi) in zip(q[3 * (i - 1):3 * i], hand.finger_joint_limits(i)):
+            assert lo <= value <= hi
+
+
+def test_fingertips_stay_apart_at_the_grasp(executed):
+    name, ep, material, tip, *_ = executed
+    g = np.array([f.grasp[:2] for f in ep.fingers])
+    gaps = [np.linalg.norm(g[i] - g[j]) for i in range(3) for j in range(i + 1, 3)]
+    assert min(gaps) >= 2 * tip.radius + PARAMS.fingertip_clearance
+
+
+def test_a_grasp_that_cannot_be_executed_gives_way_to_the_next_and_says_why():
+    grasps, material, height_at = planned("part1")
+    tip, facts = tip_for("part1"), facts_for("part1")
+    # a contact deep inside a 2 mm hole: no room for the tip beside it
+    hole_contact = np.array([[0.0, 0.0]])
+    for hole in get_example("part1").shape.holes:
+        radius = hole[0].radius
+        if radius < tip.radius:
+            center = np.asarray(hole[0].center)
+            break
+    x, y, yaw = POSES["part1"]
+    R = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    c = R @ (center + [radius, 0.0]) + [x, y]
+    bad = (np.vstack([c, grasps[0][0][1:]]), np.vstack([R @ [-1.0, 0.0], grasps[0][1][1:]]))
+    ep = plan_execution([bad] + grasps, material, facts, tip, height_at, PARAMS)
+    assert ep.executable and ep.grasp_rank >= 1
+    assert "contact 1" in ep.skipped[0]["reason"]
+
+
+def test_no_executable_grasp_is_a_result_with_a_reason():
+    grasps, material, height_at = planned("square-1")
+    far = [(g[0] * 20.0, g[1]) for g in grasps[:3]]  # contacts spread wider than the hand reaches
+    big = shapely.affinity.scale(material, 20.0, 20.0, origin=(0, 0))
+    ep = plan_execution(far, big, facts_for("square-1"), tip_for("square-1"), lambda p: 0.005, PARAMS)
+    assert not ep.executable and ep.palm is None and ep.fingers == []
+    assert len(ep.skipped) == 3 and "reach" in ep.reason
+    assert ep.to_dict()["executable"] is False
+
+
+def test_bad_execution_parameters_are_refused():
+    from drakegrasp.errors import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match="probe_speed"):
+        ExecutionParams(probe_speed=0.0)
+    with pytest.raises(InvalidParameterError, match="push_sheet"):
+        ExecutionParams(push_sheet=float("nan"))
+    with pytest.raises(InvalidParameterError, match="kind"):
+        PartFacts("liquid", 0.0, 1.0, 0.3, 0.01)

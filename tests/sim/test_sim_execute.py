@@ -1,0 +1,98 @@
+"""Executing a grasp in the simulated cell: probed heights, no touch before the grasp, lift and slip.
+
+The issue's targets: every probed height within 0.1 mm of the true top; lifted by at least
+70 mm; slip within 0.5 mm; no fingertip touches the part or another fingertip before Grasp.
+One execution per part (about half a minute to a minute each), shared by the tests.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from drakegrasp.cell.scenario import PlanarPose, Scenario
+
+pytestmark = pytest.mark.sim
+
+PROBE_TOLERANCE = 0.1e-3
+MIN_LIFT = 0.070
+MAX_SLIP = 0.5e-3
+#: Parts and poses of these tests: a solid part held by friction, a sheet part held by its groove.
+CASES = {"part3": PlanarPose(0.015, -0.01, 0.6), "part1": PlanarPose(-0.012, 0.008, -1.4)}
+
+
+@pytest.fixture(scope="module", params=list(CASES))
+def executed(request):
+    from drakegrasp.sim.execute import execute
+
+    return request.param, execute(Scenario(part=request.param, pose=CASES[request.param]))
+
+
+def test_the_grasp_is_executed_probed_and_lifted_without_slipping(executed):
+    name, result = executed
+    assert result.plan.executable, result.message
+    assert [p.finger for p in result.probes] == [1, 2, 3]
+    for probe in result.probes:
+        assert probe.probed_height is not None
+        assert abs(probe.probed_height - probe.true_height) <= PROBE_TOLERANCE, probe
+    assert result.lifted and result.lift_height_m >= MIN_LIFT, result.message
+    assert result.slip_m <= MAX_SLIP
+    assert result.touches_before_grasp == []
+
+
+def test_the_probed_heights_set_the_grasp_heights(executed):
+    name, result = executed
+    from drakegrasp.catalog import PARTS
+    from drakegrasp.hardware import hand
+
+    for finger, probe in zip(result.plan.fingers, result.probes):
+        assert finger.probed_height == probe.probed_height and finger.contact[2] == probe.probed_height
+        if PARTS[name].kind == "sheet":
+            expected = probe.probed_height - 0.5 * PARTS[name].thickness - hand.GROOVE_CENTER_HEIGHT
+        else:
+            expected = 0.5 * probe.probed_height - 0.5 * hand.FINGERTIP_LENGTH
+        assert finger.grasp[2] == pytest.approx(expected)
+
+
+def test_the_json_has_the_documented_fields(executed):
+    name, result = executed
+    d = json.loads(json.dumps(result.to_dict()))
+    assert len(d["execution"]["palm"]["X_TH"]) == 4
+    for finger in d["execution"]["fingers"]:
+        assert set(finger["positions"]) == {"probe", "contact", "retract", "drop", "approach", "grasp"}
+        assert finger["probed_height"] is not None and finger["true_height"] is not None
+        assert finger["grasp_force"] > 0
+    assert d["outcome"]["lifted"] is True and d["outcome"]["lift_height_m"] >= MIN_LIFT
+    for key in ("execution_planning", "simulation", "simulated_s"):
+        assert d["timings_s"][key] > 0
+
+
+def test_execute_writes_a_recording_in_which_the_part_rises(capsys, tmp_path):
+    """``drakegrasp execute --html``: the page holds an animation whose part track rises by the lift."""
+    from test_sim_meshcat import meshcat_commands
+
+    from drakegrasp.cli import main
+
+    html = tmp_path / "run.html"
+    code = main(["execute", "--scene", "square-1", "--pose", "-0.004", "0.003", "2.2", "--json", "--html", str(html)])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["outcome"]["lifted"] is True
+    animations = [c for c in meshcat_commands(html.read_text()) if c.get("type") == "set_animation"]
+    assert len(animations) == 1
+    tracks = {clip["path"]: clip for clip in animations[0]["animations"]}
+    part = next(v for k, v in tracks.items() if k.endswith("/square-1/part"))
+    keys = [track for track in part["clip"]["tracks"] if track["name"] == ".position"][0]["keys"]
+    z = np.array([key["value"][2] for key in keys])
+    assert z.max() - z[0] >= MIN_LIFT
+
+
+def test_execute_refuses_bad_input_in_one_line(capsys, tmp_path):
+    from drakegrasp.cli import main
+
+    for argv, needle in ((["execute"], "--scene"), (["execute", "--scene", "nope"], "'nope'"),
+                         (["execute", "--scene", "part1", "--html", str(tmp_path / "no" / "x.html")], "x.html")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], err

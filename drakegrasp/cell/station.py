@@ -171,10 +171,10 @@ class Station(Diagram):
             binning = builder.AddSystem(PixelBinning(width, height, k))
             binning.set_name("palm_camera.binning")
             builder.Connect(camera.color_image_output_port(), binning.GetInputPort("rgb_image"))
-            builder.Connect(camera.depth_image_32F_output_port(), binning.GetInputPort("depth_image"))
-            rgb, depth = binning.GetOutputPort("rgb_image"), binning.GetOutputPort("depth_image")
+            rgb = binning.GetOutputPort("rgb_image")
         else:
-            rgb, depth = camera.color_image_output_port(), camera.depth_image_32F_output_port()
+            rgb = camera.color_image_output_port()
+        depth = camera.depth_image_32F_output_port()
         name = cell.scenario.palm_camera.name
         builder.ExportOutput(rgb, f"{name}.rgb_image")
         builder.ExportOutput(depth, f"{name}.depth_image")
@@ -327,7 +327,8 @@ def render_lights() -> list:
 
 def _add_camera(builder, plant, scene_graph, cell: CellLayout):
     """The palm camera: an RgbdSensor at the scenario's ``palm_camera`` config, rendering k x k
-    samples per pixel (k = supersampling)."""
+    colour samples per pixel (k = supersampling) and the depth at the camera's own resolution
+    (the vision reads depth at pixel centres only; rendering it k x k finer cost 1.6 s at k = 3)."""
     from pydrake.geometry import RenderEngineVtkParams
 
     config = _render_config(cell.scenario)
@@ -341,7 +342,8 @@ def _add_camera(builder, plant, scene_graph, cell: CellLayout):
     base = config.X_PB.base_frame or f"{package.HAND_MODEL}::{hand.CAMERA_FRAME}"
     frame = _frame(plant, base)
     X_PB = frame.GetFixedPoseInBodyFrame() @ config.X_PB.GetDeterministicValue()
-    color, depth = config.MakeCameras()
+    color, _ = config.MakeCameras()
+    _, depth = _render_config(cell.scenario, supersampling=1).MakeCameras()
     sensor = builder.AddSystem(RgbdSensor(parent_id=plant.GetBodyFrameIdOrThrow(frame.body().index()),
                                           X_PB=X_PB, color_camera=color, depth_camera=depth))
     sensor.set_name(config.name)
@@ -349,12 +351,12 @@ def _add_camera(builder, plant, scene_graph, cell: CellLayout):
     return sensor
 
 
-def _render_config(scenario: Scenario):
+def _render_config(scenario: Scenario, supersampling: int | None = None):
     """The camera config at the rendered resolution (k times the image's, same field of view)."""
     import copy
 
     config = copy.deepcopy(scenario.palm_camera)
-    k = scenario.supersampling
+    k = scenario.supersampling if supersampling is None else supersampling
     fx, fy = config.focal_x(), config.focal_y()
     config.width, config.height = k * config.width, k * config.height
     from pydrake.systems.sensors import CameraConfig

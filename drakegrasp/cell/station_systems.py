@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
-from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
+from pydrake.systems.sensors import ImageRgba8U
 
 
 class GravityCompensation(LeafSystem):
@@ -36,34 +36,28 @@ class GravityCompensation(LeafSystem):
         output.SetFromVector(-tau_g[rows])
 
 
-class PixelBinning(LeafSystem):
-    """The palm camera's image at its own resolution from a render k times as fine.
+def block_means(samples: np.ndarray, k: int) -> np.ndarray:
+    """The mean of every k x k block of an (H k, W k, C) uint8 image, rounded half to even as
+    ``np.rint`` does, in integers (exact, and about three times faster than in floats)."""
+    h, w = samples.shape[0] // k, samples.shape[1] // k
+    sums = samples[:h * k, :w * k].reshape(h, k, w, k, -1).sum(axis=(1, 3), dtype=np.uint32)
+    n = k * k
+    q, r = np.divmod(sums, n)
+    up = (2 * r > n) | ((2 * r == n) & (q % 2 == 1))
+    return (q + up).astype(np.uint8)
 
-    ``rgb_image``: the mean of each k x k block of samples (a CCD pixel
-    integrates the light over its area). ``depth_image``: the sample at each
-    pixel's centre (k odd), or the block's nearest (k even).
-    """
+
+class PixelBinning(LeafSystem):
+    """The palm camera's colour image at its own resolution from a render k times as fine: the
+    mean of each k x k block of samples (a CCD pixel integrates the light over its area). The
+    depth image is rendered at the camera's own resolution (a sample at each pixel's centre)."""
 
     def __init__(self, width: int, height: int, k: int):
         super().__init__()
         self._k = k
-        self._size = (width, height)
         self.DeclareAbstractInputPort("rgb_image", Value(ImageRgba8U(k * width, k * height)))
-        self.DeclareAbstractInputPort("depth_image", Value(ImageDepth32F(k * width, k * height)))
         self.DeclareAbstractOutputPort("rgb_image", lambda: Value(ImageRgba8U(width, height)), self._rgb)
-        self.DeclareAbstractOutputPort("depth_image", lambda: Value(ImageDepth32F(width, height)), self._depth)
 
     def _rgb(self, context, output) -> None:
-        k, (w, h) = self._k, self._size
         samples = self.GetInputPort("rgb_image").Eval(context).data
-        means = samples[:h * k, :w * k].reshape(h, k, w, k, 4).mean(axis=(1, 3))
-        output.get_mutable_value().mutable_data[:] = np.clip(np.rint(means), 0, 255).astype(np.uint8)
-
-    def _depth(self, context, output) -> None:
-        k, (w, h) = self._k, self._size
-        samples = self.GetInputPort("depth_image").Eval(context).data[:, :, 0]
-        if k % 2:
-            depth = samples[k // 2::k, k // 2::k][:h, :w]
-        else:
-            depth = samples[:h * k, :w * k].reshape(h, k, w, k).min(axis=(1, 3))
-        output.get_mutable_value().mutable_data[:, :, 0] = depth
+        output.get_mutable_value().mutable_data[:] = block_means(samples, self._k)

@@ -52,7 +52,7 @@ class ExecutionParams:
     probe_start_gap: float = 5e-3
     """Height (m) above the estimated top at which the guarded move starts; the finger gets there
     from the safe height at its free speed."""
-    probe_speed: float = 0.02
+    probe_speed: float = 0.01
     """Speed (m/s) of the guarded move down."""
     probe_force: float = 1.0
     """Force (N) of the servo's estimate that ends a guarded move."""

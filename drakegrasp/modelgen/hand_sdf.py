@@ -105,6 +105,18 @@ ROD_RADIUS = 4 * MM
 ROD_LENGTH = 0.12
 
 
+#: A finger carriage's box (m).
+CARRIAGE_SIZE = (0.03, 0.03, 0.008)
+
+
+def _carriage(name: str, xyz, friction: float) -> str:
+    """A carriage link: a small box, visual and compliant collision (met by the part and table)."""
+    box = f"<box><size>{' '.join(map(_f, CARRIAGE_SIZE))}</size></box>"
+    return (f'<link name="{name}">{_pose(xyz)}{_box_inertia(CARRIAGE_MASS, CARRIAGE_SIZE)}'
+            + _visual("visual", box, (0, 0, 0), SLIDE_RGBA) + _compliant("carriage", box, (0, 0, 0), friction)
+            + "</link>")
+
+
 def hand_sdf(fingertip: str) -> str:
     """SDFormat text of the hand with the given fingertips (``"grooved"`` or ``"plain"``)."""
     if fingertip not in FINGERTIP_RADIUS:
@@ -124,19 +136,8 @@ def hand_sdf(fingertip: str) -> str:
         carriage_z = -pz - 0.004
         names = finger_joint_names(i)
         bodies = (f"finger{i}_x_carriage", f"finger{i}_y_carriage", f"finger{i}")
-        small = (0.03, 0.03, 0.008)
-        links.append(f'<link name="{bodies[0]}">{_pose((home[0], home[1], carriage_z))}'
-                     f"{_box_inertia(CARRIAGE_MASS, small)}"
-                     + _visual("visual", f"<box><size>{' '.join(map(_f, small))}</size></box>", (0, 0, 0),
-                               SLIDE_RGBA)
-                     + _compliant("carriage", f"<box><size>{' '.join(map(_f, small))}</size></box>", (0, 0, 0),
-                                  FINGERTIP_FRICTION[fingertip]) + "</link>")
-        links.append(f'<link name="{bodies[1]}">{_pose((home[0], home[1], carriage_z - 0.008))}'
-                     f"{_box_inertia(CARRIAGE_MASS, small)}"
-                     + _visual("visual", f"<box><size>{' '.join(map(_f, small))}</size></box>", (0, 0, 0),
-                               SLIDE_RGBA)
-                     + _compliant("carriage", f"<box><size>{' '.join(map(_f, small))}</size></box>", (0, 0, 0),
-                                  FINGERTIP_FRICTION[fingertip]) + "</link>")
+        for body, z in ((bodies[0], carriage_z), (bodies[1], carriage_z - CARRIAGE_SIZE[2])):
+            links.append(_carriage(body, (home[0], home[1], z), FINGERTIP_FRICTION[fingertip]))
         rod_center = (0, 0, FINGERTIP_LENGTH + ROD_LENGTH / 2)
         links.append(f'<link name="{bodies[2]}">{_pose(home)}'
                      f"<inertial>{_pose((0, 0, FINGERTIP_LENGTH))}<mass>{_f(SLIDE_MASS)}</mass><inertia>"

@@ -19,6 +19,41 @@ EQUILIBRIUM_TESTS = ("ceva", "friction", "none")
 #: Planner implementations, all with the same results: "fast" runs the compiled kernel where it
 #: was built (drakegrasp.planning.kernel), "fast-numpy" the same algorithm in numpy only.
 PLANNER_NAMES = ("fast", "fast-numpy", "vectorized", "reference")
+#: Rules that place the edge points on an analytic side or arc (method.md 1; both put
+#: n = floor(L / s) - 1 points, spacing s, on a primitive of length L): "paper" lays them from the
+#: primitive's first end (s, 2 s, ..., n s, the paper's rule and the default); "centred" lays them
+#: symmetrically about its middle, so that they do not depend on which end it starts from, and a
+#: full circle's symmetrically about its lowest point (angle -pi/2 in the part frame), so that they
+#: do not depend on where it starts.
+SAMPLING_RULES = ("paper", "centred")
+
+# --- bounds on the work one planning run may ask for, and on its lengths ------------------------
+
+#: Default limit on the potential grasps (candidates) a run may imply, counted before planning as
+#: the planner counts them (the product of the segments' point counts, summed over the segment
+#: combinations). At the limit the fast planner with three fingers takes a second or two (bench-1m
+#: at s = 0.15 mm: 2.3e8 in about 1.3 s); the vectorized planner (other finger counts) and the
+#: reference planner take 100 to 1000 times longer per candidate. ``--max-candidates N`` raises it.
+MAX_CANDIDATES = 200_000_000
+#: Default limit on the edge points a run may imply (before vision: the image's border length in
+#: metres over the spacing; for a shape: its sides' point counts). ``--max-edge-points N``.
+MAX_EDGE_POINTS = 100_000
+#: Candidates one segment combination is counted as, at least, against MAX_CANDIDATES: each costs
+#: some bookkeeping (a Python tuple, a row of tables) however few points its segments hold.
+COMBINATION_WEIGHT = 20
+#: Shortest and longest length (m) a length setting may take (spacing, dg, R_f, pixel size,
+#: camera height): beyond them the arithmetic of the stages loses every digit or overflows.
+MIN_LENGTH = 1e-9
+MAX_LENGTH = 1e3
+#: Range of an example's scale factor (dimensionless).
+MIN_SCALE = 1e-6
+MAX_SCALE = 1e6
+#: Largest friction coefficient mu of the friction equilibrium test (dimensionless).
+MAX_FRICTION_COEFFICIENT = 100.0
+#: Most fingers a grasp may have (the enumeration allocates per finger; the hand has three).
+MAX_FINGERS = 100
+#: Largest focal length and principal point offset of image intrinsics (pixels, absolute value).
+MAX_INTRINSICS_PX = 1e7
 
 
 @dataclass(frozen=True)
@@ -195,6 +230,12 @@ class PlannerParams:
     """Grasps whose Q_g is within this of the maximum tie; the first in enumeration order wins."""
     inside_out: bool = True
     """Also try grasps with every contact on a hole edge as inside-out."""
+    sampling: str = "paper"
+    """Edge point rule of analytic sides and arcs (``SAMPLING_RULES``): "paper" (the default,
+    from each primitive's first end) or "centred" (about each primitive's middle: independent of
+    a loop's direction and of where it starts). The edge model is built with it
+    (:func:`drakegrasp.geometry.edges.edge_model_from_shape`); recorded here so a result says
+    which rule its points followed. Images follow the vision stage's own rule."""
 
     def __post_init__(self):
         _positive(self, "finger_radius", "path_displacement", "clearance_tolerance", "ceva_tolerance",
@@ -209,14 +250,17 @@ class PlannerParams:
             raise InvalidParameterError(f"min_push_fraction must be in [0, 1), got {self.min_push_fraction!r}")
         if self.false_minimum_offset is not None:
             _positive(self, "false_minimum_offset")
-        if not isinstance(self.n_fingers, int) or isinstance(self.n_fingers, bool) or self.n_fingers < 3:
-            raise InvalidParameterError(f"n_fingers must be an integer >= 3, got {self.n_fingers!r}")
+        if not isinstance(self.n_fingers, int) or isinstance(self.n_fingers, bool) \
+                or not 3 <= self.n_fingers <= MAX_FINGERS:
+            raise InvalidParameterError(f"n_fingers must be an integer from 3 to {MAX_FINGERS}, got {self.n_fingers!r}")
         w = tuple(float(x) for x in self.weights)
         if len(w) != 2 or any(not math.isfinite(x) or x < 0 for x in w) or abs(sum(w) - 1) > 1e-9:
             raise InvalidParameterError(f"weights must be two non-negative numbers summing to 1, got {self.weights!r}")
         object.__setattr__(self, "weights", w)
         if self.segment_mode not in SEGMENT_MODES:
             raise InvalidParameterError(f"segment_mode must be one of {SEGMENT_MODES}, got {self.segment_mode!r}")
+        if self.sampling not in SAMPLING_RULES:
+            raise InvalidParameterError(f"sampling must be one of {SAMPLING_RULES}, got {self.sampling!r}")
         if self.equilibrium_test not in EQUILIBRIUM_TESTS:
             raise InvalidParameterError(
                 f"equilibrium_test must be one of {EQUILIBRIUM_TESTS}, got {self.equilibrium_test!r}")

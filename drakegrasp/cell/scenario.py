@@ -14,7 +14,12 @@ changes, and a file may hold several named scenarios::
 
 The named scenarios shipped with the models are in ``models/scenarios.yaml``
 (:func:`named_scenarios`). Every bad value is a :class:`DrakeGraspError`
-naming the field (:func:`validate_scenario`), before Drake sees it.
+naming the field (:func:`validate_scenario`), before Drake sees it: a document
+that is not YAML, holds a Python tag (``!!python/object``...), a key twice, or
+more nodes (aliases expanded) than ``MAX_YAML_NODES``; a value of the wrong
+type, not finite, or out of its range (the part and the first image on the
+table top, camera sizes up to ``MAX_RENDER_SIDE``...); a model file of the
+directives that does not exist. An empty document changes nothing.
 
 The dataclasses are not frozen because Drake's YAML loader assigns fields one
 by one; treat them as values. Lengths in metres, angles in radians, frames in
@@ -35,8 +40,8 @@ from pydrake.systems.sensors import CameraConfig
 from pydrake.visualization import VisualizationConfig
 
 from drakegrasp.catalog import example_names
-from drakegrasp.errors import InvalidParameterError
-from drakegrasp.hardware import hand, package
+from drakegrasp.errors import InvalidParameterError, ModelFileError
+from drakegrasp.hardware import hand, package, table
 from drakegrasp.hardware.fingertips import FINGERTIPS
 
 #: Name of the scene graph's renderer, and of the palm camera (its ports are ``<name>.rgb_image`` ...).
@@ -68,6 +73,29 @@ PLANT_CHOICES = {"contact_model": ("point", "hydroelastic", "hydroelastic_with_f
 #: when the pose is drawn from the seed.
 RANDOM_XY_FRACTION = 0.15
 RANDOM_YAW_RANGE = math.pi
+#: Largest |yaw| (rad) of a part pose: beyond, a turn's cosine and sine keep few digits.
+MAX_YAW = 1e3
+#: Largest seed of a random pose (Drake's YAML holds 64-bit integers).
+MAX_SEED = 2 ** 63 - 1
+#: Range (m) of the first image's camera height (the station also checks it against the part's top).
+MIN_CAMERA_HEIGHT = 0.01
+MAX_CAMERA_HEIGHT = CAMERA_FAR
+#: Range (s) of the plant's time step.
+MIN_TIME_STEP = 1e-6
+MAX_TIME_STEP = 0.1
+#: Range (m) of the camera's clipping and depth distances.
+MIN_CLIP_DISTANCE = 1e-4
+MAX_CLIP_DISTANCE = 100.0
+#: Smallest field of view (deg) and largest focal length (pixels) of the palm camera.
+MIN_FOV_DEG = 0.5
+MAX_FOCAL_PX = 1e6
+#: Largest offset (m) of the camera's frames (X_PB, X_BC, X_BD) from the frames they are set on.
+MAX_CAMERA_OFFSET = 1.0
+#: Largest size (bytes) of a scenario document, and most nodes it may hold with aliases expanded.
+MAX_YAML_BYTES = 1_000_000
+MAX_YAML_NODES = 100_000
+#: YAML tag prefix of Python objects (PyYAML's unsafe tags): never loaded.
+PYTHON_TAG_PREFIX = "tag:yaml.org,2002:python/"
 
 
 @dataclass
@@ -185,6 +213,8 @@ def _load_typed(text: str, defaults: Scenario, where: str, child_name: Optional[
     """Drake's typed load of ``text`` over ``defaults``; an error names the top-level field at fault."""
     import yaml
 
+    if _check_document(text, where):
+        return defaults
     try:
         return yaml_load_typed(schema=Scenario, data=text, child_name=child_name, defaults=defaults)
     except yaml.YAMLError as error:
@@ -195,6 +225,56 @@ def _load_typed(text: str, defaults: Scenario, where: str, child_name: Optional[
         if field_name is not None and field_name not in detail:
             detail = f"field {field_name!r}: {detail}"
         raise InvalidParameterError(f"{where}: {detail}") from None
+
+
+def _check_document(text: str, where: str) -> bool:
+    """Refuse what Drake's loader should never see (module docstring); True for an empty document."""
+    import yaml
+
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_YAML_BYTES:
+        raise InvalidParameterError(f"{where} is larger than {MAX_YAML_BYTES} bytes")
+    try:
+        root = yaml.compose(text)
+    except yaml.YAMLError as error:
+        raise InvalidParameterError(f"{where} is not valid YAML: {_first_line(error)}") from None
+    except RecursionError:
+        raise InvalidParameterError(f"{where} nests its YAML too deeply") from None
+    if root is None:
+        return True
+    sizes: dict[int, int] = {}
+
+    def size(node, depth: int) -> int:  # nodes with aliases expanded; each node walked once
+        key = id(node)
+        if key in sizes:
+            if sizes[key] < 0:
+                raise InvalidParameterError(f"{where}: an alias refers to itself (line {node.start_mark.line + 1})")
+            return sizes[key]
+        if node.tag.startswith(PYTHON_TAG_PREFIX):
+            raise InvalidParameterError(f"{where}: the Python tag {node.tag.replace('tag:yaml.org,2002:', '!!')!r} "
+                                        f"(line {node.start_mark.line + 1}) is not allowed")
+        sizes[key] = -1
+        total = 1
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for k, v in node.value:
+                name = k.value if isinstance(k, yaml.ScalarNode) else None
+                if name is not None and name in seen:
+                    raise InvalidParameterError(f"{where}: key {name!r} is given twice "
+                                                f"(line {k.start_mark.line + 1})")
+                seen.add(name)
+                total += size(k, depth + 1) + size(v, depth + 1)
+        elif isinstance(node, yaml.SequenceNode):
+            total += sum(size(v, depth + 1) for v in node.value)
+        sizes[key] = min(total, MAX_YAML_NODES + 1)
+        if sizes[key] > MAX_YAML_NODES:
+            raise InvalidParameterError(f"{where} holds more than {MAX_YAML_NODES} YAML nodes (aliases expanded)")
+        return sizes[key]
+
+    try:
+        size(root, 0)
+    except RecursionError:
+        raise InvalidParameterError(f"{where} nests its YAML too deeply") from None
+    return False
 
 
 def _failing_field(text: str, child_name: Optional[str]) -> Optional[str]:
@@ -245,6 +325,48 @@ def _finite(value, what: str) -> float:
     return float(value)
 
 
+def _within(value, low: float, high: float, what: str, unit: str) -> float:
+    """``value`` finite and in [low, high]; else an error naming the field ``what``."""
+    v = _finite(value, what)
+    if not low <= v <= high:
+        raise InvalidParameterError(f"scenario {what} must be from {low:g} to {high:g} {unit}, got {value!r}")
+    return v
+
+
+def _on_table(x, y, what: str) -> None:
+    """A point (m, in T) on the table top."""
+    for axis, value, centre, size in (("x", x, table.TABLE_CENTER[0], table.TABLE_SIZE[0]),
+                                      ("y", y, table.TABLE_CENTER[1], table.TABLE_SIZE[1])):
+        label = f"{what}.{axis}" if what == "pose" else f"{what}[{'xy'.index(axis)}]"
+        _within(value, centre - 0.5 * size, centre + 0.5 * size, f"{label} (on the table top)", "m")
+
+
+def _model_file(url: str, what: str) -> None:
+    """A directive's model file that does not exist is an error naming it (other packages: Drake's word)."""
+    if not isinstance(url, str) or not url:
+        raise InvalidParameterError(f"scenario {what} must name a model file, got {url!r}")
+    prefix = f"package://{package.PACKAGE_NAME}/"
+    if url.startswith(prefix):
+        path = package.package_dir() / url[len(prefix):]
+    elif url.startswith("file://"):
+        path = Path(url[len("file://"):])
+    elif "://" in url:
+        return
+    else:
+        raise ModelFileError(f"scenario {what} must be a package://{package.PACKAGE_NAME}/... or file:///... URL, "
+                             f"got {url!r}")
+    if not path.is_file():
+        raise ModelFileError(f"scenario {what}: model file {url!r} not found ({path})")
+
+
+def _validate_directives(directives) -> None:
+    for i, d in enumerate(directives):
+        if d.add_model is not None:
+            _model_file(d.add_model.file, f"directives[{i}].add_model.file")
+        if d.add_directives is not None:
+            _model_file(d.add_directives.file, f"directives[{i}].add_directives.file")
+
+
 def validate_scenario(scenario: Scenario) -> None:
     """Raise :class:`InvalidParameterError` naming the first bad field of ``scenario``."""
     names = example_names()
@@ -255,14 +377,21 @@ def validate_scenario(scenario: Scenario) -> None:
     if scenario.pose is not None:
         for key in ("x", "y", "yaw"):
             _finite(getattr(scenario.pose, key), f"pose.{key}")
-    if isinstance(scenario.seed, bool) or not isinstance(scenario.seed, int) or scenario.seed < 0:
-        raise InvalidParameterError(f"scenario seed must be an integer >= 0, got {scenario.seed!r}")
-    if scenario.camera_height is not None and _finite(scenario.camera_height, "camera_height") <= 0:
-        raise InvalidParameterError(f"scenario camera_height must be positive, got {scenario.camera_height!r}")
+        _on_table(scenario.pose.x, scenario.pose.y, "pose")
+        _within(scenario.pose.yaw, -MAX_YAW, MAX_YAW, "pose.yaw", "rad")
+    seed = scenario.seed
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise InvalidParameterError(f"scenario seed must be an integer from 0 to {MAX_SEED}, got {seed!r}")
+    if scenario.camera_height is not None:
+        if _finite(scenario.camera_height, "camera_height") <= 0:
+            raise InvalidParameterError(f"scenario camera_height must be positive, got {scenario.camera_height!r}")
+        _within(scenario.camera_height, MIN_CAMERA_HEIGHT, MAX_CAMERA_HEIGHT, "camera_height", "m")
     if len(scenario.camera_xy) != 2:
         raise InvalidParameterError(f"scenario camera_xy must be [x, y], got {scenario.camera_xy!r}")
     for i, v in enumerate(scenario.camera_xy):
         _finite(v, f"camera_xy[{i}]")
+    _on_table(*scenario.camera_xy, "camera_xy")
+    _validate_directives(scenario.directives)
     k = scenario.supersampling
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= 8:
         raise InvalidParameterError(f"scenario supersampling must be an integer from 1 to 8, got {k!r}")
@@ -274,6 +403,14 @@ def validate_scenario(scenario: Scenario) -> None:
     step = _finite(scenario.plant_config.time_step, "plant_config.time_step")
     if step <= 0:
         raise InvalidParameterError(f"scenario plant_config.time_step must be > 0 (a discrete plant), got {step!r}")
+    _within(step, MIN_TIME_STEP, MAX_TIME_STEP, "plant_config.time_step", "s")
+    for key in ("penetration_allowance", "stiction_tolerance", "sap_near_rigid_threshold"):
+        if not _finite(getattr(scenario.plant_config, key), f"plant_config.{key}") > 0:
+            raise InvalidParameterError(f"scenario plant_config.{key} must be > 0, "
+                                        f"got {getattr(scenario.plant_config, key)!r}")
+    period = _finite(scenario.visualization.publish_period, "visualization.publish_period")
+    if not period > 0:
+        raise InvalidParameterError(f"scenario visualization.publish_period must be > 0 s, got {period!r}")
     _validate_camera(scenario.palm_camera, k)
 
 
@@ -284,30 +421,58 @@ def _validate_camera(camera: CameraConfig, supersampling: int) -> None:
             raise InvalidParameterError(f"scenario palm_camera.{key} must be from 1 to "
                                         f"{MAX_RENDER_SIDE // supersampling} pixels at supersampling "
                                         f"{supersampling} (at most {MAX_RENDER_SIDE} rendered), got {side!r}")
-    near, far = _finite(camera.clipping_near, "palm_camera.clipping_near"), _finite(
-        camera.clipping_far, "palm_camera.clipping_far")
+    near, far = (_within(getattr(camera, key), MIN_CLIP_DISTANCE, MAX_CLIP_DISTANCE, f"palm_camera.{key}", "m")
+                 for key in ("clipping_near", "clipping_far"))
     if not 0 < near < far:
         raise InvalidParameterError(f"scenario palm_camera clipping needs 0 < clipping_near < clipping_far, "
                                     f"got {near!r}, {far!r}")
-    z_near, z_far = _finite(camera.z_near, "palm_camera.z_near"), _finite(camera.z_far, "palm_camera.z_far")
+    z_near, z_far = (_within(getattr(camera, key), MIN_CLIP_DISTANCE, MAX_CLIP_DISTANCE, f"palm_camera.{key}", "m")
+                     for key in ("z_near", "z_far"))
     if not 0 < z_near < z_far:
         raise InvalidParameterError(f"scenario palm_camera depth range needs 0 < z_near < z_far, "
                                     f"got {z_near!r}, {z_far!r}")
     if isinstance(camera.focal, CameraConfig.FovDegrees):
         for axis in ("x", "y"):
             fov = getattr(camera.focal, axis)
-            if fov is not None and not 0 < _finite(fov, f"palm_camera.focal.{axis}") < 180:
-                raise InvalidParameterError(f"scenario palm_camera field of view {axis} must be in (0, 180) "
-                                            f"deg, got {fov!r}")
+            if fov is not None and not MIN_FOV_DEG <= _finite(fov, f"palm_camera.focal.{axis}") < 180:
+                raise InvalidParameterError(f"scenario palm_camera field of view {axis} must be in "
+                                            f"[{MIN_FOV_DEG:g}, 180) deg, got {fov!r}")
     else:
         for axis in ("x", "y"):
             f = getattr(camera.focal, axis)
-            if f is not None and not _finite(f, f"palm_camera.focal.{axis}") > 0:
-                raise InvalidParameterError(f"scenario palm_camera focal length {axis} must be > 0 pixels, "
-                                            f"got {f!r}")
+            if f is not None and not 0 < _finite(f, f"palm_camera.focal.{axis}") <= MAX_FOCAL_PX:
+                raise InvalidParameterError(f"scenario palm_camera focal length {axis} must be in "
+                                            f"(0, {MAX_FOCAL_PX:g}] pixels, got {f!r}")
+    for key, side in (("center_x", camera.width), ("center_y", camera.height)):
+        if getattr(camera, key) is not None:
+            _within(getattr(camera, key), 0.0, float(side), f"palm_camera.{key} (in the image)", "pixels")
+    fps = _finite(camera.fps, "palm_camera.fps")
+    if not fps > 0:
+        raise InvalidParameterError(f"scenario palm_camera.fps must be > 0, got {fps!r}")
+    for key in ("X_PB", "X_BC", "X_BD"):
+        _validate_transform(getattr(camera, key), f"palm_camera.{key}")
+    if not (isinstance(camera.renderer_class, RenderEngineVtkParams)
+            or camera.renderer_class in ("", "RenderEngineVtk")):
+        raise InvalidParameterError(f"scenario palm_camera.renderer_class must be RenderEngineVtk (the station's "
+                                    f"renderer), got {camera.renderer_class!r}")
     if not camera.rgb or not camera.depth:
         raise InvalidParameterError("scenario palm_camera must render both rgb and depth (the vision and the "
                                     "placement of edges need both)")
+
+
+def _validate_transform(transform, what: str) -> None:
+    """A fixed, finite pose within ``MAX_CAMERA_OFFSET`` of the frame it is set on."""
+    import numpy as np
+
+    try:
+        X = transform.GetDeterministicValue().GetAsMatrix4()
+    except (RuntimeError, ValueError) as error:
+        raise InvalidParameterError(f"scenario {what} must be a fixed transform: {_first_line(error)}") from None
+    if not np.isfinite(X).all():
+        raise InvalidParameterError(f"scenario {what} must hold finite numbers, got {X[:3, 3].tolist()} m")
+    if not np.linalg.norm(X[:3, 3]) <= MAX_CAMERA_OFFSET:
+        raise InvalidParameterError(f"scenario {what}.translation must be within {MAX_CAMERA_OFFSET:g} m, "
+                                    f"got {X[:3, 3].tolist()}")
 
 
 def with_changes(scenario: Scenario, **changes) -> Scenario:

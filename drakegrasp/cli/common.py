@@ -1,14 +1,26 @@
-"""What the subcommands share: one-line argument errors, flag types, atomic output files, plan flags."""
+"""What the subcommands share: one-line argument errors, flag types, output files, plan flags.
+
+Flag types refuse a bad number while the command line is parsed, so the message
+names the flag (``argument --spacing: ...``) and nothing has run yet. Output
+files are checked before the work (:func:`check_outputs`: the folder exists and
+takes a new file, no output overwrites an input, no two outputs share a path)
+and written atomically (:func:`write_atomically`): a failed write is one
+``InvalidParameterError`` and leaves whatever was at the path untouched.
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
+import stat
 import tempfile
 from dataclasses import replace
-from typing import Callable, Optional
+from typing import Callable, Mapping, Optional
 
-from drakegrasp.config import EQUILIBRIUM_TESTS, PLANNER_NAMES, SEGMENT_MODES, PlannerParams
+from drakegrasp.config import (EQUILIBRIUM_TESTS, MAX_CANDIDATES, MAX_EDGE_POINTS, MAX_FINGERS, MAX_FRICTION_COEFFICIENT,
+                               MAX_INTRINSICS_PX, MAX_LENGTH, MAX_SCALE, MIN_LENGTH, MIN_SCALE, PLANNER_NAMES,
+                               SAMPLING_RULES, SEGMENT_MODES, PlannerParams)
 from drakegrasp.errors import InvalidParameterError
 
 #: Exit status of every bad input.
@@ -23,95 +35,223 @@ class Parser(argparse.ArgumentParser):
     """argparse with one-line errors (exit status 2)."""
 
     def error(self, message: str):
-        raise UsageError(f"{self.prog}: {message}")
+        raise UsageError(f"{self.prog}: {' '.join(message.split())}")
 
 
-def positive_float(text: str) -> float:
+def _number(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not value > 0 or value != value or value == float("inf"):
+    return value
+
+
+def positive_float(text: str) -> float:
+    value = _number(text)
+    if not (value > 0 and math.isfinite(value)):
         raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
     return value
 
 
 def finite_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if value != value or value in (float("inf"), float("-inf")):
+    value = _number(text)
+    if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
     return value
 
 
-def fingers(text: str) -> int:
+def bounded_float(low: float, high: float, what: str, low_open: bool = False) -> Callable[[str], float]:
+    """A flag type: a number in [low, high] (or (low, high] with ``low_open``) described as ``what``."""
+    def parse(text: str) -> float:
+        value = _number(text)
+        if not (math.isfinite(value) and (value > low if low_open else value >= low) and value <= high):
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+        return value
+
+    parse.__name__ = what  # argparse names the type in some messages
+    return parse
+
+
+#: Flag types of lengths (m), scale factors and friction coefficients, with the bounds of drakegrasp.config.
+length = bounded_float(MIN_LENGTH, MAX_LENGTH, f"a length from {MIN_LENGTH:g} to {MAX_LENGTH:g} m")
+scale_factor = bounded_float(MIN_SCALE, MAX_SCALE, f"a factor from {MIN_SCALE:g} to {MAX_SCALE:g}")
+friction = bounded_float(0.0, MAX_FRICTION_COEFFICIENT, f"a coefficient in (0, {MAX_FRICTION_COEFFICIENT:g}]",
+                         low_open=True)
+pixel_coordinate = bounded_float(-MAX_INTRINSICS_PX, MAX_INTRINSICS_PX,
+                                 f"a number of pixels from {-MAX_INTRINSICS_PX:g} to {MAX_INTRINSICS_PX:g}")
+grey_level = bounded_float(0.0, 255.0, "a grey level from 0 to 255")
+
+
+def _integer(text: str) -> int:
     try:
-        value = int(text)
+        return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+
+
+def fingers(text: str) -> int:
+    value = _integer(text)
     if value < 3:
         raise argparse.ArgumentTypeError(f"at least 3 fingers are needed, got {value}")
+    if value > MAX_FINGERS:
+        raise argparse.ArgumentTypeError(f"at most {MAX_FINGERS} fingers, got {value}")
     return value
+
+
+#: Largest seed of a random part pose (numpy's seeds are unbounded; Drake's YAML holds 64-bit integers).
+MAX_SEED = 2 ** 63 - 1
 
 
 def seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    value = _integer(text)
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be an integer from 0 to {MAX_SEED}, got {text!r}")
     return value
 
 
-def write_atomically(path: str, write: Callable[[str], None]) -> None:
-    """Write through a temporary file in the same folder, then rename: never half-written."""
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise InvalidParameterError(f"folder of output file does not exist: {path!r}")
-    fd, tmp = tempfile.mkstemp(dir=folder, suffix=os.path.splitext(path)[1])
-    os.close(fd)
+def count(text: str) -> int:
+    """A flag type: a whole number >= 1."""
+    value = _integer(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    return value
+
+
+# --- output files -----------------------------------------------------------------------------
+
+
+def _same_file(a: str, b: str) -> bool:
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
     try:
-        write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # as a plain open() would have created it
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
 
 
-def save_figure(path: str, figure) -> None:
-    """Save a matplotlib Figure as PNG at ``path``, atomically."""
-    write_atomically(path, lambda tmp: figure.savefig(tmp, dpi=110, format="png"))
+def _is_special(path: str) -> bool:
+    """An existing path that is not a regular file or folder (a device such as /dev/full, a pipe)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
 
 
 def check_output_path(path: Optional[str], flag: str, suffix: Optional[str] = None) -> None:
-    """An output path's folder exists (and its suffix is the one asked for), before any work."""
+    """An output path can take the file (suffix, folder, permission), before any work."""
     if path is None:
         return
     if suffix is not None and not path.lower().endswith(suffix):
         raise InvalidParameterError(f"{flag} must name a {suffix} file, got {path!r}")
-    if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+    if _is_special(path):
+        if not os.access(path, os.W_OK):
+            raise InvalidParameterError(f"cannot write the {flag} file {path!r}: permission denied")
+        return
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.exists(folder):
         raise InvalidParameterError(f"folder of {flag} file does not exist: {path!r}")
+    if not os.path.isdir(folder):
+        raise InvalidParameterError(f"folder of {flag} file is not a folder (a file is in the way): {path!r}")
+    if os.path.isdir(path):
+        raise InvalidParameterError(f"{flag} {path!r} is a folder, not a file")
+    if os.path.exists(path) and not os.access(path, os.W_OK):
+        raise InvalidParameterError(f"cannot write the {flag} file {path!r}: permission denied")
+    try:  # the folder takes a new file (the temporary file of write_atomically)
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".drakegrasp-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as error:
+        raise InvalidParameterError(f"cannot write the {flag} file {path!r}: "
+                                    f"{error.strerror or error}") from None
 
 
-def add_planner_flags(p: argparse.ArgumentParser) -> None:
-    """Flags shared by every command that plans (lengths in metres)."""
-    p.add_argument("--finger-radius", type=positive_float, metavar="M", help="fingertip radius R_f (m)")
-    p.add_argument("--spacing", type=positive_float, metavar="M", help="edge point spacing s (m)")
-    p.add_argument("--delta-g", type=positive_float, metavar="M", help="path displacement dg (m)")
+def check_outputs(outputs: Mapping[str, Optional[str]], inputs: Optional[Mapping[str, Optional[str]]] = None,
+                  suffixes: Optional[Mapping[str, str]] = None) -> None:
+    """Every output flag's path passes :func:`check_output_path` (with its suffix of ``suffixes``);
+    none is an input file of ``inputs`` (which it would overwrite) and no two name the same file."""
+    inputs, suffixes = inputs or {}, suffixes or {}
+    given = [(flag, path) for flag, path in outputs.items() if path is not None]
+    for flag, path in given:
+        check_output_path(path, flag, suffixes.get(flag))
+    for i, (flag, path) in enumerate(given):
+        for other, other_path in given[:i]:
+            if _same_file(path, other_path):
+                raise InvalidParameterError(f"{other} and {flag} name the same file {path!r}: give each "
+                                            "output its own file")
+        for in_flag, in_path in inputs.items():
+            if in_path is not None and _same_file(path, in_path):
+                raise InvalidParameterError(f"{flag} {path!r} is the input file ({in_flag}): writing it would "
+                                            "overwrite the input; choose another output file")
+
+
+def write_atomically(path: str, write: Callable[[str], None], flag: str = "output") -> None:
+    """Write through a temporary file in the same folder, then rename: never half-written.
+
+    A device or pipe (``/dev/full``, ``/dev/stdout``) cannot be renamed onto: the file is written
+    beside the system's temporary files and then copied into it. Any failure of the file system
+    (folder gone, permission, disk full) is one :class:`InvalidParameterError` naming ``path``.
+    """
+    special = _is_special(path)
+    folder = tempfile.gettempdir() if special else os.path.dirname(os.path.abspath(path))
+    try:
+        if not os.path.isdir(folder):
+            raise InvalidParameterError(f"folder of {flag} file does not exist: {path!r}")
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".drakegrasp-", suffix=os.path.splitext(path)[1])
+        os.close(fd)
+        try:
+            write(tmp)
+            if special:
+                with open(tmp, "rb") as source, open(path, "ab") as target:
+                    while chunk := source.read(1 << 20):
+                        target.write(chunk)
+                return
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)  # as a plain open() would have created it
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+    except OSError as error:
+        raise InvalidParameterError(f"cannot write the {flag} file {path!r}: {error.strerror or error}") from None
+
+
+def save_figure(path: str, figure, flag: str = "--plot") -> None:
+    """Save a matplotlib Figure as PNG at ``path``, atomically."""
+    write_atomically(path, lambda tmp: figure.savefig(tmp, dpi=110, format="png"), flag)
+
+
+# --- planner flags ---------------------------------------------------------------------------
+
+
+def add_planner_flags(p: argparse.ArgumentParser, outline_defaults: Optional[Mapping[str, float]] = None) -> None:
+    """Flags shared by every command that plans (lengths in metres).
+
+    ``outline_defaults`` (m, by flag: "--finger-radius", "--spacing", "--delta-g"): say in the help
+    what an outline drawing is planned with when the flag is not given.
+    """
+    def default(flag: str) -> str:
+        if not outline_defaults or flag not in outline_defaults:
+            return ""
+        return f" (an outline file: the real parts' {outline_defaults[flag] * 1e3:g} mm unless given)"
+
+    p.add_argument("--finger-radius", type=length, metavar="M",
+                   help="fingertip radius R_f (m)" + default("--finger-radius"))
+    p.add_argument("--spacing", type=length, metavar="M", help="edge point spacing s (m)" + default("--spacing"))
+    p.add_argument("--delta-g", type=length, metavar="M", help="path displacement dg (m)" + default("--delta-g"))
     p.add_argument("--fingers", type=fingers, metavar="N", help="number of fingers (>= 3)")
     p.add_argument("--weights", type=finite_float, nargs=2, metavar=("W1", "W2"),
                    help="Q_g weights of lambda_mean and area (>= 0, sum 1)")
-    p.add_argument("--scale", type=positive_float, metavar="K", help="scale an example and its lengths")
+    p.add_argument("--scale", type=scale_factor, metavar="K", help="scale an example and its lengths")
     p.add_argument("--mode", choices=SEGMENT_MODES, help="segment selection (default concave-first)")
+    p.add_argument("--sampling", choices=SAMPLING_RULES,
+                   help="edge points of an example's or outline's sides and arcs: from each one's first end "
+                   "(paper, the default) or about its middle (centred: the same for either direction of a "
+                   "loop and wherever it starts)")
     p.add_argument("--equilibrium", choices=EQUILIBRIUM_TESTS,
                    help="step-4 equilibrium test (default ceva: frictionless, three fingers)")
-    p.add_argument("--mu", type=positive_float, metavar="MU", help="friction coefficient of --equilibrium friction")
+    p.add_argument("--mu", type=friction, metavar="MU", help="friction coefficient of --equilibrium friction")
     p.add_argument("--ceva-margin", type=finite_float, metavar="M",
                    help="choose the optimum among grasps whose Ceva residual is at most tau - M (default 0)")
     p.add_argument("--ceva-tangent-error", type=finite_float, metavar="RAD",
@@ -119,6 +259,10 @@ def add_planner_flags(p: argparse.ArgumentParser) -> None:
                    "by RAD either way (default 0, the paper's ranking; for image input see README)")
     p.add_argument("--planner", choices=PLANNER_NAMES, default="fast",
                    help="planner implementation (all return the same result)")
+    p.add_argument("--max-candidates", type=count, metavar="N",
+                   help=f"refuse settings that imply more than N potential grasps (default {MAX_CANDIDATES})")
+    p.add_argument("--max-edge-points", type=count, metavar="N",
+                   help=f"refuse settings that imply more than N edge points (default {MAX_EDGE_POINTS})")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
     p.add_argument("--plot", metavar="FILE.png", help="draw the edges, the best grasp and Q_g")
 
@@ -140,5 +284,6 @@ def base_params(args) -> PlannerParams:
         raise InvalidParameterError(f"--mu {args.mu} applies to --equilibrium friction only")
     changes = {"weights": tuple(args.weights) if args.weights else None, "segment_mode": args.mode,
                "equilibrium_test": args.equilibrium, "friction_coefficient": args.mu,
-               "ceva_margin": args.ceva_margin, "ceva_tangent_error": args.ceva_tangent_error}
+               "ceva_margin": args.ceva_margin, "ceva_tangent_error": args.ceva_tangent_error,
+               "sampling": args.sampling}
     return replace(PlannerParams(), **{k: v for k, v in changes.items() if v is not None})

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import json
+import logging
 
-from drakegrasp.cli.common import add_scene_flags, check_output_path, write_atomically
+from drakegrasp.cli.common import add_scene_flags, check_outputs, write_atomically
 
 
 def add_parser(sub) -> None:
@@ -38,24 +39,25 @@ def summary(result) -> str:
 
 
 def run(args) -> int:
-    from drakegrasp.cli.scene import scenario_from_args
+    from drakegrasp.cli.scene import drake_log_deferred, scenario_from_args
     from drakegrasp.errors import InvalidParameterError
     from drakegrasp.sim.execute import execute
 
     if args.scene is None and args.scenario_name is None:
         raise InvalidParameterError("execute needs --scene NAME or --scenario-name NAME")
-    check_output_path(args.html, "--html")
-    scenario = scenario_from_args(args)
-    meshcat = None
-    if args.html is not None:
-        from drakegrasp.viz.meshcat import start_meshcat
+    check_outputs({"--html": args.html}, inputs={"--scenario": args.scenario})
+    with drake_log_deferred(min_level=logging.WARNING):  # no INFO lines ("Meshcat listening ...")
+        scenario = scenario_from_args(args)
+        meshcat = None
+        if args.html is not None:
+            from drakegrasp.viz.meshcat import start_meshcat
 
-        meshcat = start_meshcat()
-    result = execute(scenario, meshcat=meshcat)
+            meshcat = start_meshcat()
+        result = execute(scenario, meshcat=meshcat)
     if args.html is not None:
         from pathlib import Path
 
-        write_atomically(args.html, lambda tmp: Path(tmp).write_text(meshcat.StaticHtml()))
+        write_atomically(args.html, lambda tmp: Path(tmp).write_text(meshcat.StaticHtml()), "--html")
     if args.json:
         print(json.dumps(result.to_dict()))
     else:

@@ -1,7 +1,9 @@
-"""``drakegrasp plan``: the optimal immobilizing grasp of an image, a built-in example or a scene.
+"""``drakegrasp plan``: the optimal immobilizing grasp of an image, an outline drawing, an example or a scene.
 
-An image or example plans with the core only (no pydrake import); ``--scene``
-loads the Drake cell and plans through its palm camera.
+An image, an outline drawing (``.dxf``, ``.svg``: by the input's extension) or an
+example plans with the core only (no pydrake import); ``--scene`` loads the Drake
+cell and plans through its palm camera. Every flag that does not apply to the
+input is refused, and output files are checked before the work.
 """
 
 from __future__ import annotations
@@ -11,15 +13,24 @@ import json
 import os
 import time
 
-from drakegrasp.cli.common import (add_planner_flags, add_scene_flags, base_params, check_output_path, finite_float,
-                                   positive_float, save_figure, write_atomically)
-
+from drakegrasp.cli.common import (add_planner_flags, add_scene_flags, base_params, check_outputs, grey_level, length,
+                                   pixel_coordinate, save_figure, write_atomically)
 from drakegrasp.errors import InvalidParameterError
+from drakegrasp.geometry.outline_dxf import UNITS
 
 
 def add_parser(sub) -> None:
+    from drakegrasp.inputs import OUTLINE_FINGER_RADIUS, OUTLINE_PATH_DISPLACEMENT, OUTLINE_SPACING
+
     plan = sub.add_parser("plan", help="plan the optimal immobilizing grasp of a part")
-    plan.add_argument("image", nargs="?", help="top-down image of a light part on a dark table")
+    outline = {"--spacing": OUTLINE_SPACING, "--delta-g": OUTLINE_PATH_DISPLACEMENT,
+               "--finger-radius": OUTLINE_FINGER_RADIUS}
+    plan.add_argument("image", nargs="?", metavar="FILE",
+                      help="top-down image of a light part on a dark table, or the part's outline drawing "
+                      "(.dxf or .svg), planned by default with the real parts' settings: "
+                      + ", ".join(f"{flag} {value * 1e3:g} mm" for flag, value in outline.items()))
+    plan.add_argument("--units", choices=tuple(UNITS),
+                      help="with an outline drawing: the length of one drawing unit (overrides the drawing's own)")
     plan.add_argument("--example", metavar="NAME", help="plan a built-in example instead of an image")
     plan.add_argument("--scene", metavar="NAME", help="plan through the palm camera of a Drake cell holding "
                       "part or example NAME (contacts in the table frame T)")
@@ -29,13 +40,14 @@ def add_parser(sub) -> None:
                       help="with --scene: place each edge at the depth of its own level, read from the "
                       "palm camera's depth image (the default), or with --no-edges-at-depth on the plane "
                       "of the part's top")
-    plan.add_argument("--pixel-size", type=positive_float, metavar="M", help="metres per pixel on the table")
-    plan.add_argument("--intrinsics", type=positive_float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
-                      help="camera intrinsics in pixels (with --camera-height)")
-    plan.add_argument("--camera-height", type=positive_float, metavar="M", help="camera height above the table")
+    plan.add_argument("--pixel-size", type=length, metavar="M", help="metres per pixel on the table")
+    plan.add_argument("--intrinsics", type=pixel_coordinate, nargs=4, metavar=("FX", "FY", "CX", "CY"),
+                      help="camera intrinsics in pixels (with --camera-height; FX, FY > 0)")
+    plan.add_argument("--camera-height", type=length, metavar="M",
+                      help="camera height above the table (with --intrinsics; with --depth, the table's distance)")
     plan.add_argument("--depth", action="store_true", help="the image is a depth image (.npy metres or 16-bit mm)")
-    plan.add_argument("--threshold", type=finite_float, metavar="LEVEL", help="fixed grey threshold (default Otsu)")
-    add_planner_flags(plan)
+    plan.add_argument("--threshold", type=grey_level, metavar="LEVEL", help="fixed grey threshold (default Otsu)")
+    add_planner_flags(plan, outline_defaults=outline)
     plan.set_defaults(run=run)
 
 
@@ -68,7 +80,7 @@ def emit_plan(args, model, result, name: str, extra_timings: dict) -> None:
         from drakegrasp.viz.plot import plan_figure
 
         t = time.perf_counter()
-        save_figure(args.plot, plan_figure(model, result, title=name))
+        save_figure(args.plot, plan_figure(model, result, title=name), "--plot")
         result.timings_s["plot"] = time.perf_counter() - t
     if args.json:
         print(json.dumps(result.to_dict()))
@@ -78,31 +90,50 @@ def emit_plan(args, model, result, name: str, extra_timings: dict) -> None:
             print(f"plot: {args.plot}")
 
 
+#: Flags of image, outline and example input that a scene (its palm camera) does not take.
+NOT_FOR_SCENES = (("--pixel-size", "pixel_size"), ("--intrinsics", "intrinsics"),
+                  ("--camera-height", "camera_height"), ("--depth", "depth"), ("--threshold", "threshold"),
+                  ("--units", "units"), ("--max-candidates", "max_candidates"),
+                  ("--max-edge-points", "max_edge_points"))
+
+
 def run(args) -> int:
-    from drakegrasp.inputs import load_planning_input
+    from drakegrasp.inputs import is_outline_file, load_planning_input
     from drakegrasp.planning import plan
 
-    check_output_path(args.plot, "--plot", ".png")
-    check_output_path(args.save_image, "--save-image", ".png")
     sources = [x for x in (args.image, args.example, args.scene) if x is not None]
     if len(sources) != 1 and not (args.scenario_name and not sources):
-        raise InvalidParameterError("give exactly one of an IMAGE file, --example NAME or --scene NAME")
+        raise InvalidParameterError("give exactly one of a FILE (an IMAGE, or an outline drawing .dxf or .svg), "
+                                    "--example NAME or --scene NAME")
+    check_outputs({"--plot": args.plot, "--save-image": args.save_image},
+                  inputs={"FILE": args.image, "--scenario": args.scenario},
+                  suffixes={"--plot": ".png", "--save-image": ".png"})
     scene_flags = (args.pose or args.seed is not None or args.fingertip or args.scenario or args.scenario_name
                    or args.save_image or args.edges_at_depth is not None)
     if args.scene is None and args.scenario_name is None and scene_flags:
         raise InvalidParameterError("--pose, --seed, --fingertip, --scenario, --scenario-name, --save-image and "
                                     "--edges-at-depth (or --no-edges-at-depth) go with --scene")
     if args.scene is not None or args.scenario_name is not None:
+        given = [flag for flag, key in NOT_FOR_SCENES if getattr(args, key) not in (None, False)]
+        given += ["--sampling centred"] if args.sampling == "centred" else []
+        if given:
+            raise InvalidParameterError(f"{', '.join(given)}: not for --scene, whose part is planned through the "
+                                        "palm camera (images, outline files and examples take them)")
         return _run_scene(args)
+    outline = args.image if args.image is not None and is_outline_file(args.image) else None
+    image = args.image if outline is None else None
     intrinsics = tuple(args.intrinsics) if args.intrinsics else None
+    limits = {k: v for k, v in (("max_candidates", args.max_candidates), ("max_edge_points", args.max_edge_points))
+              if v is not None}
     inp = load_planning_input(
-        image=args.image, example=args.example, pixel_size=args.pixel_size, intrinsics=intrinsics,
-        camera_height=args.camera_height, depth=args.depth, finger_radius=args.finger_radius,
-        spacing=args.spacing, path_displacement=args.delta_g, n_fingers=args.fingers, scale=args.scale,
-        threshold_level=args.threshold, planner_params=base_params(args))
+        image=image, example=args.example, outline=outline, units=args.units, pixel_size=args.pixel_size,
+        intrinsics=intrinsics, camera_height=args.camera_height, depth=args.depth,
+        finger_radius=args.finger_radius, spacing=args.spacing, path_displacement=args.delta_g,
+        n_fingers=args.fingers, scale=args.scale, threshold_level=args.threshold,
+        planner_params=base_params(args), **limits)
     result = plan(inp.model, inp.planner_params, planner=args.planner)
     name = args.example or os.path.basename(args.image)
-    stage = "vision" if args.image is not None else "edge_model"
+    stage = "vision" if image is not None else "edge_model"
     emit_plan(args, inp.model, result, name, {stage: inp.seconds})
     return 0
 
@@ -115,15 +146,16 @@ def _scene_overrides(args) -> dict:
 
 def _run_scene(args) -> int:
     from drakegrasp.cell.camera_planning import plan_through_camera
-    from drakegrasp.cli.scene import scenario_from_args
+    from drakegrasp.cli.scene import drake_log_deferred, scenario_from_args
 
     t = time.perf_counter()
-    scenario = scenario_from_args(args)
-    result = plan_through_camera(scenario, base_params(args), planner=args.planner,
-                                 edges_at_depth=args.edges_at_depth is not False, **_scene_overrides(args))
+    with drake_log_deferred():
+        scenario = scenario_from_args(args)
+        result = plan_through_camera(scenario, base_params(args), planner=args.planner,
+                                     edges_at_depth=args.edges_at_depth is not False, **_scene_overrides(args))
     seconds = time.perf_counter() - t
     if args.save_image:
-        write_atomically(args.save_image, lambda tmp: result.view.image.save_png(tmp))
+        write_atomically(args.save_image, lambda tmp: result.view.image.save_png(tmp), "--save-image")
     camera = result.camera
     name = scenario.part
     if args.json:
@@ -148,5 +180,5 @@ def _run_scene(args) -> int:
         from drakegrasp.viz.plot import plan_figure
 
         save_figure(args.plot, plan_figure(result.camera_model, result.camera_in_model_frame(),
-                                           title=f"{name} (palm camera)"))
+                                           title=f"{name} (palm camera)"), "--plot")
     return 0

@@ -1,8 +1,15 @@
-"""The scenario that the scene flags (:func:`~drakegrasp.cli.common.add_scene_flags`) make (Drake layer)."""
+"""The scenario that the scene flags (:func:`~drakegrasp.cli.common.add_scene_flags`) make (Drake layer),
+and Drake's log messages while a scene is built."""
 
 from __future__ import annotations
 
+import contextlib
+import logging
+
 from drakegrasp.errors import InvalidParameterError
+
+#: Name of pydrake's Python logger (its C++ spdlog messages go through it).
+DRAKE_LOGGER = "drake"
 
 
 def scenario_from_args(args):
@@ -26,3 +33,35 @@ def scenario_from_args(args):
         scenario.fingertip = args.fingertip
     validate_scenario(scenario)
     return scenario
+
+
+class _Kept(logging.Handler):
+    """Keeps the records it is given."""
+
+    def __init__(self):
+        super().__init__()
+        self.records: list[logging.LogRecord] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
+
+
+@contextlib.contextmanager
+def drake_log_deferred(min_level: int = logging.NOTSET):
+    """Hold Drake's log messages while a scene is built and planned.
+
+    When the block ends normally they are logged as usual (those at ``min_level`` or above);
+    when it raises (a broken model file, a bad scenario) they are dropped: the error, one line,
+    says what went wrong, and Drake's parser warnings about the same file would only add lines.
+    """
+    logger = logging.getLogger(DRAKE_LOGGER)
+    kept = _Kept()
+    handlers, propagate = logger.handlers[:], logger.propagate
+    logger.handlers, logger.propagate = [kept], False
+    try:
+        yield
+    finally:
+        logger.handlers, logger.propagate = handlers, propagate
+    for record in kept.records:  # reached only when the block did not raise
+        if record.levelno >= min_level:
+            logger.handle(record)

@@ -17,12 +17,20 @@ from typing import Optional
 
 import numpy as np
 
-from drakegrasp.geometry.shapes import Arc, Line, Primitive, Shape, points_on_primitive
+from drakegrasp.config import SAMPLING_RULES
+from drakegrasp.geometry.shapes import POINT_COUNT_SLACK, Arc, Line, Primitive, Shape, points_on_primitive
 
 CONCAVE = "concave"
 NON_CONCAVE = "non-concave"
 OUTSIDE = "outside"
 HOLE = "hole"
+
+#: Angle (rad, in the model's frame) about which the "centred" rule lays a full circle's points:
+#: its lowest point. A mirror in x (x -> -x) keeps that point where it is, so a left-right mirrored
+#: shape gets its circles' points mirrored, as it gets its sides' and arcs'.
+CIRCLE_REFERENCE_ANGLE = -0.5 * math.pi
+#: Largest point count :func:`point_count` reports; any count above it is that many or more.
+POINT_COUNT_CAP = 2 ** 62
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,9 +111,71 @@ def outward_normals(tangents: np.ndarray) -> np.ndarray:
     return np.stack([tangents[:, 1], -tangents[:, 0]], axis=1)
 
 
-def _primitive_segment(prim: Primitive, spacing: float, edge_index: int, edge_kind: str) -> Segment:
-    s = points_on_primitive(prim, spacing)
-    points, tangents = prim.point_at(s)
+def point_count(length: float, spacing: float) -> int:
+    """Edge points on a side or arc of ``length`` at ``spacing`` (m): n = floor(L / s) - 1, at least 0,
+    as :func:`~drakegrasp.geometry.shapes.points_on_primitive` counts them (both rules); capped at
+    ``POINT_COUNT_CAP`` (so that an absurd ratio is a large number, not an overflow)."""
+    ratio = length / spacing * (1 + POINT_COUNT_SLACK) if spacing > 0 else math.inf
+    if not ratio < POINT_COUNT_CAP:
+        return POINT_COUNT_CAP
+    return max(int(math.floor(ratio)) - 1, 0)
+
+
+def shape_point_counts(shape: Shape, spacing: float) -> list[tuple[int, bool]]:
+    """(point count, concave) of each primitive of ``shape`` that gets points, in model order: the
+    segments :func:`edge_model_from_shape` makes, counted without making them."""
+    out = []
+    for loop in shape.loops:
+        for prim in loop:
+            n = point_count(prim.length, spacing)
+            if n > 0:
+                out.append((n, isinstance(prim, Arc) and prim.sweep < 0))
+    return out
+
+
+def _is_full_circle(prim: Primitive) -> bool:
+    return isinstance(prim, Arc) and abs(abs(prim.sweep) - 2 * math.pi) < 1e-12
+
+
+def centred_points(prim: Primitive, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(arc lengths from the start, points, unit tangents) of the "centred" rule on one primitive.
+
+    As many points as the paper's rule (n = floor(L / s) - 1), spacing s, at the offsets
+    u_k = (2 k - (n - 1)) s / 2, k = 0 .. n - 1, from the primitive's middle: a set symmetric
+    about it, so a side or arc traversed the other way gets the same points (in reverse order).
+    A full circle has no middle: its points are centred on ``CIRCLE_REFERENCE_ANGLE``, whatever
+    its start angle. A side's points are its midpoint plus u_k times its direction, so that its
+    reversal gives them bit for bit.
+    """
+    n = point_count(prim.length, spacing)
+    u = (2.0 * np.arange(n) - (n - 1)) * (0.5 * spacing)
+    if isinstance(prim, Line):
+        p0, p1 = np.asarray(prim.start, float), np.asarray(prim.end, float)
+        t = (p1 - p0) / prim.length
+        mid = 0.5 * (p0 + p1)
+        return 0.5 * prim.length + u, mid + u[:, None] * t, np.broadcast_to(t, (n, 2)).copy()
+    direction = math.copysign(1.0, prim.sweep)
+    if _is_full_circle(prim):
+        mid = CIRCLE_REFERENCE_ANGLE
+        from_start = math.fmod(direction * (mid - prim.start_angle), 2 * math.pi) % (2 * math.pi)
+    else:
+        mid = prim.start_angle + 0.5 * prim.sweep
+        from_start = 0.5 * abs(prim.sweep)
+    phi = mid + direction * u / prim.radius
+    radial = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    points = np.asarray(prim.center, float) + prim.radius * radial
+    tangents = direction * np.stack([-radial[:, 1], radial[:, 0]], axis=1)
+    arc_lengths = np.mod(from_start * prim.radius + u, prim.length)
+    return arc_lengths, points, tangents
+
+
+def _primitive_segment(prim: Primitive, spacing: float, edge_index: int, edge_kind: str,
+                       sampling: str = "paper") -> Segment:
+    if sampling == "centred":
+        s, points, tangents = centred_points(prim, spacing)
+    else:
+        s = points_on_primitive(prim, spacing)
+        points, tangents = prim.point_at(s)
     if isinstance(prim, Line):
         kind, kappa = NON_CONCAVE, 0.0
     else:
@@ -116,16 +186,27 @@ def _primitive_segment(prim: Primitive, spacing: float, edge_index: int, edge_ki
                    curvature=np.full(len(s), kappa), primitive=prim, arc_lengths=s)
 
 
-def edge_model_from_shape(shape: Shape, spacing: float) -> EdgeModel:
-    """The analytic edge model: each side and arc is one segment (method.md section 1)."""
-    if not spacing > 0:
-        from drakegrasp.errors import InvalidParameterError
+def edge_model_from_shape(shape: Shape, spacing: float, sampling: str = "paper") -> EdgeModel:
+    """The analytic edge model: each side and arc is one segment (method.md section 1).
 
-        raise InvalidParameterError(f"edge point spacing must be positive, got {spacing!r}")
+    ``sampling`` (``SAMPLING_RULES``) places each primitive's points: "paper", from its first end
+    (s, 2 s, ..., n s), or "centred" (:func:`centred_points`). Both put n = floor(L / s) - 1 points
+    on a primitive of length L.
+    """
+    from drakegrasp.errors import InvalidParameterError
+
+    try:
+        good = math.isfinite(float(spacing)) and spacing > 0
+    except (TypeError, ValueError):
+        good = False
+    if not good:
+        raise InvalidParameterError(f"edge point spacing must be a positive number of metres, got {spacing!r}")
+    if sampling not in SAMPLING_RULES:
+        raise InvalidParameterError(f"sampling must be one of {SAMPLING_RULES}, got {sampling!r}")
     edges, segments = [], []
     for edge_index, loop in enumerate(shape.loops):
         edge_kind = "outside" if edge_index == 0 else HOLE
-        loop_segments = [_primitive_segment(p, spacing, edge_index, edge_kind) for p in loop]
+        loop_segments = [_primitive_segment(p, spacing, edge_index, edge_kind, sampling) for p in loop]
         nonempty = [seg for seg in loop_segments if seg.n_points > 0]
         segments.extend(nonempty)
         if nonempty:
@@ -136,7 +217,7 @@ def edge_model_from_shape(shape: Shape, spacing: float) -> EdgeModel:
             edges.append(Edge(edge_kind, empty, empty, empty, np.zeros(0)))
     return EdgeModel(edges=tuple(edges), segments=tuple(segments), spacing=float(spacing),
                      material=shape.polygon(), frame="P", source="analytic",
-                     info={"shape": shape.name})
+                     info={"shape": shape.name, "sampling": sampling})
 
 
 def arc_offset_motion(arc: Arc, g: np.ndarray, displacement: float) -> np.ndarray:

@@ -130,3 +130,54 @@ def test_console_script_runs_without_pydrake_and_returns_2():
     bad = subprocess.run([sys.executable, "-m", "drakegrasp.cli", "plan", "--example", "x"], capture_output=True,
                          text=True, timeout=60)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+# --- outline drawings ------------------------------------------------------------------------
+
+
+def test_an_outline_file_plans_like_its_example_with_the_real_parts_settings(capsys, tmp_path):
+    from drakegrasp.geometry.outline_files import write_dxf, write_svg
+
+    ex = get_example("part2")
+    write_dxf(ex.shape, tmp_path / "part2.dxf")
+    write_svg(ex.shape, tmp_path / "part2.svg", units="in")
+    _, out, _ = run(capsys, "plan", "--example", "part2", "--json")
+    reference = json.loads(out)
+    for name in ("part2.dxf", "part2.svg"):
+        code, out, err = run(capsys, "plan", str(tmp_path / name), "--json")
+        got = json.loads(out)
+        assert code == 0 and err == "" and got["frame"] == "P"
+        assert got["params"]["spacing"] == pytest.approx(0.8e-3)
+        assert got["params"]["path_displacement"] == pytest.approx(1.6e-3)
+        assert got["params"]["finger_radius"] == pytest.approx(3.3e-3)
+        assert got["n_potential"] == reference["n_potential"]
+        assert got["best"]["area"] == pytest.approx(reference["best"]["area"], rel=1e-9)
+    code, out, _ = run(capsys, "plan", str(tmp_path / "part2.dxf"), "--spacing", "2e-3", "--finger-radius",
+                       "2e-3", "--delta-g", "1e-3", "--json")
+    got = json.loads(out)
+    assert code == 0 and got["params"]["spacing"] == 2e-3 and got["params"]["finger_radius"] == 2e-3
+    assert got["params"]["path_displacement"] == 1e-3
+
+
+def test_units_override_the_drawings_own(capsys, tmp_path):
+    from drakegrasp.geometry.outline_files import write_dxf
+
+    ex = get_example("square-1")
+    write_dxf(ex.shape.scaled(1 / 25.4), tmp_path / "small.dxf")  # mm drawing of a part 25.4 times smaller
+    flags = ["--spacing", "1e-3", "--delta-g", "1e-3", "--finger-radius", "1.5e-3", "--json"]
+    _, out, _ = run(capsys, "plan", "--example", "square-1", "--json")
+    reference = json.loads(out)
+    code, out, err = run(capsys, "plan", str(tmp_path / "small.dxf"), "--units", "in", *flags)
+    got = json.loads(out)
+    assert code == 0 and err == "" and got["n_potential"] == reference["n_potential"]
+    assert got["best"]["area"] == pytest.approx(reference["best"]["area"], rel=1e-9)
+
+
+def test_help_says_the_outline_defaults_and_the_limits(capsys):
+    from drakegrasp.config import MAX_CANDIDATES
+
+    with pytest.raises(SystemExit):
+        main(["plan", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for needle in ("0.8 mm", "1.6 mm", "3.3 mm", "--units", "--max-candidates", str(MAX_CANDIDATES), "centred"):
+        assert needle in text, needle

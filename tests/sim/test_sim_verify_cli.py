@@ -1,0 +1,87 @@
+"""``drakegrasp verify`` through its own parser (the subcommand's module, as the CLI registers it)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import pytest
+
+from drakegrasp.cli import verify
+from drakegrasp.cli.common import EXIT_BAD_INPUT, Parser, UsageError
+from drakegrasp.errors import DrakeGraspError
+
+pytestmark = pytest.mark.sim
+
+
+def run(argv: list[str]) -> int:
+    """What ``drakegrasp.cli.main`` does with a parser that holds ``verify``."""
+    parser = Parser(prog="drakegrasp")
+    sub = parser.add_subparsers(dest="command", parser_class=Parser, required=True)
+    verify.add_parser(sub)
+    try:
+        args = parser.parse_args(["verify"] + argv)
+        return int(args.run(args) or 0)
+    except UsageError as error:
+        print(str(error), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except DrakeGraspError as error:
+        print(f"drakegrasp: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def test_verify_json_has_both_verdicts_and_timings(capsys):
+    assert run(["--example", "square-1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["part"] == "square-1" and out["frame"] == "P" and out["depth"] == "planar"
+    (v,) = out["verdicts"]
+    assert v["label"] == "best" and v["agrees"] is True
+    assert v["planner"]["verdict"] == "immobilizing" and v["planner"]["type"] == "outside-in"
+    sim = v["simulation"]
+    assert sim["verdict"] == "immobilized" and len(sim["disturbances"]) == 10
+    for key in ("settle", "residual_displacement", "stiffness", "fingers_kept_contact", "scales"):
+        assert key in sim
+    assert {d["name"] for d in sim["disturbances"]} >= {"force 0 deg", "force 315 deg", "torque +", "torque -"}
+    assert len(v["grasp"]["contacts"]) == 3 and len(v["grasp"]["normals"]) == 3
+    assert out["body"]["source"] == "catalog model" and out["body"]["density"] == 2700.0
+    assert set(out["timings_s"]) >= {"edge_model", "planning", "build", "checks", "total"}
+    assert len(out["timings_s"]["checks"]) == 1
+
+
+def test_verify_contacts_and_sample(capsys):
+    assert run(["--example", "square-plain", "--contacts", "0.005", "0", "0.015", "0", "0.010", "0.020", "--json"]) == 0
+    (v,) = json.loads(capsys.readouterr().out)["verdicts"]
+    assert v["planner"]["verdict"] == "not a candidate" and v["simulation"]["verdict"] == "mobile"
+    assert v["agrees"] is True
+    assert run(["--example", "triangle", "--sample", "1", "--seed", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    a = out["agreement"]
+    assert a["n"] == len(out["verdicts"]) >= 2 and 0.0 <= a["rate"] <= 1.0
+    for key in ("immobilizing_held", "immobilizing_escaped", "rejected_held", "rejected_escaped",
+                "stiffness_rank_correlation", "disagreements", "confusion_matrix"):
+        assert key in a
+    assert run(["--example", "square-1", "--rank", "2"]) == 0
+    text = capsys.readouterr().out
+    assert "rank 2: planner immobilizing; simulation immobilized" in text
+    assert run(["--example", "square-plain", "--json"]) == 0  # no immobilizing grasp is a result
+    out = json.loads(capsys.readouterr().out)
+    assert out["verdicts"] == [] and "No immobilizing grasp" in out["plan"]["message"]
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--example", "square-1", "--rank", "0"], "'0'"),
+    (["--example", "square-1", "--rank", "500"], "--rank 500"),
+    (["--example", "square-plain", "--rank", "1"], "--rank 1"),
+    (["--example", "square-1", "--contacts", "0", "0", "0.01"], "3 numbers"),
+    (["--example", "square-1", "--contacts", "0", "0", "0.01", "0"], "4"),
+    (["--example", "square-1", "--depth", "full"], "--depth full"),
+    (["--example", "square-1", "--seed", "3"], "--seed 3"),
+    (["--example", "nope"], "'nope'"),
+    (["--example", "square-1", "--density", "-1"], "'-1'"),
+    (["--example", "square-1", "--grasp", "best", "--rank", "2"], "--rank"),
+    ([], "IMAGE"),
+])
+def test_bad_input_is_one_line_and_status_2(capsys, argv, needle):
+    assert run(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0], err

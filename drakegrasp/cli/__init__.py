@@ -11,12 +11,12 @@ import os
 import sys
 from typing import Optional
 
-from drakegrasp.cli import bench, execute, plan, show
+from drakegrasp.cli import bench, execute, plan, show, suite, verify
 from drakegrasp.cli.common import EXIT_BAD_INPUT, Parser, UsageError
 from drakegrasp.errors import DrakeGraspError
 
 #: The subcommands, each a module with ``add_parser(subparsers)`` that sets ``run``.
-SUBCOMMANDS = (plan, bench, show, execute)
+SUBCOMMANDS = (plan, bench, show, execute, suite, verify)
 
 
 def build_parser() -> Parser:

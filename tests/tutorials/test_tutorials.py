@@ -44,4 +44,5 @@ def test_drake_tutorial_runs_and_its_claims_hold(path, monkeypatch):
 
 def test_the_tutorials_are_there():
     names = [os.path.basename(p) for p in NOTEBOOKS]
-    assert names[:3] == ["01_planning.ipynb", "02_cell_and_camera.ipynb", "03_execution.ipynb"], names
+    assert names == ["01_planning.ipynb", "02_cell_and_camera.ipynb", "03_execution.ipynb",
+                     "04_verification.ipynb", "05_suites.ipynb"], names

@@ -1,0 +1,201 @@
+"""One run of a suite: its input -> plan -> planar check of the best grasp; a JSON-ready row.
+
+A ``part`` run draws its pose on the table from its seed, renders the palm camera's first
+image, applies the case's camera errors (image noise, blur and exposure; an error of the
+camera's believed pose and focal length), plans on that image, carries the best grasp to the
+true part with the true pose, asks the planner's own verdict of it on the true outline, and
+checks it in the planar contact simulation. ``example``, ``image``, ``outline`` and ``shapes``
+runs plan their input directly and check the best grasp on the same body. Nothing here varies
+between two runs of the same spec but the timings, which are kept apart (``row["timings_s"]``
+is removed by the runner into its own file), so the rows of a pool and of a Dask cluster are
+the same.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+#: Fields of a planar verdict measured by the wall clock: kept out of the rows (into the timings).
+WALL_CLOCK_FIELDS = ("wall_time_s", "cpu_time_s")
+#: Digits kept of every float in a row (m, rad): far below any tolerance, and the same on every
+#: worker.
+ROW_DIGITS = 12
+
+
+def _round(value):
+    if isinstance(value, float):
+        return round(value, ROW_DIGITS)
+    if isinstance(value, dict):
+        return {k: _round(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_round(v) for v in value]
+    if isinstance(value, np.generic):
+        return _round(value.item())
+    return value
+
+
+def _planner_params(settings: dict, example):
+    from drakegrasp.config import PlannerParams
+
+    pick = lambda key, default: settings.get(key, default)  # noqa: E731
+    params = PlannerParams(finger_radius=pick("finger_radius", example.finger_radius if example else 3.3e-3),
+                           path_displacement=pick("delta_g", example.path_displacement if example else 1.6e-3),
+                           n_fingers=int(pick("fingers", example.n_fingers if example else 3)))
+    if "weights" in settings:
+        params = replace(params, weights=tuple(settings["weights"]))
+    return params, pick("spacing", example.spacing if example else 0.8e-3)
+
+
+def _noisy(image, noise: dict, rng):
+    """The camera image as the planner gets it: pixel noise, blur and exposure on the grey levels,
+    and the believed camera pose and focal length off by the drawn errors."""
+    import cv2
+
+    from drakegrasp.cell.camera import PinholeIntrinsics
+
+    colour = image.color.astype(np.float64) * (1.0 + rng.normal(0.0, noise.get("exposure", 0.0)))
+    if noise.get("blur_sigma", 0.0) > 0:
+        colour = cv2.GaussianBlur(colour, (0, 0), noise["blur_sigma"])
+    colour = colour + rng.normal(0.0, noise.get("pixel_sigma", 0.0), colour.shape)
+    X_TC = image.X_TC.copy()
+    yaw = rng.normal(0.0, noise.get("yaw_error", 0.0))
+    c, s = np.cos(yaw), np.sin(yaw)
+    X_TC[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ X_TC[:3, :3]
+    X_TC[:2, 3] += rng.normal(0.0, noise.get("xy_error", 0.0), 2)
+    X_TC[2, 3] += rng.normal(0.0, noise.get("height_error", 0.0))
+    k = image.intrinsics
+    f = 1.0 + rng.normal(0.0, noise.get("focal_error", 0.0))
+    return replace(image, color=np.clip(np.rint(colour), 0, 255).astype(np.uint8), X_TC=X_TC,
+                   intrinsics=PinholeIntrinsics(k.width, k.height, k.fx * f, k.fy * f, k.cx, k.cy))
+
+
+def _best_geometry(result):
+    from drakegrasp.verification import ranked
+
+    found = ranked(result, 1)
+    return found[0] if found else (None, None)
+
+
+def _check(verification: str, body, geometry, finger_radius: float, n_fingers: int):
+    if verification == "none" or geometry is None:
+        return None
+    from drakegrasp.sim.planar_check import PlanarCheck
+
+    return PlanarCheck(body, finger_radius, n_fingers).check(geometry)
+
+
+def _part_run(spec, rng) -> dict:
+    from drakegrasp.catalog import get_example
+    from drakegrasp.cell.camera import view_of
+    from drakegrasp.cell.camera_planning import plan_camera_image, planner_params_for
+    from drakegrasp.cell.scenario import Scenario
+    from drakegrasp.cell.station import make_station
+    from drakegrasp.planning import prepare
+    from drakegrasp.planning.check_grasp import check_grasp
+    from drakegrasp.planning.result import INSIDE_OUT
+    from drakegrasp.geometry.edges import edge_model_from_shape
+    from drakegrasp.sim.planar_check import part_body
+    from drakegrasp.verification import GraspGeometry
+
+    station = make_station(Scenario(part=spec.target, seed=spec.seed % (2 ** 31)))
+    view = view_of(station)
+    seen = replace(view, image=_noisy(view.image, spec.camera_noise, rng))
+    overrides = {k: v for k, v in (("finger_radius", spec.settings.get("finger_radius")),
+                                   ("path_displacement", spec.settings.get("delta_g")),
+                                   ("spacing", spec.settings.get("spacing")),
+                                   ("n_fingers", spec.settings.get("fingers"))) if v is not None}
+    params, spacing = planner_params_for(seen, **overrides)
+    result, model = plan_camera_image(seen, params, spacing)
+    row = {"plan": _plan_summary(result), "pose": {"X_TP": view.X_TP.tolist()}}
+    geometry, _ = _best_geometry(result)
+    if geometry is None:
+        return row
+    # the best grasp carried to the true part: camera-model frame -> T (believed) -> P (true pose)
+    shift = seen.image.X_TC[:2, 3]
+    X_PT = np.linalg.inv(view.X_TP)
+    to_P = lambda p: X_PT[:2, :2] @ (np.asarray(p) + shift) + X_PT[:2, 3]  # noqa: E731
+    contacts = np.array([to_P(c) for c in geometry.contacts])
+    normals = np.array([X_PT[:2, :2] @ np.asarray(n) for n in geometry.normals])
+    carried = GraspGeometry.of(contacts, contacts + params.finger_radius * normals, normals)
+    example = get_example(spec.target)
+    truth = edge_model_from_shape(example.shape, spacing)
+    on_outline = check_grasp(prepare(truth, params), contacts, result.best.type == INSIDE_OUT)
+    row["planner_on_true_outline"] = "immobilizing" if on_outline.immobilizing else on_outline.failed_step
+    verdict = _check(spec.verification, part_body(example=example), carried, params.finger_radius,
+                     params.n_fingers)
+    row["grasp"] = carried.to_dict()
+    row["simulation"] = None if verdict is None else verdict.to_dict()
+    return row
+
+
+def _plan_summary(result) -> dict:
+    best = result.best
+    return {"n_potential": result.n_potential, "n_immobilizing": result.n_immobilizing,
+            "best": None if best is None else {"quality": best.quality, "lambda_mean": best.lambda_mean,
+                                               "area": best.area, "type": best.type},
+            "message": result.message}
+
+
+def _direct_run(spec) -> dict:
+    from drakegrasp.catalog import get_example
+    from drakegrasp.geometry.edges import edge_model_from_shape
+    from drakegrasp.planning import plan
+    from drakegrasp.sim.planar_check import part_body
+    from drakegrasp.suites.shapes import GENERATORS
+
+    if spec.kind == "example":
+        example = get_example(spec.target)
+        params, spacing = _planner_params(spec.settings, example)
+        model = edge_model_from_shape(example.shape, spacing)
+        body = part_body(example=example)
+    elif spec.kind == "shapes":
+        example = GENERATORS[spec.target](spec.seed)
+        params, spacing = _planner_params(spec.settings, example)
+        model = edge_model_from_shape(example.shape, spacing)
+        body = part_body(example=example)
+    else:
+        from drakegrasp.inputs import load_planning_input
+
+        path = str(Path(spec.base_dir) / spec.target)
+        settings = spec.settings
+        keywords = {"finger_radius": settings.get("finger_radius"), "spacing": settings.get("spacing"),
+                    "path_displacement": settings.get("delta_g"), "n_fingers": settings.get("fingers")}
+        if spec.kind == "image":
+            inp = load_planning_input(image=path, pixel_size=settings["pixel_size"], **keywords)
+        else:
+            inp = load_planning_input(outline=path, units=settings.get("units"), **keywords)
+        model, params = inp.model, inp.planner_params
+        body = part_body(model=model)
+    result = plan(model, params)
+    row = {"plan": _plan_summary(result), "planner_on_true_outline": None}
+    geometry, verdict_of_planner = _best_geometry(result)
+    if geometry is not None:
+        row["planner_on_true_outline"] = verdict_of_planner.verdict if spec.kind != "image" else None
+        verdict = _check(spec.verification, body, geometry, params.finger_radius, params.n_fingers)
+        row["grasp"] = geometry.to_dict()
+        row["simulation"] = None if verdict is None else verdict.to_dict()
+    return row
+
+
+def run_one(spec) -> dict:
+    """The row of one run (``spec``: a :class:`~drakegrasp.suites.spec.RunSpec`); a failure is a row
+    with its error, never an exception."""
+    t = time.perf_counter()
+    row = {**spec.to_dict(), "error": None}
+    try:
+        rng = np.random.default_rng(spec.seed)
+        row.update(_part_run(spec, rng) if spec.kind == "part" else _direct_run(spec))
+    except Exception as error:  # noqa: BLE001 - a failed run is a row with its error
+        row["error"] = f"{type(error).__name__}: {error}".splitlines()[0]
+        row["traceback_tail"] = traceback.format_exc().strip().splitlines()[-3:]
+    row = _round(row)
+    row["timings_s"] = {"run": time.perf_counter() - t}
+    if isinstance(row.get("simulation"), dict):
+        for key in WALL_CLOCK_FIELDS:
+            row["timings_s"][f"simulation_{key}"] = row["simulation"].pop(key, None)
+    return row

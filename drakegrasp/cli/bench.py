@@ -30,11 +30,54 @@ def add_parser(sub) -> None:
     bench.add_argument("--quick", action="store_true", help="small sweep (for smoke tests)")
     bench.add_argument("--default-heap", action="store_true",
                        help="leave the allocator's settings as they are (see drakegrasp.heap)")
+    stage = bench.add_mutually_exclusive_group()
+    stage.add_argument("--execution", action="store_true",
+                       help="time execution planning of the parts instead (with --simulate: and a simulated "
+                       "execution of each, about a minute apiece)")
+    stage.add_argument("--vision", action="store_true",
+                       help="time the fast vision against the readable one on the stored palm camera images, "
+                       "and drakegrasp plan IMAGE.png as a process, instead")
+    stage.add_argument("--planar-check", action="store_true",
+                       help="time the planar contact check on the examples and parts instead")
+    bench.add_argument("--simulate", action="store_true", help="with --execution: simulate each execution too")
     bench.set_defaults(run=run)
+
+
+def _run_stage(args) -> int:
+    """``--vision``, ``--execution`` or ``--planar-check``: medians of that stage, as lines or JSON."""
+    if args.vision:
+        from drakegrasp.bench_vision import run_vision_bench, summary_lines
+
+        report = run_vision_bench(args.repeats, freed_memory_kept=bool(getattr(args, "freed_memory_kept", False)))
+        print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
+        return 0 if all(c["same_structure"] for c in report["cases"]) else 1
+    if args.execution:
+        from drakegrasp.bench_execution import run_execution_bench
+
+        report = run_execution_bench(args.repeats, simulate=args.simulate)
+        lines = [f"{c['name']:9s} execution planning {c['execution_planning_s'] * 1e3:6.1f} ms (median of "
+                 f"{report['repeats']}), grasp rank {c['grasp_rank']}"
+                 + (f"; simulated execution {c['execution_wall_s']:.1f} s wall for {c['simulated_s']:.1f} s "
+                    f"simulated, lifted {c['lifted']}, slip {c['slip_m'] * 1e3:.2f} mm" if args.simulate else "")
+                 for c in report["cases"]]
+    else:
+        from drakegrasp.sim.planar_check import time_planar_check
+
+        report = time_planar_check()
+        lines = [f"{name:12s} planar check {r['median_s']:.2f} s wall per grasp (median of {len(r['check_s'])}), "
+                 f"build {r['build_s']:.2f} s, verdicts {r['verdicts']}" for name, r in report.items()]
+    print(json.dumps(report) if args.json else "\n".join(lines))
+    return 0
 
 
 def run(args) -> int:
     from drakegrasp.bench import run_bench
+    from drakegrasp.errors import InvalidParameterError
+
+    if args.simulate and not args.execution:
+        raise InvalidParameterError("--simulate goes with --execution")
+    if args.execution or args.planar_check or args.vision:
+        return _run_stage(args)
 
     check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})
     report = run_bench(args.repeats, quick=args.quick, progress=None if args.json else print,

@@ -37,17 +37,17 @@ def _largest_displacement(row) -> float:
 
 
 def versions() -> dict:
+    """The versions of drakegrasp, Python, numpy and Drake (as installed) that made the rows."""
+    from importlib.metadata import PackageNotFoundError, version
+
     import numpy
 
-    import drakegrasp
-
-    out = {"drakegrasp": drakegrasp.__version__, "python": platform.python_version(), "numpy": numpy.__version__}
-    try:
-        from importlib.metadata import version
-
-        out["drake"] = version("drake")
-    except Exception:  # noqa: BLE001 - a version we cannot read is left out
-        pass
+    out = {"python": platform.python_version(), "numpy": numpy.__version__}
+    for package in ("drakegrasp", "drake"):
+        try:
+            out[package] = version(package)
+        except PackageNotFoundError:  # not installed as a distribution: left out
+            pass
     return out
 
 

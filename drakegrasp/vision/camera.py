@@ -129,7 +129,7 @@ def edge_surface_ratio(depth: np.ndarray, plane_distance: float, offset_px: floa
     which moves the point out to the wall (see ``EDGE_DEPTH_OFFSET_PX``). Points without a
     depth keep factor 1.
     """
-    from scipy.ndimage import gaussian_filter1d, median_filter
+    from drakegrasp.vision.filters import gaussian_filter1d
 
     if not (math.isfinite(plane_distance) and plane_distance > 0):
         raise InvalidParameterError(f"plane distance must be positive, got {plane_distance!r}")
@@ -144,7 +144,18 @@ def edge_surface_ratio(depth: np.ndarray, plane_distance: float, offset_px: floa
         # a closed border: a running median keeps the steps between levels and drops the
         # single samples that land on a wall or on the table; a Gaussian then spreads each
         # step over a few points
-        steps = median_filter(edge, size=EDGE_DEPTH_MEDIAN_POINTS, mode="wrap")
+        steps = running_median(edge, EDGE_DEPTH_MEDIAN_POINTS)
         return gaussian_filter1d(steps, EDGE_DEPTH_SMOOTHING_POINTS, mode="wrap")
 
     return ratio
+
+
+def running_median(values: np.ndarray, size: int) -> np.ndarray:
+    """scipy.ndimage.median_filter(values, size, mode="wrap") of a closed sequence (numpy only):
+    at each sample, the element of rank size // 2 of the ``size`` samples from size // 2
+    before it on."""
+    n = len(values)
+    if n == 0:
+        return np.asarray(values, float).copy()
+    window = np.mod(np.arange(n)[:, None] + (np.arange(size) - size // 2)[None, :], n)
+    return np.partition(np.asarray(values, float)[window], size // 2, axis=1)[:, size // 2]

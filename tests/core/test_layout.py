@@ -17,7 +17,7 @@ CORE = ("drakegrasp.geometry", "drakegrasp.catalog", "drakegrasp.hardware", "dra
         "drakegrasp.planning", "drakegrasp.modelgen", "drakegrasp.execution", "drakegrasp.verification",
         "drakegrasp.config", "drakegrasp.errors",
         "drakegrasp.inputs", "drakegrasp.bench", "drakegrasp.heap", "drakegrasp.viz.plot",
-        "drakegrasp.cli.plan", "drakegrasp.cli.common", "drakegrasp.cli.bench")
+        "drakegrasp.bench_vision", "drakegrasp.suites", "drakegrasp.cli.plan", "drakegrasp.cli.common")
 #: Modules the core reaches only on a path that needs Drake (plan --scene): checked separately.
 DRAKE_ONLY_CALLS = {"drakegrasp.cli.plan": {"drakegrasp.cell.camera_planning", "drakegrasp.cli.scene"}}
 

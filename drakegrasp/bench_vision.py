@@ -1,0 +1,200 @@
+"""Benchmark: the fast vision against the readable one, and image to grasp as a whole process.
+
+On the stored palm camera images (``tests/data/vision``, see its ``make_images.py``) each
+image is turned into an edge model by both implementations in one process, in rounds that
+alternate them (so that machine noise hits both alike); within a round the fast one runs a
+few times in a row, and the median of those warm runs is reported beside the median of the
+readable runs, their ratio, and whether the two edge models agree (to the last bit, and the
+largest differences). Then ``drakegrasp plan IMAGE.png --intrinsics ... --camera-height ...``
+is timed as a whole process (a fresh interpreter each run: imports, vision, planning, output)
+on a few of the images, median of a few runs. Nothing is printed: the report is returned.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+#: Where the stored images are, from a source checkout.
+DEFAULT_FOLDER = Path(__file__).resolve().parents[1] / "tests" / "data" / "vision"
+#: Consecutive fast runs per round; the first is left out of the warm median (its caches
+#: start from the readable run's).
+FAST_RUNS_PER_ROUND = 4
+#: Images whose ``drakegrasp plan`` process is timed, and runs of each.
+PROCESS_IMAGES = ("part1-a", "part2-a", "part3-a")
+PROCESS_RUNS = 5
+#: Wall-clock limit (s) of one ``drakegrasp plan`` process.
+PROCESS_TIMEOUT_S = 120.0
+
+
+def stored_images(folder: Optional[Path] = None) -> list[dict]:
+    """The stored images' metadata (``NAME.json``), each with its ``path``, sorted by name."""
+    folder = Path(folder or DEFAULT_FOLDER)
+    out = []
+    for meta_path in sorted(folder.glob("*.json")):
+        meta = json.loads(meta_path.read_text())
+        if isinstance(meta, dict) and {"image", "intrinsics", "plan_flags"} <= set(meta):
+            meta["path"] = str(folder / meta["image"])
+            out.append(meta)
+    return out
+
+
+def _vision_inputs(meta: dict):
+    """Grey image, scale and parameters of a stored image, as ``drakegrasp plan`` builds them."""
+    import cv2
+
+    from drakegrasp.config import VisionParams
+    from drakegrasp.vision import ImageScale
+
+    grey = cv2.imread(meta["path"], cv2.IMREAD_GRAYSCALE)
+    k = meta["intrinsics"]
+    scale = ImageScale.from_intrinsics(k["fx"], k["fy"], k["cx"], k["cy"], meta["camera_height_above_top"])
+    return grey, scale, VisionParams(spacing=meta["spacing"])
+
+
+def compare_models(a, b) -> dict:
+    """How two edge models agree: ``same_structure`` (edges, kinds, counts, segments and their
+    point indices), the largest differences of points (m), tangents and normals, and
+    curvature (relative), and ``identical`` (all of it equal to the last bit)."""
+    same = len(a.edges) == len(b.edges) and len(a.segments) == len(b.segments)
+    same = same and all(ea.kind == eb.kind and len(ea.points) == len(eb.points) for ea, eb in zip(a.edges, b.edges))
+    same = same and all((sa.kind, sa.edge_index, sa.edge_kind) == (sb.kind, sb.edge_index, sb.edge_kind)
+                        and np.array_equal(sa.point_indices, sb.point_indices)
+                        for sa, sb in zip(a.segments, b.segments))
+    worst = {"points_m": 0.0, "tangents": 0.0, "normals": 0.0, "curvature_relative": 0.0}
+    if same:
+        for ea, eb in zip(a.edges, b.edges):
+            for key, name in (("points_m", "points"), ("tangents", "tangents"), ("normals", "normals")):
+                worst[key] = max(worst[key], float(np.abs(getattr(ea, name) - getattr(eb, name)).max(initial=0.0)))
+            scale = np.maximum(np.abs(eb.curvature), 1e-300)
+            worst["curvature_relative"] = max(worst["curvature_relative"],
+                                              float((np.abs(ea.curvature - eb.curvature) / scale).max(initial=0.0)))
+    identical = same and not any(worst.values()) and a.material.equals_exact(b.material, 0.0)
+    return {"same_structure": same, "identical": bool(identical), "max_difference": worst,
+            "summary": a.summary()}
+
+
+def time_image(meta: dict, repeats: int) -> dict:
+    """Median seconds of the readable and the fast vision on one stored image, side by side."""
+    from drakegrasp.vision import edge_model_from_image
+
+    grey, scale, params = _vision_inputs(meta)
+    readable, fast = [], []
+    models = {}
+    for _ in range(repeats):
+        t = time.perf_counter()
+        models["readable"] = edge_model_from_image(grey, scale, params, implementation="readable")
+        readable.append(time.perf_counter() - t)
+        for run in range(FAST_RUNS_PER_ROUND):
+            t = time.perf_counter()
+            models["fast"] = edge_model_from_image(grey, scale, params, implementation="fast")
+            if run:
+                fast.append(time.perf_counter() - t)
+    r, f = statistics.median(readable), statistics.median(fast)
+    return {"name": meta["name"], "part": meta["part"], "held_out": meta["held_out"],
+            "image_shape": list(grey.shape), "readable_s": r, "fast_s": f, "ratio": r / f,
+            "fast_min_s": min(fast), **compare_models(models["fast"], models["readable"])}
+
+
+def plan_command(meta: dict) -> list[str]:
+    """``drakegrasp plan`` of a stored image (JSON output), in this interpreter."""
+    return [sys.executable, "-m", "drakegrasp.cli", "plan", meta["path"], *meta["plan_flags"], "--json"]
+
+
+def _run_plan(meta: dict, env: dict) -> tuple[float, Optional[dict], str]:
+    t = time.perf_counter()
+    done = subprocess.run(plan_command(meta), capture_output=True, text=True, timeout=PROCESS_TIMEOUT_S, env=env,
+                          check=False)
+    seconds = time.perf_counter() - t
+    if done.returncode != 0:
+        return seconds, None, (done.stderr.strip().splitlines() or [""])[-1]
+    return seconds, json.loads(done.stdout), ""
+
+
+def time_process(meta: dict, runs: int = PROCESS_RUNS) -> dict:
+    """Median wall-clock seconds of the whole ``drakegrasp plan`` process on one image, with
+    the stage timings it reports itself (its last run's).
+
+    ``process_s``: with compiled bytecode cached (in a private folder, after a first run
+    that fills it), as an installed package runs; ``process_inherited_env_s``: with this
+    process's environment as it is (``PYTHONDONTWRITEBYTECODE=1`` compiles every module of
+    a source checkout at each start)."""
+    out = {"name": meta["name"], "runs": runs}
+    with tempfile.TemporaryDirectory(prefix="drakegrasp-pyc-") as cache:
+        cached = {**os.environ, "PYTHONPYCACHEPREFIX": cache}
+        cached.pop("PYTHONDONTWRITEBYTECODE", None)
+        for key, env, warm_up in (("process_s", cached, True), ("process_inherited_env_s", dict(os.environ), False)):
+            seconds, report = [], None
+            for run in range(runs + warm_up):
+                dt, report, error = _run_plan(meta, env)
+                if report is None:
+                    return {**out, "error": error, key: None}
+                if run >= warm_up:
+                    seconds.append(dt)
+            out[key] = statistics.median(seconds)
+            out[key.removesuffix("_s") + "_min_s"] = min(seconds)
+            if key == "process_s":
+                out["timings_s"] = report.get("timings_s", {})
+                out["n_potential"] = report.get("n_potential")
+    return out
+
+
+def run_vision_bench(repeats: int = 7, folder: Optional[Path] = None, process_runs: int = PROCESS_RUNS,
+                     process_images: tuple[str, ...] = PROCESS_IMAGES, freed_memory_kept: bool = False) -> dict:
+    """Time the readable and the fast vision side by side on every stored image, and the
+    whole ``drakegrasp plan`` process on ``process_images`` (none with ``process_runs`` 0);
+    the report as a dict. ``freed_memory_kept`` records whether the caller kept freed heap
+    memory (:func:`drakegrasp.heap.keep_freed_memory`, as the command does)."""
+    if repeats < 1:
+        from drakegrasp.errors import InvalidParameterError
+
+        raise InvalidParameterError(f"repeats must be >= 1, got {repeats}")
+    images = stored_images(folder)
+    if not images:
+        from drakegrasp.errors import InvalidParameterError
+
+        raise InvalidParameterError(f"no stored images (NAME.json) in {Path(folder or DEFAULT_FOLDER)}: "
+                                    "the benchmark runs from a source checkout")
+    cases = [time_image(meta, repeats) for meta in images]
+    by_name = {meta["name"]: meta for meta in images}
+    processes = [time_process(by_name[name], process_runs) for name in process_images
+                 if name in by_name and process_runs > 0]
+    parts = [c for c in cases if c["part"].startswith("part")]
+    return {
+        "cases": cases,
+        "processes": processes,
+        "parts_fast_s_max": max((c["fast_s"] for c in parts), default=None),
+        "all_identical": all(c["identical"] for c in cases),
+        "repeats": repeats, "fast_runs_per_round": FAST_RUNS_PER_ROUND, "freed_memory_kept": freed_memory_kept,
+        "machine": {"python": platform.python_version(), "processor": platform.machine(),
+                    "numpy": np.__version__, "cpus": os.cpu_count(),
+                    "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None},
+    }
+
+
+def summary_lines(report: dict) -> list[str]:
+    """The report as lines for people (the command prints them; this module prints nothing)."""
+    lines = []
+    for c in report["cases"]:
+        shape = "x".join(str(v) for v in c["image_shape"][::-1])
+        lines.append(f"{c['name']:13s} {shape:9s} readable {c['readable_s'] * 1e3:7.1f} ms  fast "
+                     f"{c['fast_s'] * 1e3:6.2f} ms  ratio {c['ratio']:5.1f}x  identical {c['identical']}"
+                     f"{'  (held out)' if c['held_out'] else ''}")
+    for p in report["processes"]:
+        if p.get("error"):
+            lines.append(f"plan {p['name']}: failed: {p['error']}")
+            continue
+        stages = ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in p["timings_s"].items())
+        lines.append(f"plan {p['name']}.png as a process: {p['process_s']:.3f} s (bytecode cached), "
+                     f"{p['process_inherited_env_s']:.3f} s (this environment); in it: {stages}")
+    return lines

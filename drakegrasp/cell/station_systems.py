@@ -38,7 +38,20 @@ class GravityCompensation(LeafSystem):
 
 def block_means(samples: np.ndarray, k: int) -> np.ndarray:
     """The mean of every k x k block of an (H k, W k, C) uint8 image, rounded half to even as
-    ``np.rint`` does, in integers (exact, and about three times faster than in floats)."""
+    ``np.rint`` does, in integers (exact, and about three times faster than in floats).
+
+    For odd k a mean never falls half-way between two levels, and OpenCV's area resampling gives
+    the same image five times faster still; it is used then (a test compares the two)."""
+    h, w = samples.shape[0] // k, samples.shape[1] // k
+    if k % 2:
+        import cv2
+
+        return cv2.resize(np.ascontiguousarray(samples[:h * k, :w * k]), (w, h), interpolation=cv2.INTER_AREA)
+    return block_means_exact(samples, k)
+
+
+def block_means_exact(samples: np.ndarray, k: int) -> np.ndarray:
+    """:func:`block_means` in numpy integers, for any k (the readable version)."""
     h, w = samples.shape[0] // k, samples.shape[1] // k
     sums = samples[:h * k, :w * k].reshape(h, k, w, k, -1).sum(axis=(1, 3), dtype=np.uint32)
     n = k * k

@@ -172,3 +172,14 @@ def test_a_finger_lowered_onto_the_part_stops_on_its_top(part, fingertip):
     assert top - PROBE_SINK_TOLERANCE <= p_T[2] <= top + 1e-4
     X_TP = cell.plant.EvalBodyPoseInWorld(plant_context, cell.part_body)
     np.testing.assert_allclose(X_TP.translation()[:2], cell.X_TP.translation()[:2], atol=1e-3)
+
+
+@pytest.mark.parametrize("k", [2, 3, 5])
+def test_the_fast_pixel_binning_is_the_exact_mean(k):
+    from drakegrasp.cell.station_systems import block_means, block_means_exact
+
+    samples = np.random.default_rng(k).integers(0, 256, (48 * k + 1, 64 * k + 1, 4), dtype=np.uint8)
+    exact = block_means_exact(samples, k)
+    means = samples[:48 * k, :64 * k].reshape(48, k, 64, k, 4).mean(axis=(1, 3))
+    np.testing.assert_array_equal(exact, np.rint(means).astype(np.uint8))
+    np.testing.assert_array_equal(block_means(samples, k), exact)

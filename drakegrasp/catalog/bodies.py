@@ -16,14 +16,22 @@ from drakegrasp.catalog.parts import BODY_CHORD_ERROR_FRACTION, PARTS, prisms_of
 EXAMPLE_DENSITY = 2700.0
 
 
+#: Chord error of the arcs of the parts' collision meshes, as a fraction of the radius: coarser
+#: than the visual mesh's (BODY_CHORD_ERROR_FRACTION, which the palm camera needs), at most
+#: 45 um off on the largest bay and 5 um on a 5 mm hole, a third of the faces (part1: 3,112
+#: against 9,444), and the simulated execution of part1 takes 37 s instead of 62.
+COLLISION_CHORD_ERROR_FRACTION = 1e-3
+
+
 @functools.lru_cache(maxsize=None)
-def part_prisms(name: str) -> tuple[tuple, float]:
-    """The 3D body of a catalog shape as prisms (m, in P), and its density (kg/m^3) (computed once)."""
+def part_prisms(name: str, chord_error_fraction: float = BODY_CHORD_ERROR_FRACTION) -> tuple[tuple, float]:
+    """The 3D body of a catalog shape as prisms (m, in P), arcs polygonized to
+    ``chord_error_fraction`` of their radius, and its density (kg/m^3) (computed once)."""
     if is_real_part(name):
         spec = PARTS[name]
-        return tuple(spec.prisms()), spec.density
+        return tuple(spec.prisms(chord_error_fraction)), spec.density
     example = get_example(name)
-    return tuple(prisms_of(example.shape.polygon(BODY_CHORD_ERROR_FRACTION), 0.0, example.height)), EXAMPLE_DENSITY
+    return tuple(prisms_of(example.shape.polygon(chord_error_fraction), 0.0, example.height)), EXAMPLE_DENSITY
 
 
 def top_height_at(name: str, p_P) -> float:

@@ -122,11 +122,11 @@ class PartSpec:
         """Height of the highest top surface above the table (m)."""
         return max(level.z_top for level in self.levels)
 
-    def level_cells(self) -> list[tuple[HeightLevel, object]]:
+    def level_cells(self, chord_error_fraction: float = BODY_CHORD_ERROR_FRACTION) -> list[tuple[HeightLevel, object]]:
         """Each level with the part of the material it covers (a shapely geometry)."""
         import shapely
 
-        material = self.shape.polygon(BODY_CHORD_ERROR_FRACTION)
+        material = self.shape.polygon(chord_error_fraction)
         cells = [material]
         for level in self.levels[1:]:
             region = shapely.Polygon(level.region)
@@ -134,8 +134,9 @@ class PartSpec:
             cells = [c.difference(region) for c in cells] + [cell]
         return list(zip(self.levels, cells))
 
-    def prisms(self) -> list[Prism]:
-        """The 3D body as disjoint vertical prisms (slabs and the walls between levels).
+    def prisms(self, chord_error_fraction: float = BODY_CHORD_ERROR_FRACTION) -> list[Prism]:
+        """The 3D body as disjoint vertical prisms (slabs and the walls between levels), its arcs
+        polygonized to ``chord_error_fraction`` of their radius.
 
         A sheet level is a slab ``thickness`` thick under its top surface; where
         two levels meet, a wall ``thickness`` wide, cut from the lower level's
@@ -143,8 +144,8 @@ class PartSpec:
         from the table to its top.
         """
         if self.kind == "solid":
-            return prisms_of(self.shape.polygon(BODY_CHORD_ERROR_FRACTION), 0.0, self.height)
-        cells = self.level_cells()
+            return prisms_of(self.shape.polygon(chord_error_fraction), 0.0, self.height)
+        cells = self.level_cells(chord_error_fraction)
         slabs = [cell for _, cell in cells]
         walls: list[tuple[object, float, float]] = []
         for i, (level_i, _) in enumerate(cells):

@@ -63,6 +63,11 @@ def part_mesh_path(name: str) -> str:
     return f"parts/{name}.obj"
 
 
+def part_collision_path(name: str) -> str:
+    """The part's collision mesh (coarser than its visual mesh): met by the fingertips."""
+    return f"parts/{name}_collision.obj"
+
+
 def part_foot_path(name: str) -> str:
     """The part's coarse foot mesh: the only geometry of the part that touches the table."""
     return f"parts/{name}_foot.obj"

@@ -18,7 +18,7 @@ from drakegrasp.hardware.fingertips import FINGERTIPS
 from drakegrasp.modelgen.arm_urdf import puma_urdf
 from drakegrasp.modelgen.directives import base_cell_directives, cell_directives, part_directives
 from drakegrasp.modelgen.hand_sdf import GROOVE_MESHES, frustum_mesh, hand_sdf
-from drakegrasp.modelgen.part_sdf import foot_mesh, part_sdf
+from drakegrasp.modelgen.part_sdf import collision_mesh, foot_mesh, part_sdf
 from drakegrasp.modelgen.table_sdf import pedestal_sdf, table_sdf
 from drakegrasp.hardware.hand import GROOVE_DEPTH
 
@@ -55,6 +55,7 @@ def generated_files() -> dict[str, str]:
         prisms, density = part_prisms(name)
         surface = mesh.prisms_mesh(prisms)
         files[package.part_mesh_path(name)] = mesh.obj_text(surface, name)
+        files[package.part_collision_path(name)] = mesh.obj_text(collision_mesh(name), f"{name}_collision")
         files[package.part_foot_path(name)] = mesh.obj_text(foot_mesh(name), f"{name}_foot")
         files[package.part_sdf_path(name)] = part_sdf(name, mesh.mesh_mass_properties(surface, density))
         files[package.part_directives_path(name)] = part_directives(name)

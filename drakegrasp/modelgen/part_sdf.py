@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from drakegrasp.catalog.bodies import part_prisms
 from drakegrasp.geometry import mesh
-from drakegrasp.hardware.package import PART_BODY, PART_FOOT_COLLISION, PART_MESH_COLLISION, part_foot_path, \
-    part_mesh_path, url
+from drakegrasp.catalog.bodies import COLLISION_CHORD_ERROR_FRACTION
+from drakegrasp.hardware.package import PART_BODY, PART_FOOT_COLLISION, PART_MESH_COLLISION, part_collision_path, \
+    part_foot_path, part_mesh_path, url
 
 #: The foot: the part's resting footprint (the outside of its lowest prisms, holes left out),
 #: simplified to this tolerance (m) and FOOT_HEIGHT (m) high. It alone touches the table, so
@@ -26,6 +27,12 @@ def part_mesh(name: str) -> mesh.TriangleMesh:
     return mesh.prisms_mesh(prisms)
 
 
+def collision_mesh(name: str) -> mesh.TriangleMesh:
+    """The closed surface of the part's collision body (arcs at COLLISION_CHORD_ERROR_FRACTION)."""
+    prisms, _ = part_prisms(name, COLLISION_CHORD_ERROR_FRACTION)
+    return mesh.prisms_mesh(prisms)
+
+
 def foot_mesh(name: str) -> mesh.TriangleMesh:
     """The foot of catalog shape ``name`` (see FOOT_SIMPLIFY_TOLERANCE), in P."""
     import shapely
@@ -41,8 +48,9 @@ def part_sdf(name: str, mass_properties: mesh.MassProperties | None = None) -> s
     """SDFormat text of a part as a free body ``part`` in model ``name``.
 
     The body frame is the part frame P (z = 0 on the table). Collision: the
-    non-convex surface mesh as rigid hydroelastic geometry (``collision``, for the fingertips), and
-    the coarse foot (``table_contact``, for the table); the station keeps each to its own partners.
+    non-convex surface mesh, coarser than the visual one (COLLISION_CHORD_ERROR_FRACTION), as rigid
+    hydroelastic geometry (``collision``, for the fingertips), and the coarse foot
+    (``table_contact``, for the table); the station keeps each to its own partners.
     """
     if mass_properties is None:
         prisms, density = part_prisms(name)
@@ -64,6 +72,6 @@ def part_sdf(name: str, mass_properties: mesh.MassProperties | None = None) -> s
                       f"<drake:mu_dynamic>{_f(PART_FRICTION)}</drake:mu_dynamic>"
                       f"<drake:mu_static>{_f(PART_FRICTION)}</drake:mu_static>"
                       f"</drake:proximity_properties></collision>\n"
-                      for collision, uri in ((PART_MESH_COLLISION, part_mesh_path(name)),
+                      for collision, uri in ((PART_MESH_COLLISION, part_collision_path(name)),
                                              (PART_FOOT_COLLISION, part_foot_path(name)))) +
             "    </link>\n  </model>\n</sdf>\n")

@@ -30,8 +30,8 @@ from drakegrasp.hardware import hand
 from drakegrasp.sim.commands import CommandSource, linear_move, smooth_move, through
 
 #: Speeds of the free moves: arm joints (rad/s) and finger axes (m/s).
-ARM_SPEED = 0.6
-FINGER_SPEED = 0.15
+ARM_SPEED = 1.0
+FINGER_SPEED = 0.3
 #: Shortest duration (s) of a move, and the pause (s) after the grasp before the lift.
 MIN_MOVE_TIME = 0.15
 SETTLE_TIME = 0.3

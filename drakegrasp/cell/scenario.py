@@ -124,6 +124,24 @@ def default_palm_camera() -> CameraConfig:
 
 
 @dataclass
+class ServoGains:
+    """In-plant PD gains of a position servo: p (N/m or N m/rad) and d (N s/m or N m s/rad)."""
+
+    p: float = 0.0
+    d: float = 0.0
+
+
+def default_finger_servo() -> ServoGains:
+    return ServoGains(*hand.FINGER_PD_GAINS)
+
+
+def default_arm_servos() -> list[ServoGains]:
+    from drakegrasp.hardware.puma import ARM_PD_GAINS
+
+    return [ServoGains(p, d) for p, d in ARM_PD_GAINS]
+
+
+@dataclass
 class Scenario:
     """One cell: part, its pose, fingertips, plant, palm camera and visualization.
 
@@ -140,6 +158,9 @@ class Scenario:
       makes smaller shapes fill the image (see :mod:`drakegrasp.cell.first_image`).
     - ``camera_xy``: position over the table (m, in T) of the first image.
     - ``supersampling``: rendered samples per pixel and axis (averaged).
+    - ``finger_servo``: the PD gains of every finger axis; ``arm_servos``: of each
+      arm joint (six). They are set on the plant's actuators before it is finalized
+      (Drake cannot change them after); the model files hold the same defaults.
     - ``plant_config``, ``palm_camera``, ``visualization``: Drake's config
       structs (the camera's ``X_PB`` places it on the palm).
     """
@@ -152,6 +173,8 @@ class Scenario:
     camera_height: Optional[float] = None
     camera_xy: list[float] = field(default_factory=lambda: [0.0, 0.0])
     supersampling: int = SUPERSAMPLING
+    finger_servo: ServoGains = field(default_factory=default_finger_servo)
+    arm_servos: list[ServoGains] = field(default_factory=default_arm_servos)
     plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
     palm_camera: CameraConfig = field(default_factory=default_palm_camera)
     visualization: VisualizationConfig = field(default_factory=VisualizationConfig)
@@ -367,8 +390,19 @@ def _validate_directives(directives) -> None:
             _model_file(d.add_directives.file, f"directives[{i}].add_directives.file")
 
 
+def _validate_servos(scenario: Scenario) -> None:
+    if len(scenario.arm_servos) != 6:
+        raise InvalidParameterError(f"scenario arm_servos must list 6 joints' gains, got {len(scenario.arm_servos)}")
+    for where, gains in [("finger_servo", scenario.finger_servo)] + \
+            [(f"arm_servos[{i}]", g) for i, g in enumerate(scenario.arm_servos)]:
+        if _finite(gains.p, f"{where}.p") <= 0 or _finite(gains.d, f"{where}.d") < 0:
+            raise InvalidParameterError(f"scenario {where} needs p > 0 and d >= 0, got p = {gains.p!r}, "
+                                        f"d = {gains.d!r}")
+
+
 def validate_scenario(scenario: Scenario) -> None:
     """Raise :class:`InvalidParameterError` naming the first bad field of ``scenario``."""
+    _validate_servos(scenario)
     names = example_names()
     if scenario.part not in names:
         raise InvalidParameterError(f"scenario part {scenario.part!r} is unknown; known: {', '.join(names)}")

@@ -138,6 +138,7 @@ class Station(Diagram):
             raise ModelFileError(f"cell of part {scenario.part!r}: {str(error).strip().splitlines()[0]}") from None
         instances = _instances(plant, scenario.part)
         _check_position_controlled(plant, (instances["arm"], instances["hand"]))
+        _set_servo_gains(plant, scenario, instances)
         plant.Finalize()
         _filter_collisions(plant, scene_graph, instances)
         self.cell = _lay_out(scenario, plant, scene_graph, instances)
@@ -242,11 +243,32 @@ def _filter_collisions(plant, scene_graph, instances) -> None:
                   .ExcludeBetween(slides, geometries(instances["hand"])))
 
 
+def _actuators(plant, model) -> list:
+    """The joint actuators of ``model`` in actuator order (also before Finalize, when the plant's
+    per-instance index lists are still empty)."""
+    from pydrake.multibody.tree import JointActuatorIndex
+
+    return [a for a in (plant.get_joint_actuator(JointActuatorIndex(i)) for i in range(plant.num_actuators()))
+            if a.model_instance() == model]
+
+
+def _set_servo_gains(plant, scenario: Scenario, instances) -> None:
+    """The scenario's servo gains on the arm's and the hand's actuators (before Finalize)."""
+    from pydrake.multibody.tree import PdControllerGains
+
+    for actuator, gains in zip(_actuators(plant, instances["arm"]), scenario.arm_servos):
+        actuator.set_controller_gains(PdControllerGains(p=gains.p, d=gains.d))
+    for actuator in _actuators(plant, instances["hand"]):
+        actuator.set_controller_gains(PdControllerGains(p=scenario.finger_servo.p, d=scenario.finger_servo.d))
+
+
 def _check_position_controlled(plant, models) -> None:
     """Every actuator of the arm and the hand carries in-plant PD gains (from its model file)."""
     for model in models:
-        for index in plant.GetJointActuatorIndices(model):
-            actuator = plant.get_joint_actuator(index)
+        actuators = _actuators(plant, model)
+        if not actuators:
+            raise ModelFileError(f"model {plant.GetModelInstanceName(model)!r} has no actuators")
+        for actuator in actuators:
             if not actuator.has_controller():
                 raise ModelFileError(f"actuator {actuator.name()} has no drake:controller_gains")
 

@@ -141,7 +141,8 @@ class _Watch:
         self.max_force = 0.0
         self.slip_from = None
         self.slip = 0.0
-        self.gains = hand.FINGER_PD_GAINS
+        servo = cell.scenario.finger_servo
+        self.gains = (servo.p, servo.d)
         self.time_step = plant.time_step()
 
     def z_force(self, context, finger: int) -> float:

@@ -86,6 +86,22 @@ def test_execute_writes_a_recording_in_which_the_part_rises(capsys, tmp_path):
     keys = [track for track in part["clip"]["tracks"] if track["name"] == ".position"][0]["keys"]
     z = np.array([key["value"][2] for key in keys])
     assert z.max() - z[0] >= MIN_LIFT
+    # the page itself: a headless browser draws the (dark) cell on Meshcat's light background
+    import shutil
+    import subprocess
+
+    import cv2
+
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    if browser is None:
+        pytest.skip("no chromium on this machine (make system-deps installs it)")
+    shot = tmp_path / "run.png"
+    subprocess.run([browser, "--headless", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                    "--window-size=800,600", "--virtual-time-budget=8000", f"--screenshot={shot}", html.as_uri()],
+                   check=True, timeout=120, capture_output=True)
+    image = cv2.imread(str(shot)).astype(int)[40:]  # below Meshcat's control bar
+    dark = image.max(axis=2) < 60
+    assert dark.sum() > 2000, "the page shows no cell"
 
 
 def test_execute_refuses_bad_input_in_one_line(capsys, tmp_path):

@@ -183,3 +183,22 @@ def test_the_fast_pixel_binning_is_the_exact_mean(k):
     means = samples[:48 * k, :64 * k].reshape(48, k, 64, k, 4).mean(axis=(1, 3))
     np.testing.assert_array_equal(exact, np.rint(means).astype(np.uint8))
     np.testing.assert_array_equal(block_means(samples, k), exact)
+
+
+def test_servo_gains_come_from_the_scenario_before_the_plant_is_finalized():
+    """A softer finger servo set in the scenario is the one the plant uses: it follows a commanded
+    move (a stiff one would too), and its following error under a steady load is load over gain."""
+    from drakegrasp.cell.scenario import ServoGains
+    from drakegrasp.cell.station import make_station
+
+    station = make_station(Scenario(part="square-1", pose=PlanarPose(0.0, 0.0, 0.0),
+                                    finger_servo=ServoGains(2.0e4, 300.0)))
+    plant, cell = station.cell.plant, station.cell
+    gains = [plant.get_joint_actuator(i).get_controller_gains() for i in plant.GetJointActuatorIndices(cell.hand)]
+    assert {(g.p, g.d) for g in gains} == {(2.0e4, 300.0)}
+    arm = [plant.get_joint_actuator(i).get_controller_gains().p for i in plant.GetJointActuatorIndices(cell.arm)]
+    assert arm == [p for p, _ in puma.ARM_PD_GAINS]
+    q_hand = cell.q_hand.copy()
+    q_hand[2] -= 0.02
+    context = _simulate(station, cell.q_arm, q_hand, 0.5)
+    assert abs(station.GetOutputPort("hand.state_estimated").Eval(context)[2] - q_hand[2]) < FINGER_TOLERANCE

@@ -10,26 +10,15 @@ flag is ``--depth-image`` here (``--depth`` is the verification's depth).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
 
-from drakegrasp.cli.common import add_planner_flags, base_params, finite_float, positive_float, seed
+from drakegrasp.cli.common import add_planner_flags, base_params, count, finite_float, positive_float, seed
 from drakegrasp.errors import DrakeGraspError, InvalidParameterError
 
 #: Verification depths: the planar check (built) and the full grasp simulation (needs the execution stage).
 DEPTHS = ("planar", "full")
-
-
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
-    return value
 
 
 def add_parser(sub) -> None:
@@ -45,11 +34,11 @@ def add_parser(sub) -> None:
     add_planner_flags(p)
     which = p.add_mutually_exclusive_group()
     which.add_argument("--grasp", choices=("best",), help="the planner's optimum (the default)")
-    which.add_argument("--rank", type=positive_int, metavar="K", help="the K-th best immobilizing grasp by Q_g")
+    which.add_argument("--rank", type=count, metavar="K", help="the K-th best immobilizing grasp by Q_g")
     which.add_argument("--contacts", type=finite_float, nargs="+", metavar="X Y",
                        help="contact points X1 Y1 X2 Y2 ... in the model's frame (m), carried to the nearest "
                        "edge points")
-    which.add_argument("--sample", type=positive_int, metavar="K",
+    which.add_argument("--sample", type=count, metavar="K",
                        help="check K immobilizing grasps and K rejected candidates; report the agreement")
     p.add_argument("--seed", type=seed, default=None, help="seed of --sample (default 0)")
     p.add_argument("--depth", choices=DEPTHS, default="planar",

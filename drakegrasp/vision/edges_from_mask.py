@@ -256,6 +256,13 @@ def find_corners(curve: ClosedCurve, params: VisionParams, window: int) -> tuple
     """
     t = uniform_arc_lengths(curve, params.spacing)
     _, _, kappa = edge_geometry(curve.at(t), window)
+    return corners_from_curvature(curve, kappa, t, params, window)
+
+
+def corners_from_curvature(curve: ClosedCurve, kappa: np.ndarray, t: np.ndarray, params: VisionParams,
+                           window: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`find_corners` given the curvature ``kappa`` of the uniform resampling at arc lengths
+    ``t`` (the fast vision computes it for every edge at once)."""
     flag = kappa < -params.kappa_corner()
     if not flag.any() or flag.all():
         return np.zeros(0), np.zeros(0)

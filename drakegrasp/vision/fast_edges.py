@@ -23,9 +23,8 @@ from drakegrasp.errors import ImageError
 from drakegrasp.geometry.edges import HOLE, OUTSIDE, Edge, EdgeModel, Segment, outward_normals
 from drakegrasp.vision.camera import ImageScale
 from drakegrasp.vision.edges_from_mask import (
-    DENSE_STEP_PX, FIT_SAMPLES, FRAMES_Z_UP, MIN_EDGE_POINTS, SIDE_PROBE_PX, ClosedCurve, _convex_turning,
-    _wrap, analytic_point_count, closed_point_count, cyclic_runs, outward_normals_px,
-    uniform_arc_lengths)
+    DENSE_STEP_PX, FIT_SAMPLES, FRAMES_Z_UP, MIN_EDGE_POINTS, SIDE_PROBE_PX, ClosedCurve, _wrap,
+    analytic_point_count, closed_point_count, corners_from_curvature, outward_normals_px, uniform_arc_lengths)
 from drakegrasp.vision.fast_mask import PartMask
 from drakegrasp.vision.fast_segments import Sequences, split_all
 from drakegrasp.vision.fast_trace import trace_part
@@ -131,28 +130,6 @@ def closed_geometry(points: np.ndarray, lengths, window: int):
 def _curvature(points: np.ndarray, theta: np.ndarray, nxt: np.ndarray, prv: np.ndarray) -> np.ndarray:
     chord = np.hypot(*(points[nxt] - points[prv]).T)
     return -1.0 * _wrap(theta[nxt] - theta[prv]) / chord
-
-
-def find_corners(curve: ClosedCurve, kappa: np.ndarray, t: np.ndarray, params: VisionParams, window: int):
-    """:func:`..edges_from_mask.find_corners`, given the curvature ``kappa`` of the uniform
-    resampling at arc lengths ``t``."""
-    flag = kappa < -params.kappa_corner()
-    if not flag.any() or flag.all():
-        return np.zeros(0), np.zeros(0)
-    step = curve.period / len(t)
-    runs = [run for run in cyclic_runs(flag) if flag[run[0]]]
-    spans = [(t[run[0]], t[run[0]] + (len(run) - 1) * step) for run in runs]
-    corners, curvature = [], []
-    for i, (a, b) in enumerate(spans):
-        prev_b = spans[i - 1][1] - (curve.period if i == 0 else 0.0)
-        next_a = spans[(i + 1) % len(spans)][0] + (curve.period if i == len(spans) - 1 else 0.0)
-        lo = max(a - window * step, 0.5 * (prev_b + a))
-        hi = min(b + window * step, 0.5 * (b + next_a))
-        ts, turning = _convex_turning(curve, lo, hi, params.spacing / 16)
-        corners.append(float(np.interp(0.5 * turning[-1], turning, ts)) % curve.period)
-        curvature.append(float(kappa[runs[i]].min()))
-    order = np.argsort(corners)
-    return np.asarray(corners)[order], np.asarray(curvature)[order]
 
 
 def corner_vertices(curve: ClosedCurve, corners: np.ndarray, clearance: float, spacing: float):
@@ -345,7 +322,7 @@ def edge_model_fast(part: PartMask, scale: ImageScale, params: VisionParams, fra
         _, _, kappa = closed_geometry(np.concatenate([at(c, t) for c, t in zip(curves, ts)]), [len(t) for t in ts],
                                       window)
         bounds = np.cumsum([0] + [len(t) for t in ts])
-        corners = [find_corners(c, kappa[bounds[i]:bounds[i + 1]], ts[i], params, window)
+        corners = [corners_from_curvature(c, kappa[bounds[i]:bounds[i + 1]], ts[i], params, window)
                    for i, c in enumerate(curves)]
     anchored = [i for i in range(len(curves)) if len(corners[i][0])]
     plain = [i for i in range(len(curves)) if not len(corners[i][0])]

@@ -1,33 +1,18 @@
-"""``drakegrasp verify`` through its own parser (the subcommand's module, as the CLI registers it)."""
+"""``drakegrasp verify``: both verdicts in JSON, hand-made contacts, sampling, one-line errors."""
 
 from __future__ import annotations
 
 import json
-import sys
 
 import pytest
 
-from drakegrasp.cli import verify
-from drakegrasp.cli.common import EXIT_BAD_INPUT, Parser, UsageError
-from drakegrasp.errors import DrakeGraspError
+from drakegrasp.cli import main
 
 pytestmark = pytest.mark.sim
 
 
 def run(argv: list[str]) -> int:
-    """What ``drakegrasp.cli.main`` does with a parser that holds ``verify``."""
-    parser = Parser(prog="drakegrasp")
-    sub = parser.add_subparsers(dest="command", parser_class=Parser, required=True)
-    verify.add_parser(sub)
-    try:
-        args = parser.parse_args(["verify"] + argv)
-        return int(args.run(args) or 0)
-    except UsageError as error:
-        print(str(error), file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except DrakeGraspError as error:
-        print(f"drakegrasp: error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    return main(["verify"] + argv)
 
 
 def test_verify_json_has_both_verdicts_and_timings(capsys):

@@ -39,12 +39,26 @@ def add_parser(sub) -> None:
                        "and drakegrasp plan IMAGE.png as a process, instead")
     stage.add_argument("--planar-check", action="store_true",
                        help="time the planar contact check on the examples and parts instead")
+    stage.add_argument("--fingers", action="store_true",
+                       help="time three, four and five fingers (fast planner against the vectorized and reference "
+                       "planners) and the friction test alone, instead; --plot draws time against candidates")
     bench.add_argument("--simulate", action="store_true", help="with --execution: simulate each execution too")
     bench.set_defaults(run=run)
 
 
 def _run_stage(args) -> int:
-    """``--vision``, ``--execution`` or ``--planar-check``: medians of that stage, as lines or JSON."""
+    """``--vision``, ``--fingers``, ``--execution`` or ``--planar-check``: medians of that stage, as
+    lines or JSON."""
+    if args.fingers:
+        from drakegrasp.bench_fingers import fingers_figure, run_fingers_bench, summary_lines
+
+        check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})
+        report = run_fingers_bench(args.repeats, quick=args.quick,
+                                   freed_memory_kept=bool(getattr(args, "freed_memory_kept", False)))
+        if args.plot:
+            save_figure(args.plot, fingers_figure(report), "--plot")
+        print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
+        return 0 if all(c["identical"] for c in report["cases"] + report["friction_test"]) else 1
     if args.vision:
         from drakegrasp.bench_vision import run_vision_bench, summary_lines
 
@@ -76,7 +90,7 @@ def run(args) -> int:
 
     if args.simulate and not args.execution:
         raise InvalidParameterError("--simulate goes with --execution")
-    if args.execution or args.planar_check or args.vision:
+    if args.execution or args.planar_check or args.vision or args.fingers:
         return _run_stage(args)
 
     check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})

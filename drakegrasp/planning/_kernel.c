@@ -1,22 +1,31 @@
 /*
- * Compiled inner loops of the fast planner (drakegrasp/planning/fast.py).
+ * Compiled inner loops of the fast planners (drakegrasp/planning/fast.py for three fingers,
+ * fast_fingers.py for any number) and of step 4 with friction (friction_fast.py).
  *
- * Each function does what a numpy function of fast.py does, on the same arrays and with the
- * same floating-point operations in the same order, so that the two give identical results:
+ * Each function does what a numpy function does, on the same arrays and with the same
+ * floating-point operations in the same order, so that the two give identical results:
  *
- *   fill_tables    <-> build_pair_tables (the side-stretch tables, flat and packed)
- *   steps_1_2      <-> _steps_1_and_2  (the 26 motions of steps 1 and 2 on candidate words)
- *   step3_mark     <-> _Step3.valid    (step 3 of each table entry a candidate uses; entries
- *                                       whose test points fall in the raster's band are left,
- *                                       with their test points, to the exact polygon test in
- *                                       Python)
- *   step3_collect  <-> _step_3         (candidates whose three sides pass, as rows and keys),
+ *   fill_tables    <-> pair_tables.build_pair_tables (the side-stretch tables, flat and packed)
+ *   steps_1_2      <-> fast._steps_1_and_2  (the 26 motions of steps 1 and 2 on candidate words)
+ *   step3_mark     <-> fast._Step3.valid    (step 3 of each table entry a candidate uses; entries
+ *                                            whose test points fall in the raster's band are left,
+ *                                            with their test points, to the exact polygon test in
+ *                                            Python)
+ *   step3_collect  <-> fast._step_3         (candidates whose three sides pass, as rows and keys),
  *                      and optionally vectorized.step4_rows (Ceva's test and the normals'
  *                      positive span) on them
- *   metrics3       <-> vectorized.grasp_metrics (lambda_mean and area, three fingers)
+ *   metrics        <-> vectorized.grasp_metrics (lambda_mean and area, any number of fingers),
+ *                      eight grasps at a time
+ *   friction       <-> friction_fast.equilibrium (step 4 with friction: a tetrahedron of the shrunk
+ *                      edge wrenches that holds the origin), eight grasps at a time
+ *   steps_n        <-> fast_fingers._steps_numpy (n fingers: cyclic order, steps 1 and 2 on the side
+ *                      masks, step 3 from the masks' step-3 bit, the survivors' metrics from the tabulated
+ *                      terms); the cyclic order and step 2 by other means than numpy's (cyclic.py and
+ *                      fast_fingers.py say why they agree exactly)
  *
  * Arrays are passed as C-contiguous buffers; their sizes are checked against the counts
- * given. Build with -ffp-contract=off so that no multiply-add is fused.
+ * given. Build with -ffp-contract=off so that no multiply-add is fused. The eight-grasp batches are
+ * loops over lanes that the compiler vectorizes, lane by lane the same IEEE operations.
  */
 
 #define PY_SSIZE_T_CLEAN
@@ -472,18 +481,108 @@ done:
     return result;
 }
 
-/* vectorized.grasp_metrics of three-finger grasps, operation by operation: lambda_mean sums, for
- * finger i, its neighbours i + 1 and i - 1, and g moved by +dg then -dg, the positive parts of
- * sigma times the length gradients, in that order; area is |0.5 (sum of the edges' cross products)|. */
-static PyObject *metrics3(PyObject *self, PyObject *args) {
-    Py_ssize_t n, n_points, sigma;
+/* vectorized.grasp_metrics of grasps rows[0 .. nb-1] (nb <= LANES, fingers in cyclic order),
+ * operation by operation: lambda_mean sums, for finger i, its neighbours i + 1 and i - 1, and g moved
+ * by +dg then -dg, the positive parts of sigma times the length gradients, in that order, and divides
+ * by 4 n; area is |0.5 (sum of the edges' cross products)|. Lanes past nb repeat grasp 0. The length
+ * of side (i, i + 1) serves both its fingers (lengths are symmetric to the bit). */
+#define LANES 8
+#define MAX_METRIC_FINGERS 128
+/* The batches are compiled for AVX-512, AVX2 and the baseline, chosen at load time (glibc ifunc). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define VECTOR_CLONES
+#endif
+
+/* Square roots of a batch, in place. The compiler does not vectorize sqrt where it may set errno (the
+ * build leaves -fmath-errno on); SSE2's correctly rounded square root of two lanes at a time gives
+ * the same results, about as fast per lane as the wider ones. */
+#if defined(__SSE2__)
+#include <emmintrin.h>
+static inline __attribute__((always_inline)) void sqrt_lanes(double *x) {
+    for (int b = 0; b < LANES; b += 2)
+        _mm_storeu_pd(x + b, _mm_sqrt_pd(_mm_loadu_pd(x + b)));
+}
+#else
+static inline void sqrt_lanes(double *x) {
+    for (int b = 0; b < LANES; b++)
+        x[b] = sqrt(x[b]);
+}
+#endif
+VECTOR_CLONES
+static void metrics_batch(const int64_t *rows, Py_ssize_t nb, Py_ssize_t fingers, const double *gx, const double *gy,
+                          const double *const *moved_x, const double *const *moved_y, double dg, double sigma,
+                          double *lam, double *area) {
+    double x[MAX_METRIC_FINGERS][LANES], y[MAX_METRIC_FINGERS][LANES], total[LANES], twice[LANES];
+    double mx[2][MAX_METRIC_FINGERS][LANES], my[2][MAX_METRIC_FINGERS][LANES]; /* g moved by +dg, -dg */
+    double side[MAX_METRIC_FINGERS][LANES], side2[MAX_METRIC_FINGERS][LANES]; /* side (i, i + 1): length, squared */
+    for (Py_ssize_t i = 0; i < fingers; i++)
+        for (int b = 0; b < LANES; b++) {
+            int64_t f = rows[(b < nb ? b : 0) * fingers + i];
+            x[i][b] = gx[f];
+            y[i][b] = gy[f];
+            mx[0][i][b] = moved_x[0][f];
+            my[0][i][b] = moved_y[0][f];
+            mx[1][i][b] = moved_x[1][f];
+            my[1][i][b] = moved_y[1][f];
+        }
+    for (int b = 0; b < LANES; b++) {
+        total[b] = 0.0;
+        twice[b] = 0.0;
+    }
+    for (Py_ssize_t i = 0; i < fingers; i++) {
+        Py_ssize_t j = i + 1 == fingers ? 0 : i + 1;
+        for (int b = 0; b < LANES; b++) {
+            double dx = x[i][b] - x[j][b], dy = y[i][b] - y[j][b];
+            side2[i][b] = side[i][b] = dx * dx + dy * dy;
+        }
+        sqrt_lanes(side[i]);
+    }
+    /* A term whose squared moved length does not exceed (sigma = -1: fall below) the squared side is
+     * <= 0 (sqrt is monotone), so its positive part is a zero and adding it changes no sum (which is
+     * never -0.0): its root and quotient are skipped, lane by lane (the divider is the bottleneck). */
+    for (Py_ssize_t i = 0; i < fingers; i++) {
+        Py_ssize_t next = i + 1 == fingers ? 0 : i + 1, prev = i == 0 ? fingers - 1 : i - 1;
+        for (int nbr = 0; nbr < 2; nbr++) {
+            const double *ox = x[nbr == 0 ? next : prev], *oy = y[nbr == 0 ? next : prev];
+            const double *base = side[nbr == 0 ? i : prev], *base2 = side2[nbr == 0 ? i : prev];
+            for (int move = 0; move < 2; move++) {
+                double len[LANES];
+                for (int b = 0; b < LANES; b++) {
+                    double dx = mx[move][i][b] - ox[b], dy = my[move][i][b] - oy[b];
+                    len[b] = dx * dx + dy * dy;
+                }
+                for (int b = 0; b < LANES; b++) {
+                    if (sigma > 0 ? len[b] > base2[b] : len[b] < base2[b]) {
+                        double term = sigma * ((sqrt(len[b]) - base[b]) / dg);
+                        total[b] += (term >= 0.0 || term != term) ? term : 0.0; /* np.maximum(term, 0.0) */
+                    }
+                }
+            }
+        }
+        for (int b = 0; b < LANES; b++)
+            twice[b] += x[i][b] * y[next][b] - x[next][b] * y[i][b];
+    }
+    for (Py_ssize_t b = 0; b < nb; b++) {
+        lam[b] = total[b] / (double)(4 * fingers);
+        area[b] = fabs(0.5 * twice[b]);
+    }
+}
+
+static PyObject *metrics(PyObject *self, PyObject *args) {
+    Py_ssize_t n, fingers, n_points, sigma;
     double dg;
     Py_buffer rows_b, gx_b, gy_b, px_b, py_b, mx_b, my_b, lam_b, area_b;
-    if (!PyArg_ParseTuple(args, "y*ny*y*y*y*y*y*ndnw*w*", &rows_b, &n, &gx_b, &gy_b, &px_b, &py_b, &mx_b, &my_b,
-                          &n_points, &dg, &sigma, &lam_b, &area_b))
+    if (!PyArg_ParseTuple(args, "y*nny*y*y*y*y*y*ndnw*w*", &rows_b, &n, &fingers, &gx_b, &gy_b, &px_b, &py_b,
+                          &mx_b, &my_b, &n_points, &dg, &sigma, &lam_b, &area_b))
         return NULL;
     PyObject *result = NULL;
-    if (check_size(&rows_b, 3 * n, 8, "rows") || check_size(&gx_b, n_points, 8, "gx")
+    if (fingers < 3 || fingers > MAX_METRIC_FINGERS) {
+        PyErr_SetString(PyExc_ValueError, "finger count out of range");
+        goto done;
+    }
+    if (check_size(&rows_b, fingers * n, 8, "rows") || check_size(&gx_b, n_points, 8, "gx")
         || check_size(&gy_b, n_points, 8, "gy") || check_size(&px_b, n_points, 8, "plus_x")
         || check_size(&py_b, n_points, 8, "plus_y") || check_size(&mx_b, n_points, 8, "minus_x")
         || check_size(&my_b, n_points, 8, "minus_y") || check_size(&lam_b, n, 8, "lambda_mean")
@@ -491,40 +590,583 @@ static PyObject *metrics3(PyObject *self, PyObject *args) {
         goto done;
     {
         const int64_t *rows = rows_b.buf;
-        const double *gx = gx_b.buf, *gy = gy_b.buf;
+        for (Py_ssize_t i = 0; i < fingers * n; i++)
+            if (rows[i] < 0 || rows[i] >= n_points) {
+                PyErr_SetString(PyExc_ValueError, "point row out of range");
+                goto done;
+            }
         const double *moved_x[2] = {px_b.buf, mx_b.buf}, *moved_y[2] = {py_b.buf, my_b.buf};
         double *lam = lam_b.buf, *area = area_b.buf;
-        for (Py_ssize_t m = 0; m < n; m++) {
-            const int64_t *r = rows + 3 * m;
-            for (int i = 0; i < 3; i++)
-                if (r[i] < 0 || r[i] >= n_points) {
-                    PyErr_SetString(PyExc_ValueError, "point row out of range");
-                    goto done;
-                }
-            double total = 0.0;
-            for (int i = 0; i < 3; i++)
-                for (int side = 0; side < 2; side++) {
-                    int64_t f = r[i], o = r[side == 0 ? (i + 1) % 3 : (i + 2) % 3];
-                    double base = length(gx[f], gy[f], gx[o], gy[o]);
-                    for (int move = 0; move < 2; move++) {
-                        double grad = (length(moved_x[move][f], moved_y[move][f], gx[o], gy[o]) - base) / dg;
-                        double term = (double)sigma * grad;
-                        total += (term >= 0.0 || isnan(term)) ? term : 0.0; /* np.maximum(term, 0.0) */
-                    }
-                }
-            lam[m] = total / 12.0;
-            double twice = 0.0;
-            for (int i = 0; i < 3; i++) {
-                int64_t a = r[i], b = r[(i + 1) % 3];
-                twice += gx[a] * gy[b] - gx[b] * gy[a];
-            }
-            area[m] = fabs(0.5 * twice);
-        }
+        for (Py_ssize_t m = 0; m < n; m += LANES)
+            metrics_batch(rows + fingers * m, n - m < LANES ? n - m : LANES, fingers, gx_b.buf,
+                          gy_b.buf, moved_x, moved_y, dg, (double)sigma, lam + m, area + m);
         Py_INCREF(Py_None);
         result = Py_None;
     }
 done:
     RELEASE(&rows_b, &gx_b, &gy_b, &px_b, &py_b, &mx_b, &my_b, &lam_b, &area_b);
+    return result;
+}
+
+/* ---- step 4 with friction (friction_fast.equilibrium) ---------------------------------------- */
+
+/* Largest 2n the friction test takes (friction_fast.MAX_FINGERS = 8 fingers), and its tables. */
+#define MAX_EDGES 16
+#define MAX_EDGE_PAIRS 120  /* 16 choose 2 */
+#define MAX_TRIPLES 560     /* 16 choose 3 */
+/* Tetrahedra (in the tables' order) the first pass tries on every batch of grasps. */
+#define FIRST_PASS_TETRAHEDRA 16
+/* Grasps decided together (LANES): every loop over them is one the compiler vectorizes, lane by lane
+ * the same IEEE operations as the scalar (and numpy) code. */
+
+typedef struct {
+    Py_ssize_t fingers, n_pairs, n_triples, n_tetra;
+    const int64_t *pairs, *triples, *tetra; /* friction_fast.index_tables */
+    double mu, scale, keep, delta, singular, slack, min_size;
+} FrictionTables;
+
+/* friction_fast.equilibrium of grasps rows[index[b]], b < nb <= LANES (consecutive from index[0] when
+ * index is NULL): the shrunk edge wrenches, their determinants, then tetrahedra first .. last - 1 in
+ * the tables' order until every grasp has one holding the origin. Lanes past nb repeat the first
+ * grasp and are not written: out[b] is 1 where a tetrahedron was found. */
+VECTOR_CLONES
+static void friction_batch(const int64_t *rows, const int64_t *index, Py_ssize_t nb, const FrictionTables *tb,
+                           Py_ssize_t first, Py_ssize_t last, const double *cx, const double *cy, const double *tx,
+                           const double *ty, const double *nx, const double *ny, uint8_t *out) {
+    double c[2][MAX_EDGES / 2][LANES], t[2][MAX_EDGES / 2][LANES], nr[2][MAX_EDGES / 2][LANES];
+    double rx[MAX_EDGES / 2][LANES], ry[MAX_EDGES / 2][LANES];
+    double q[3][MAX_EDGES][LANES], X[MAX_EDGE_PAIRS][LANES], D[MAX_TRIPLES][LANES];
+    double sx[LANES], sy[LANES], size2[LANES], per_size[LANES], total[3][LANES];
+    int64_t hit[LANES];
+    const Py_ssize_t fingers = tb->fingers, m = 2 * fingers;
+    const double mu = tb->mu, scale = tb->scale, keep = tb->keep, delta = tb->delta;
+    for (Py_ssize_t i = 0; i < fingers; i++)
+        for (int b = 0; b < LANES; b++) {
+            Py_ssize_t g = b < nb ? b : 0;
+            int64_t r = rows[(index ? index[g] : g) * fingers + i];
+            c[0][i][b] = cx[r];
+            c[1][i][b] = cy[r];
+            t[0][i][b] = tx[r];
+            t[1][i][b] = ty[r];
+            nr[0][i][b] = nx[r];
+            nr[1][i][b] = ny[r];
+        }
+    for (int b = 0; b < LANES; b++) {
+        sx[b] = 0.0;
+        sy[b] = 0.0;
+        size2[b] = 0.0;
+        total[0][b] = total[1][b] = total[2][b] = 0.0;
+        hit[b] = b >= nb;
+    }
+    for (Py_ssize_t i = 0; i < fingers; i++)
+        for (int b = 0; b < LANES; b++) {
+            sx[b] = sx[b] + c[0][i][b];
+            sy[b] = sy[b] + c[1][i][b];
+        }
+    for (int b = 0; b < LANES; b++) {
+        sx[b] = sx[b] / (double)fingers;
+        sy[b] = sy[b] / (double)fingers;
+    }
+    for (Py_ssize_t i = 0; i < fingers; i++)
+        for (int b = 0; b < LANES; b++) {
+            rx[i][b] = c[0][i][b] - sx[b];
+            ry[i][b] = c[1][i][b] - sy[b];
+            double d = rx[i][b] * rx[i][b] + ry[i][b] * ry[i][b];
+            size2[b] = size2[b] >= d ? size2[b] : d; /* np.maximum */
+        }
+    sqrt_lanes(size2);
+    for (int b = 0; b < LANES; b++)
+        per_size[b] = 1.0 / (size2[b] >= tb->min_size ? size2[b] : tb->min_size);
+    for (int sign = 0; sign < 2; sign++)
+        for (Py_ssize_t i = 0; i < fingers; i++) {
+            Py_ssize_t k = sign * fingers + i;
+            for (int b = 0; b < LANES; b++) {
+                double ax = mu * t[0][i][b], ay = mu * t[1][i][b];
+                double x = (sign == 0 ? (-nr[0][i][b] + ax) : (-nr[0][i][b] - ax)) * scale;
+                double y = (sign == 0 ? (-nr[1][i][b] + ay) : (-nr[1][i][b] - ay)) * scale;
+                double mo = (rx[i][b] * y - ry[i][b] * x) * per_size[b];
+                q[0][k][b] = x;
+                q[1][k][b] = y;
+                q[2][k][b] = mo;
+                total[0][b] = total[0][b] + x;
+                total[1][b] = total[1][b] + y;
+                total[2][b] = total[2][b] + mo;
+            }
+        }
+    for (int a = 0; a < 3; a++)
+        for (Py_ssize_t k = 0; k < m; k++)
+            for (int b = 0; b < LANES; b++)
+                q[a][k][b] = keep * q[a][k][b] + delta * total[a][b];
+    for (Py_ssize_t p = 0; p < tb->n_pairs; p++) {
+        const double *xi = q[0][tb->pairs[2 * p]], *yi = q[1][tb->pairs[2 * p]];
+        const double *xj = q[0][tb->pairs[2 * p + 1]], *yj = q[1][tb->pairs[2 * p + 1]];
+        for (int b = 0; b < LANES; b++)
+            X[p][b] = xi[b] * yj[b] - yi[b] * xj[b];
+    }
+    for (Py_ssize_t s = 0; s < tb->n_triples; s++) {
+        const int64_t *w = tb->triples + 6 * s;
+        const double *mi = q[2][w[0]], *mj = q[2][w[1]], *mk = q[2][w[2]], *xjk = X[w[3]], *xik = X[w[4]],
+                     *xij = X[w[5]];
+        for (int b = 0; b < LANES; b++)
+            D[s][b] = (mi[b] * xjk[b] - mj[b] * xik[b]) + mk[b] * xij[b];
+    }
+    int left = 1;
+    for (Py_ssize_t s = first; s < last && left; s++) {
+        const int64_t *w = tb->tetra + 4 * s;
+        const double *d0 = D[w[0]], *d1 = D[w[1]], *d2 = D[w[2]], *d3 = D[w[3]];
+        for (int b = 0; b < LANES; b++) {
+            double s0 = d0[b], s1 = -d1[b], s2 = d2[b], s3 = -d3[b];
+            double V = s0 + s1 + s2 + s3;
+            double lo01 = s0 < s1 ? s0 : s1, lo23 = s2 < s3 ? s2 : s3, hi01 = s0 > s1 ? s0 : s1, hi23 = s2 > s3 ? s2 : s3;
+            double lo = lo01 < lo23 ? lo01 : lo23, hi = hi01 > hi23 ? hi01 : hi23;
+            double tol = tb->slack * fabs(V);
+            hit[b] |= ((V > tb->singular) & (lo >= -tol)) | ((V < -tb->singular) & (hi <= tol));
+        }
+        int64_t all = 1;
+        for (int b = 0; b < LANES; b++)
+            all &= hit[b];
+        left = !all;
+    }
+    for (Py_ssize_t b = 0; b < nb; b++)
+        out[b] = (uint8_t)hit[b];
+}
+
+/* friction_fast.equilibrium of grasps rows[0 .. n-1] into out[0 .. n-1]. First pass: the first
+ * tetrahedra, eight grasps at a time; second pass: the grasps still undecided, gathered eight at a
+ * time, with the other tetrahedra (so that a batch with one grasp without equilibrium does not try
+ * every tetrahedron for all eight). -1 with an exception set when out of memory. */
+static int friction_rows(const int64_t *rows, Py_ssize_t n, const FrictionTables *tb, const double *cx,
+                         const double *cy, const double *tx, const double *ty, const double *nx, const double *ny,
+                         uint8_t *out) {
+    Py_ssize_t fingers = tb->fingers, early = tb->n_tetra < FIRST_PASS_TETRAHEDRA ? tb->n_tetra : FIRST_PASS_TETRAHEDRA;
+    int64_t *undecided = PyMem_Malloc((n > 0 ? n : 1) * sizeof(int64_t));
+    if (!undecided) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    Py_ssize_t n_undecided = 0;
+    for (Py_ssize_t g = 0; g < n; g += LANES) {
+        Py_ssize_t nb = n - g < LANES ? n - g : LANES;
+        friction_batch(rows + fingers * g, NULL, nb, tb, 0, early, cx, cy, tx, ty, nx, ny, out + g);
+        for (Py_ssize_t b = 0; b < nb; b++)
+            if (!out[g + b])
+                undecided[n_undecided++] = g + b;
+    }
+    for (Py_ssize_t u = 0; u < n_undecided && early < tb->n_tetra; u += LANES) {
+        Py_ssize_t nb = n_undecided - u < LANES ? n_undecided - u : LANES;
+        uint8_t found[LANES];
+        friction_batch(rows, undecided + u, nb, tb, early, tb->n_tetra, cx, cy, tx, ty, nx, ny, found);
+        for (Py_ssize_t b = 0; b < nb; b++)
+            out[undecided[u + b]] = found[b];
+    }
+    PyMem_Free(undecided);
+    return 0;
+}
+
+/* The friction tables of a call: index tables checked against the finger count, the constants. */
+static int friction_tables(FrictionTables *tb, Py_ssize_t fingers, const Py_buffer *pa_b, Py_ssize_t n_pairs,
+                           const Py_buffer *tr_b, Py_ssize_t n_triples, const Py_buffer *te_b, Py_ssize_t n_tetra,
+                           double mu, double scale, double keep, double delta, double singular, double slack,
+                           double min_size) {
+    Py_ssize_t m = 2 * fingers;
+    if (fingers < 2 || m > MAX_EDGES || n_pairs != m * (m - 1) / 2 || n_triples != n_pairs * (m - 2) / 3
+        || n_tetra != n_triples * (m - 3) / 4) {
+        PyErr_SetString(PyExc_ValueError, "finger count or index tables out of range");
+        return -1;
+    }
+    if (check_size(pa_b, 2 * n_pairs, 8, "pairs") || check_size(tr_b, 6 * n_triples, 8, "triples")
+        || check_size(te_b, 4 * n_tetra, 8, "tetra"))
+        return -1;
+    const int64_t *pairs = pa_b->buf, *triples = tr_b->buf, *tetra = te_b->buf;
+    for (Py_ssize_t i = 0; i < 2 * n_pairs; i++)
+        if (pairs[i] < 0 || pairs[i] >= m) {
+            PyErr_SetString(PyExc_ValueError, "pair index out of range");
+            return -1;
+        }
+    for (Py_ssize_t i = 0; i < 6 * n_triples; i++)
+        if (triples[i] < 0 || triples[i] >= (i % 6 < 3 ? m : n_pairs)) {
+            PyErr_SetString(PyExc_ValueError, "triple index out of range");
+            return -1;
+        }
+    for (Py_ssize_t i = 0; i < 4 * n_tetra; i++)
+        if (tetra[i] < 0 || tetra[i] >= n_triples) {
+            PyErr_SetString(PyExc_ValueError, "tetrahedron index out of range");
+            return -1;
+        }
+    FrictionTables t = {fingers, n_pairs, n_triples, n_tetra, pairs, triples, tetra,
+                        mu, scale, keep, delta, singular, slack, min_size};
+    *tb = t;
+    return 0;
+}
+
+static PyObject *friction(PyObject *self, PyObject *args) {
+    Py_ssize_t n, fingers, n_points, n_pairs, n_triples, n_tetra;
+    double mu, scale, keep, delta, singular, slack, min_size;
+    Py_buffer rows_b, cx_b, cy_b, tx_b, ty_b, nx_b, ny_b, pa_b, tr_b, te_b, out_b;
+    if (!PyArg_ParseTuple(args, "y*nny*y*y*y*y*y*nddddy*ny*ny*ndddw*", &rows_b, &n, &fingers, &cx_b, &cy_b, &tx_b, &ty_b,
+                          &nx_b, &ny_b, &n_points, &mu, &scale, &keep, &delta, &pa_b, &n_pairs, &tr_b, &n_triples,
+                          &te_b, &n_tetra, &singular, &slack, &min_size, &out_b))
+        return NULL;
+    PyObject *result = NULL;
+    FrictionTables tb;
+    if (friction_tables(&tb, fingers, &pa_b, n_pairs, &tr_b, n_triples, &te_b, n_tetra, mu, scale, keep, delta,
+                        singular, slack, min_size) < 0)
+        goto done;
+    if (check_size(&rows_b, fingers * n, 8, "rows") || check_size(&cx_b, n_points, 8, "cx")
+        || check_size(&cy_b, n_points, 8, "cy") || check_size(&tx_b, n_points, 8, "tx")
+        || check_size(&ty_b, n_points, 8, "ty") || check_size(&nx_b, n_points, 8, "nx")
+        || check_size(&ny_b, n_points, 8, "ny") || check_size(&out_b, n, 1, "out"))
+        goto done;
+    {
+        const int64_t *rows = rows_b.buf;
+        for (Py_ssize_t i = 0; i < fingers * n; i++)
+            if (rows[i] < 0 || rows[i] >= n_points) {
+                PyErr_SetString(PyExc_ValueError, "point row out of range");
+                goto done;
+            }
+        if (friction_rows(rows, n, &tb, cx_b.buf, cy_b.buf, tx_b.buf, ty_b.buf, nx_b.buf, ny_b.buf, out_b.buf) < 0)
+            goto done;
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+done:
+    RELEASE(&rows_b, &cx_b, &cy_b, &tx_b, &ty_b, &nx_b, &ny_b, &pa_b, &tr_b, &te_b, &out_b);
+    return result;
+}
+
+/* ---- steps 1 to 3 of n-finger candidates (fast_fingers._steps_numpy) --------------------------- */
+
+/* Columns of a group's combination table (fast_fingers: COMBINATION_COLUMNS); then the segments. */
+enum { G_END, G_FIRST, G_SEGMENTS };
+/* Bit of a side mask that says its two test points pass step 3 (bits 0..8: the stretch planes). */
+#define STEP3_BIT 9
+#define MAX_STEP_FINGERS 128
+
+/* Angle class of (x, y) as atan2 orders it: -pi, (-pi, 0), +-0, (0, pi), +pi (fast_fingers.angle_class). */
+static int angle_class(double x, double y) {
+    int right = (x > 0) | ((x == 0) & !signbit(x));
+    int axis = right ? 2 : (signbit(y) ? 0 : 4);
+    return y > 0 ? 3 : (y < 0 ? 1 : axis);
+}
+
+/* Whether finger u comes before finger v around the centroid where the comparison is certain
+ * (fast_fingers.before), without branches. */
+static int before(int cu, double xu, double yu, int iu, int cv, double xv, double yv, int iv) {
+    double c = xu * yv - yu * xv;
+    int half = (cu == 1) | (cu == 3);
+    int same = (half & (c != 0)) ? (c > 0) : (iu < iv);
+    return (cu != cv) ? (cu < cv) : same;
+}
+
+/* Whether atan2 might order u and v otherwise than before() (fast_fingers.uncertain). */
+static int uncertain(int cu, double xu, double yu, int cv, double xv, double yv, double tie) {
+    int half_u = (cu == 1) | (cu == 3), half_v = (cv == 1) | (cv == 3);
+    double scale = (fabs(xu) + fabs(yu)) * (fabs(xv) + fabs(yv));
+    int parallel = half_u & (fabs(xu * yv - yu * xv) <= tie * scale);
+    int on_axis = (half_u & (fabs(yu) <= tie * fabs(xu))) | (half_v & (fabs(yv) <= tie * fabs(xv)));
+    return cu == cv ? parallel : on_axis;
+}
+
+/* Step 2 as an automaton (fast_fingers.step2_from_masks counts the same walks): from a start motion
+ * s of finger 0, the set of (motion u of the next finger, whether a finger has moved yet) reachable
+ * through the sides' "does not stretch" matrices, 6 bits u + 3 moved. WALK[N][R] is the set after one
+ * side whose matrix is N (bit 3 u + w: no stretch when its ends move by u, w). Step 2 fails when some
+ * start comes back to itself having moved: s = -1, +1 (moved from the start), or 0 with a move. */
+static uint8_t WALK[512][64];
+static const uint8_t WALK_START[3] = {1 << 3, 1 << 1, 1 << 5}, WALK_END[3] = {1 << 3, 1 << 4, 1 << 5};
+
+static void init_walks(void) {
+    for (int N = 0; N < 512; N++)
+        for (int R = 0; R < 64; R++) {
+            int out = 0;
+            for (int u = 0; u < 3; u++)
+                for (int moved = 0; moved < 2; moved++)
+                    if (R & (1 << (u + 3 * moved)))
+                        for (int w = 0; w < 3; w++)
+                            if (N & (1 << (3 * u + w)))
+                                out |= 1 << (w + 3 * (moved | (w != 1)));
+            WALK[N][R] = (uint8_t)out;
+        }
+}
+
+static int step2_passes(const uint16_t *mask, Py_ssize_t n) {
+    int r0 = WALK_START[0], r1 = WALK_START[1], r2 = WALK_START[2];
+    for (Py_ssize_t a = 0; a < n; a++) {
+        int N = ~mask[a] & 0x1FF;
+        r0 = WALK[N][r0];
+        r1 = WALK[N][r1];
+        r2 = WALK[N][r2];
+    }
+    return !((r0 & WALK_END[0]) | (r1 & WALK_END[1]) | (r2 & WALK_END[2]));
+}
+
+/* cyclic.cyclic_permutation of one grasp (rows row[0 .. n-1], n > 3): perm[a] is the finger (index
+ * into row) in place a around the centroid. perm must hold 0 .. n-1 on entry. */
+static void cyclic_order(const int64_t *row, Py_ssize_t n, const double *gx, const double *gy, double angle_tie,
+                         int *perm) {
+    double dx[MAX_STEP_FINGERS], dy[MAX_STEP_FINGERS], angle[MAX_STEP_FINGERS];
+    int cls[MAX_STEP_FINGERS];
+    double sx = 0.0, sy = 0.0;
+    for (Py_ssize_t q = 0; q < n; q++) {
+        sx = sx + gx[row[q]];
+        sy = sy + gy[row[q]];
+    }
+    sx = sx / (double)n;
+    sy = sy / (double)n;
+    for (Py_ssize_t q = 0; q < n; q++) {
+        dx[q] = gx[row[q]] - sx;
+        dy[q] = gy[row[q]] - sy;
+        cls[q] = angle_class(dx[q], dy[q]);
+    }
+    int unsure = 0;
+    for (Py_ssize_t i = 0; i < n; i++)
+        for (Py_ssize_t j = i + 1; j < n; j++)
+            unsure |= uncertain(cls[i], dx[i], dy[i], cls[j], dx[j], dy[j], angle_tie);
+    if (unsure) /* the reference's order: atan2 (math.atan2 is the C library's), ties by index */
+        for (Py_ssize_t q = 0; q < n; q++)
+            angle[q] = atan2(dy[q], dx[q]);
+    for (Py_ssize_t pass = 0; pass < n - 1; pass++) /* the numpy version's network */
+        for (Py_ssize_t i = 0; i < n - 1 - pass; i++) {
+            int a = perm[i], b = perm[i + 1];
+            int swap = unsure ? (angle[b] < angle[a] || (angle[b] == angle[a] && b < a))
+                              : before(cls[b], dx[b], dy[b], b, cls[a], dx[a], dy[a], a);
+            perm[i] = swap ? b : a;
+            perm[i + 1] = swap ? a : b;
+        }
+}
+
+/* cyclic_order of grasps rows (n, fingers) into perm (n, fingers), for tests. */
+static PyObject *cyclic_orders(PyObject *self, PyObject *args) {
+    Py_ssize_t n, fingers, n_points;
+    double angle_tie;
+    Py_buffer rows_b, gx_b, gy_b, perm_b;
+    if (!PyArg_ParseTuple(args, "y*nny*y*ndw*", &rows_b, &n, &fingers, &gx_b, &gy_b, &n_points, &angle_tie, &perm_b))
+        return NULL;
+    PyObject *result = NULL;
+    if (fingers < 4 || fingers > MAX_STEP_FINGERS) {
+        PyErr_SetString(PyExc_ValueError, "finger count out of range");
+        goto done;
+    }
+    if (check_size(&rows_b, n * fingers, 8, "rows") || check_size(&gx_b, n_points, 8, "gx")
+        || check_size(&gy_b, n_points, 8, "gy") || check_size(&perm_b, n * fingers, 8, "perm"))
+        goto done;
+    {
+        const int64_t *rows = rows_b.buf;
+        int64_t *out = perm_b.buf;
+        for (Py_ssize_t i = 0; i < n * fingers; i++)
+            if (rows[i] < 0 || rows[i] >= n_points) {
+                PyErr_SetString(PyExc_ValueError, "point row out of range");
+                goto done;
+            }
+        int perm[MAX_STEP_FINGERS];
+        for (Py_ssize_t m = 0; m < n; m++) {
+            for (Py_ssize_t q = 0; q < fingers; q++)
+                perm[q] = (int)q;
+            cyclic_order(rows + m * fingers, fingers, gx_b.buf, gy_b.buf, angle_tie, perm);
+            for (Py_ssize_t q = 0; q < fingers; q++)
+                out[m * fingers + q] = perm[q];
+        }
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+done:
+    RELEASE(&rows_b, &gx_b, &gy_b, &perm_b);
+    return result;
+}
+
+static PyObject *steps_n(PyObject *self, PyObject *args) {
+    Py_ssize_t lo, hi, n_comb, fingers, n_segments, n_entries, n_points, io;
+    double angle_tie;
+    PyObject *friction_args;
+    Py_buffer comb_b, counts_b, starts_b, off_b, masks_b, terms_b, gx_b, gy_b, rows_b, keys_b, lam_b, area_b;
+    if (!PyArg_ParseTuple(args, "nny*nny*y*ny*y*y*ny*y*nndw*w*w*w*O", &lo, &hi, &comb_b, &n_comb, &fingers, &counts_b,
+                          &starts_b, &n_segments, &off_b, &masks_b, &terms_b, &n_entries, &gx_b, &gy_b, &n_points, &io,
+                          &angle_tie, &rows_b, &keys_b, &lam_b, &area_b, &friction_args))
+        return NULL;
+    PyObject *result = NULL;
+    /* step 4 with friction on the survivors, when friction_args is (cx, cy, tx, ty, nx, ny, mu, scale, keep,
+     * delta, pairs, n_pairs, triples, n_triples, tetra, n_tetra, singular, slack, min_size) */
+    int with_friction = friction_args != Py_None;
+    Py_buffer fb[9] = {{0}};
+    FrictionTables tb;
+    uint8_t *verdict = NULL;
+    if (with_friction) {
+        Py_ssize_t n_pairs, n_triples, n_tetra;
+        double mu, scale, keep, delta, singular, slack, min_size;
+        if (!PyTuple_Check(friction_args)
+            || !PyArg_ParseTuple(friction_args, "y*y*y*y*y*y*ddddy*ny*ny*nddd", &fb[0], &fb[1], &fb[2], &fb[3], &fb[4],
+                                 &fb[5], &mu, &scale, &keep, &delta, &fb[6], &n_pairs, &fb[7], &n_triples, &fb[8],
+                                 &n_tetra, &singular, &slack, &min_size)) {
+            if (!PyErr_Occurred())
+                PyErr_SetString(PyExc_TypeError, "friction_args must be a tuple or None");
+            with_friction = 0;
+            goto done;
+        }
+        if (friction_tables(&tb, fingers, &fb[6], n_pairs, &fb[7], n_triples, &fb[8], n_tetra, mu, scale, keep, delta,
+                            singular, slack, min_size) < 0)
+            goto done;
+        for (int i = 0; i < 6; i++)
+            if (check_size(&fb[i], n_points, 8, "friction point coordinates"))
+                goto done;
+    }
+    Py_ssize_t width = G_SEGMENTS + fingers, cap = hi - lo;
+    if (fingers < 3 || fingers > MAX_STEP_FINGERS || lo < 0 || hi < lo) {
+        PyErr_SetString(PyExc_ValueError, "finger count or candidate range out of range");
+        goto done;
+    }
+    if (check_size(&comb_b, n_comb * width, 8, "comb") || check_size(&counts_b, n_segments, 8, "counts")
+        || check_size(&starts_b, n_segments, 8, "starts") || check_size(&off_b, n_segments * n_segments, 8, "offsets")
+        || check_size(&masks_b, n_entries, 2, "masks") || check_size(&terms_b, 2 * n_entries, 8, "terms")
+        || check_size(&gx_b, n_points, 8, "gx") || check_size(&gy_b, n_points, 8, "gy")
+        || check_size(&rows_b, fingers * cap, 8, "rows") || check_size(&keys_b, cap, 8, "keys")
+        || check_size(&lam_b, cap, 8, "lambda_mean") || check_size(&area_b, cap, 8, "area"))
+        goto done;
+    {
+        const int64_t *comb = comb_b.buf, *counts = counts_b.buf, *starts = starts_b.buf, *off = off_b.buf;
+        const uint16_t *masks = masks_b.buf;
+        const double *gx = gx_b.buf, *gy = gy_b.buf, *terms = terms_b.buf;
+        int64_t *rows_out = rows_b.buf, *keys_out = keys_b.buf;
+        double *lam_out = lam_b.buf, *area_out = area_b.buf;
+        int64_t digit[MAX_STEP_FINGERS], row[MAX_STEP_FINGERS], seg[MAX_STEP_FINGERS], cnt[MAX_STEP_FINGERS];
+        static int64_t pair_off[MAX_STEP_FINGERS * MAX_STEP_FINGERS]; /* the GIL is held: one call at a time */
+        int perm[MAX_STEP_FINGERS];
+        uint16_t mask[MAX_STEP_FINGERS];
+        long long passed1 = 0, passed2 = 0, passed3 = 0;
+        Py_ssize_t n_out = 0;
+        Py_ssize_t k = 0;
+        { /* first combination whose candidates end after lo */
+            Py_ssize_t a = 0, b = n_comb;
+            while (a < b) {
+                Py_ssize_t mid = (a + b) / 2;
+                if (comb[mid * width + G_END] <= lo)
+                    a = mid + 1;
+                else
+                    b = mid;
+            }
+            k = a;
+        }
+        int64_t u = lo;
+        while (u < hi) {
+            if (k >= n_comb) {
+                PyErr_SetString(PyExc_ValueError, "candidate past the last combination");
+                goto done;
+            }
+            const int64_t *c = comb + k * width;
+            int64_t begin = k == 0 ? 0 : comb[(k - 1) * width + G_END], end = c[G_END];
+            int64_t stop = end < hi ? end : hi;
+            for (Py_ssize_t q = 0; q < fingers; q++) {
+                seg[q] = c[G_SEGMENTS + q];
+                if (seg[q] < 0 || seg[q] >= n_segments || counts[seg[q]] < 1) {
+                    PyErr_SetString(PyExc_ValueError, "segment out of range");
+                    goto done;
+                }
+                cnt[q] = counts[seg[q]];
+            }
+            /* this combination's side tables: first entry of each ordered pair of its fingers, checked
+             * once so that every entry of a candidate is in range */
+            for (Py_ssize_t p = 0; p < fingers; p++) {
+                if (starts[seg[p]] < 0 || starts[seg[p]] + cnt[p] > n_points) {
+                    PyErr_SetString(PyExc_ValueError, "point row out of range");
+                    goto done;
+                }
+                for (Py_ssize_t q = 0; q < fingers; q++) {
+                    if (p == q)
+                        continue;
+                    int64_t o = off[seg[p] * n_segments + seg[q]];
+                    if (o < 0 || o + cnt[p] * cnt[q] > n_entries) {
+                        PyErr_SetString(PyExc_ValueError, "side table entry out of range");
+                        goto done;
+                    }
+                    pair_off[p * fingers + q] = o;
+                }
+            }
+            int64_t local = u - begin; /* digits of the first candidate, the last segment fastest */
+            for (Py_ssize_t q = fingers - 1; q >= 0; q--) {
+                digit[q] = local % cnt[q];
+                local = local / cnt[q];
+            }
+            for (; u < stop; u++) {
+                for (Py_ssize_t q = 0; q < fingers; q++) {
+                    row[q] = starts[seg[q]] + digit[q];
+                    perm[q] = (int)q;
+                }
+                if (fingers > 3)
+                    cyclic_order(row, fingers, gx, gy, angle_tie, perm);
+                for (Py_ssize_t a = 0, b = 1; a < fingers; a++, b = b + 1 == fingers ? 0 : b + 1) {
+                    int p = perm[a], q = perm[b];
+                    mask[a] = masks[pair_off[p * fingers + q] + digit[p] * cnt[q] + digit[q]];
+                }
+                int ok = 1;
+                for (Py_ssize_t a = 0, back = fingers - 1; a < fingers && ok; back = a, a++) /* step 1 */
+                    ok = (((mask[a] >> 1) | (mask[back] >> 3)) & 1) && (((mask[a] >> 7) | (mask[back] >> 5)) & 1);
+                if (ok) {
+                    passed1++;
+                    ok = step2_passes(mask, fingers);
+                }
+                if (ok) {
+                    passed2++;
+                    for (Py_ssize_t a = 0; a < fingers && ok; a++)
+                        ok = (mask[a] >> STEP3_BIT) & 1;
+                }
+                if (ok) { /* fast_fingers._metrics: the tabulated terms in grasp_metrics' order, and the area */
+                    passed3++;
+                    double total = 0.0, twice = 0.0;
+                    for (Py_ssize_t a = 0, b = 1, z = fingers - 1; a < fingers;
+                         z = a, a++, b = b + 1 == fingers ? 0 : b + 1) {
+                        int p = perm[a], q = perm[b], r = perm[z];
+                        int64_t forward = pair_off[p * fingers + q] + digit[p] * cnt[q] + digit[q];
+                        int64_t backward = pair_off[p * fingers + r] + digit[p] * cnt[r] + digit[r];
+                        total += terms[2 * forward];
+                        total += terms[2 * forward + 1];
+                        total += terms[2 * backward];
+                        total += terms[2 * backward + 1];
+                        twice += gx[row[p]] * gy[row[q]] - gx[row[q]] * gy[row[p]];
+                        rows_out[n_out * fingers + a] = row[p];
+                    }
+                    keys_out[n_out] = 2 * (c[G_FIRST] + (u - begin)) + io;
+                    lam_out[n_out] = total / (double)(4 * fingers);
+                    area_out[n_out] = fabs(0.5 * twice);
+                    n_out++;
+                }
+                for (Py_ssize_t q = fingers - 1; q >= 0; q--) { /* next candidate */
+                    if (++digit[q] < cnt[q])
+                        break;
+                    digit[q] = 0;
+                }
+            }
+            k++;
+        }
+        if (with_friction) { /* step 4 on the survivors, then the grasps in equilibrium, in order */
+            verdict = PyMem_Malloc(n_out > 0 ? n_out : 1);
+            if (!verdict) {
+                PyErr_NoMemory();
+                goto done;
+            }
+            if (friction_rows(rows_out, n_out, &tb, fb[0].buf, fb[1].buf, fb[2].buf, fb[3].buf, fb[4].buf, fb[5].buf,
+                              verdict) < 0)
+                goto done;
+            Py_ssize_t kept = 0;
+            for (Py_ssize_t j = 0; j < n_out; j++) {
+                if (!verdict[j])
+                    continue;
+                for (Py_ssize_t a = 0; a < fingers; a++)
+                    rows_out[kept * fingers + a] = rows_out[j * fingers + a];
+                keys_out[kept] = keys_out[j];
+                lam_out[kept] = lam_out[j];
+                area_out[kept] = area_out[j];
+                kept++;
+            }
+            n_out = kept;
+        }
+        result = Py_BuildValue("nLLL", n_out, passed1, passed2, passed3);
+    }
+done:
+    PyMem_Free(verdict);
+    if (with_friction)
+        for (int i = 0; i < 9; i++)
+            if (fb[i].obj)
+                PyBuffer_Release(&fb[i]);
+    RELEASE(&comb_b, &counts_b, &starts_b, &off_b, &masks_b, &terms_b, &gx_b, &gy_b, &rows_b, &keys_b, &lam_b, &area_b);
     return result;
 }
 
@@ -546,9 +1188,21 @@ static PyMethodDef methods[] = {
      "tx, ty, nx, ny, n_points, ceva_tolerance, residual) -> (passed_step3, n_out): the candidates whose "
      "three sides pass step 3 (and, with step4, Ceva's test and the positive span), as point rows, keys and "
      "Ceva residuals."},
-    {"metrics3", metrics3, METH_VARARGS,
-     "metrics3(rows, n, gx, gy, plus_x, plus_y, minus_x, minus_y, n_points, dg, sigma, lambda_mean, area): "
-     "lambda_mean and area of three-finger grasps."},
+    {"metrics", metrics, METH_VARARGS,
+     "metrics(rows, n, fingers, gx, gy, plus_x, plus_y, minus_x, minus_y, n_points, dg, sigma, lambda_mean, "
+     "area): lambda_mean and area of n-finger grasps (rows in cyclic order)."},
+    {"friction", friction, METH_VARARGS,
+     "friction(rows, n, fingers, cx, cy, tx, ty, nx, ny, n_points, mu, scale, keep, delta, pairs, n_pairs, "
+     "triples, n_triples, tetra, n_tetra, singular, slack, min_size, out): step 4 with friction of n-finger "
+     "grasps (friction_fast.equilibrium), out[m] = 1 in equilibrium."},
+    {"cyclic_orders", cyclic_orders, METH_VARARGS,
+     "cyclic_orders(rows, n, fingers, gx, gy, n_points, angle_tie, perm): the cyclic order of grasps (cyclic.py), "
+     "perm[m, a] the finger in place a (for tests; steps_n runs the same code)."},
+    {"steps_n", steps_n, METH_VARARGS,
+     "steps_n(lo, hi, comb, n_comb, fingers, counts, starts, n_segments, offsets, masks, terms, n_entries, gx, gy, "
+     "n_points, io, angle_tie, rows, keys, lambda_mean, area, friction_args) -> (n_out, passed1, passed2, passed3): "
+     "steps 1 to 3 of candidates lo..hi-1 of a group of n-finger combinations, the survivors' metrics, and with "
+     "friction_args (a tuple, see _kernel.c) step 4 with friction."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -557,5 +1211,6 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_kernel",
 
 PyMODINIT_FUNC PyInit__kernel(void) {
     init_joint();
+    init_walks();
     return PyModule_Create(&module);
 }

@@ -4,7 +4,7 @@ With three fingers every pair of fingers is a side of the grasp polygon, and
 each clause of steps 1 and 2 compares one side's length before and after its
 two ends move by u_a, u_b in {-1, 0, +1} x dg. So for every pair of segments
 (X, Y) a table S_XY[u_x, u_y][x, y] ("this side stretches") is computed once
-over the two segments' points; a candidate (a, b, c) passes the clause of the
+over the two segments' points (:mod:`.pair_tables`); a candidate (a, b, c) passes the clause of the
 joint motion u when S_AB[a, b] | S_BC[b, c] | S_AC[a, c]. The pair tables cost
 O(n^2) against the O(n^3) candidates.
 
@@ -26,8 +26,8 @@ same few numpy calls whatever the number of combinations:
 Every temporary is bounded by the chunk sizes below, small enough to stay in
 cache and out of the allocator's page-mapping path. The tables use the same
 length formula, operands and tolerance as the other planners, so the three
-agree exactly, not just approximately. Other finger counts use the
-vectorized planner.
+agree exactly, not just approximately. Other finger counts use the side
+tables of :mod:`.fast_fingers`.
 
 Where the compiled kernel was built (:mod:`.kernel`), the tables, steps 1 to 4
 and the metrics run there instead, loop by loop the same arithmetic as the
@@ -45,26 +45,13 @@ import numpy as np
 from drakegrasp.planning import kernel
 from drakegrasp.planning.context import PlanningContext
 from drakegrasp.planning.evaluation import Evaluation
-from drakegrasp.planning.vectorized import FoundCollector, evaluate_vectorized, lengths_xy, sides_pass_step3
+from drakegrasp.planning.pair_tables import WORD_BITS, PairTables, as_words, build_pair_tables, entry_points
+from drakegrasp.planning.vectorized import FoundCollector, sides_pass_step3
 
-WORD_BITS = 64
-#: Little-endian words, so that bit k of a word is bit k % 8 of its byte k // 8 (``packbits``).
-WORD = np.dtype("<u8")
 #: The 26 joint motions of step 2 as indices 0, 1, 2 for u = -1, 0, +1.
 MOTIONS = [u for u in itertools.product((0, 1, 2), repeat=3) if u != (1, 1, 1)]
 #: Step 2's twenty motions of two or three fingers (step 1 has the six of one finger).
 JOINT = [u for u in MOTIONS if sum(x != 1 for x in u) > 1]
-#: Table planes: plane 3 u_x + u_y holds "the side stretches when its ends move by u_x, u_y";
-#: plane 4 (no motion) stays False.
-PLANES = [(ux, uy) for ux in range(3) for uy in range(3) if (ux, uy) != (1, 1)]
-#: Step 1's planes: 3 u_x + u_y with one end moved (u = -1 or +1) and the other fixed; the
-#: first end's two motions, then the second end's.
-STEP1_PLANES = [1, 7, 3, 5]
-#: Table entries computed per block: 64 KB float temporaries stay in cache.
-TABLE_BLOCK_ENTRIES = 8192
-#: Segment pairs with at least this many point pairs are computed by broadcasting their two
-#: segments (no gathers); smaller ones are computed together on gathered point arrays.
-BROADCAST_MIN_ENTRIES = 1024
 #: Units (candidate words) per chunk of steps 1 and 2: about twenty 256 KB arrays at a time.
 UNIT_CHUNK = 1 << 15
 #: Survivors of step 3 gathered before step 4 and the metrics run on them (bounds memory).
@@ -78,146 +65,6 @@ def _planes(motions: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 JOINT_PLANES = _planes(JOINT)
-
-
-def _fill_stretch(tables: dict, lo: int, hi: int, shape: tuple, tolerance: float, X: list, Y: list) -> None:
-    """Planes of entries lo..hi-1 of the tables (sigma -> bool[9, E]) from points X against Y,
-    given as [motion -1, 0, +1][axis] arrays broadcasting to ``shape``; each length change is
-    computed once for both signs."""
-    base = lengths_xy(X[1], Y[1])
-    for ux, uy in PLANES:
-        change = lengths_xy(X[ux], Y[uy])
-        change -= base
-        for sigma, out in tables.items():
-            target = out[3 * ux + uy, lo:hi].reshape(shape)
-            if sigma > 0:  # sigma * change > tolerance, without the product
-                np.greater(change, tolerance, out=target)
-            else:
-                np.less(change, -tolerance, out=target)
-
-
-@dataclass
-class PairTables:
-    """Tables of every segment pair used, for each sign sigma in use.
-
-    ``stretch[sigma][plane, e]`` is flat over entries e = offset[p] + x n_y + y of pair
-    p = (X, Y); ``packed[sigma][plane, r * words + w]`` has one row r = row0[(X, Y)] + x per
-    point of a packed pair's first segment, its second segment packed into words. The sigma =
-    -1 planes are filled for the pairs that inside-out grasps use (and, in passing, for the
-    small gathered pairs); elsewhere they stay False and are never read.
-    """
-
-    index: dict
-    """(X, Y) -> pair number p, in the order of p."""
-    offset: np.ndarray
-    """int64[P + 1]: entries of pair p are offset[p] .. offset[p + 1] - 1."""
-    start_x: np.ndarray
-    """int64[P]: first point row of the first segment X of each pair."""
-    start_y: np.ndarray
-    """int64[P]: first point row of the second segment Y of each pair."""
-    n_y: np.ndarray
-    """int64[P]: points of the second segment of each pair."""
-    row0: dict
-    stretch: dict
-    packed: dict
-    words: int
-    gather: dict
-    """sigma -> :class:`GatherPlanes`."""
-
-
-@dataclass
-class GatherPlanes:
-    """The tables as step 1 and 2 gather them: flat entries as int8 -1 (stretches) or 0, which
-    widen to whole words of ones or zeros, and step 1's planes contiguous."""
-
-    signed: np.ndarray
-    """int8[9, E]: -stretch."""
-    signed_step1: np.ndarray
-    """int8[4, E]: the planes STEP1_PLANES of ``signed``."""
-    packed_step1: np.ndarray
-    """WORD[4, rows x words]: the planes STEP1_PLANES of ``packed``."""
-
-    @classmethod
-    def of(cls, stretch: np.ndarray, packed: np.ndarray) -> GatherPlanes:
-        signed = np.negative(stretch.view(np.int8))
-        return cls(signed, signed[STEP1_PLANES], packed[STEP1_PLANES])
-
-
-def as_words(signed: np.ndarray) -> np.ndarray:
-    """int8 0 / -1 as words of zeros / ones (sign extension; much faster than np.where)."""
-    return signed.astype(np.int64).view(WORD)
-
-
-def build_pair_tables(ctx: PlanningContext, pairs: list[tuple[int, int]], packed_pairs: list[tuple[int, int]],
-                      words: int, inside_out_pairs: set, compiled: bool = False) -> PairTables:
-    """Flat tables of ``pairs``; packed ones (``words`` per row) of ``packed_pairs`` too; the
-    sigma = -1 planes of ``inside_out_pairs`` as well when there are any. ``compiled`` fills
-    them in the compiled kernel (the same values; no ``gather`` planes, which only the numpy
-    steps read)."""
-    pts = ctx.points
-    counts, starts = pts.counts().tolist(), pts.starts.tolist()
-    small = [p for p in pairs if counts[p[0]] * counts[p[1]] < BROADCAST_MIN_ENTRIES]
-    large = [p for p in pairs if counts[p[0]] * counts[p[1]] >= BROADCAST_MIN_ENTRIES]
-    ordered = small + large
-    offset_list = list(itertools.accumulate((counts[x] * counts[y] for x, y in ordered), initial=0))
-    t = PairTables(index={pair: p for p, pair in enumerate(ordered)},
-                   offset=np.array(offset_list, dtype=np.int64),
-                   start_x=np.array([starts[x] for x, _ in ordered], dtype=np.int64),
-                   start_y=np.array([starts[y] for _, y in ordered], dtype=np.int64),
-                   n_y=np.array([counts[y] for _, y in ordered], dtype=np.int64),
-                   row0={}, stretch={}, packed={}, words=words, gather={})
-    n_rows = 0
-    for x, y in packed_pairs:
-        t.row0[(x, y)] = n_rows
-        n_rows += counts[x]
-    sigmas = (+1, -1) if inside_out_pairs else (+1,)
-    stretch = t.stretch
-    for sigma in sigmas:
-        stretch[sigma] = np.zeros((9, offset_list[-1]), dtype=bool)
-        t.packed[sigma] = np.zeros((9, n_rows * words), dtype=WORD)
-    if compiled:
-        kernel.fill_tables(ctx, t, inside_out_pairs)
-        return t
-    tol = ctx.length_tolerance
-    coords = [pts.by_axis[name] for name in ("g_minus", "g", "g_plus")]  # [motion -1, 0, +1][axis]
-    n_small = offset_list[len(small)]
-    for lo in range(0, n_small, TABLE_BLOCK_ENTRIES):  # both signs: cheap beside the lengths
-        hi = min(lo + TABLE_BLOCK_ENTRIES, n_small)
-        rx, ry = entry_points(np.arange(lo, hi), t)
-        _fill_stretch(stretch, lo, hi, (hi - lo,), tol, [[c[k][rx] for k in range(2)] for c in coords],
-                      [[c[k][ry] for k in range(2)] for c in coords])
-    for p in range(len(small), len(ordered)):
-        x, y = ordered[p]
-        n_x, n_y, o = counts[x], counts[y], offset_list[p]
-        sy = slice(starts[y], starts[y + 1])
-        Y = [[c[k][sy][None, :] for k in range(2)] for c in coords]
-        signs = stretch if (x, y) in inside_out_pairs else {+1: stretch[+1]}
-        step = max(1, TABLE_BLOCK_ENTRIES // n_y)
-        for r in range(0, n_x, step):
-            r1 = min(r + step, n_x)
-            sx = slice(starts[x] + r, starts[x] + r1)
-            _fill_stretch(signs, o + r * n_y, o + r1 * n_y, (r1 - r, n_y), tol,
-                          [[c[k][sx][:, None] for k in range(2)] for c in coords], Y)
-    for sigma in sigmas:
-        as_bytes = t.packed[sigma].view(np.uint8).reshape(9, n_rows, words * 8)
-        for x, y in packed_pairs:
-            if sigma < 0 and (x, y) not in inside_out_pairs:
-                continue
-            n_x, n_y, o, r0 = counts[x], counts[y], offset_list[t.index[(x, y)]], t.row0[(x, y)]
-            bits = np.packbits(stretch[sigma][:, o:o + n_x * n_y].reshape(9, n_x, n_y), axis=-1,
-                               bitorder="little")
-            as_bytes[:, r0:r0 + n_x, :bits.shape[-1]] = bits
-        t.gather[sigma] = GatherPlanes.of(stretch[sigma], t.packed[sigma])
-    return t
-
-
-def entry_points(entries: np.ndarray, tables: PairTables) -> tuple[np.ndarray, np.ndarray]:
-    """Point rows (x, y) of flat table entries."""
-    p = np.searchsorted(tables.offset[1:], entries, side="right")
-    x, y = np.divmod(entries - tables.offset[p], tables.n_y[p])
-    x += tables.start_x[p]
-    y += tables.start_y[p]
-    return x, y
 
 
 #: roles[c]: positions of A, B, C when position c is packed (A and B keep their order).
@@ -402,20 +249,23 @@ def _compiled_chunk(comb: np.ndarray, tables: PairTables, step3: _Step3, sigma: 
 
 
 def evaluate_fast(ctx: PlanningContext, compiled: bool | None = None) -> Evaluation:
-    """Exact LMG evaluation; three fingers by pair tables, other counts by the vectorized planner.
+    """Exact LMG evaluation; three fingers by packed pair tables, other counts by side tables
+    (:mod:`.fast_fingers`).
 
     ``compiled``: fill the tables and run steps 1 to 4 and the metrics in the compiled kernel
-    (:mod:`.kernel`; step 4 only for Ceva's test); None uses it where it was built. The
-    results are the same to the bit either way.
+    (:mod:`.kernel`); None uses it where it was built. The results are the same to the bit
+    either way.
     """
     if compiled is None:
         compiled = kernel.available()
     elif compiled and not kernel.available():
         raise RuntimeError("the fast planner's compiled kernel was not built on this machine")
     if ctx.params.n_fingers != 3:
-        return evaluate_vectorized(ctx)
+        from drakegrasp.planning.fast_fingers import evaluate_fingers
+
+        return evaluate_fingers(ctx, compiled)
     pts, counts = ctx.points, ctx.points.counts()
-    out = FoundCollector(3)
+    out = FoundCollector(3, compiled)
     segs = np.array(ctx.combinations, dtype=np.int64).reshape(-1, 3)
     if len(segs) == 0:
         return Evaluation(n_potential=0, n_trials=0, rejected=out.rejected, found=out.immobilizing_set())

@@ -6,13 +6,22 @@ e_i+- = -n_i +- mu t_i of its friction cone. The grasp is in equilibrium when
 some such forces have zero net force and zero net moment. To exclude idle
 fingers every edge weight is at least delta = min_push_fraction / (2 n), with
 the weights normalized to sum to 1. That is a linear feasibility problem
-A x = b, x >= 0 with 4 equations; it is feasible exactly when one of its basic
-solutions is non-negative, so every candidate is decided by solving the
-C(2n, 4) 4 x 4 systems of its bases at once (vectorized over candidates).
+A x = b, x >= 0 with 4 equations.
+
+Two readable versions, both the oracle of :mod:`.friction_fast` (the planners'
+test, which decides the same question as a point-in-hull test, without a
+linear program):
+
+- :func:`lp_equilibrium`: one grasp, one linear program (scipy's HiGHS), the
+  matrix built as the reference planner builds it;
+- :func:`friction_equilibrium`: many grasps at once. The problem is feasible
+  exactly when one of its basic solutions is non-negative, so every grasp is
+  decided by solving the C(2n, 4) 4 x 4 systems of its bases.
 """
 
 from __future__ import annotations
 
+import math
 from itertools import combinations
 
 import numpy as np
@@ -58,3 +67,32 @@ def friction_equilibrium(contacts: np.ndarray, tangents: np.ndarray, normals: np
         hit = np.flatnonzero(ok)[np.all(x >= -NONNEGATIVE_SLACK, axis=1)]
         feasible[hit] = True
     return feasible
+
+
+def lp_equilibrium(contacts, tangents, normals, mu: float, min_push_fraction: float) -> bool:
+    """One grasp ((n, 2) contacts, tangents and normals, fingers in cyclic order): the linear program
+    of the reference planner, row for row (moments about the contacts' centroid per grasp size)."""
+    from scipy.optimize import linprog
+
+    n = len(contacts)
+    contacts, tangents, normals = (np.asarray(a, float).tolist() for a in (contacts, tangents, normals))
+    cx = sum(c[0] for c in contacts) / n
+    cy = sum(c[1] for c in contacts) / n
+    size = max(math.hypot(c[0] - cx, c[1] - cy) for c in contacts)
+    rows = [[], [], [], []]
+    for sign in (+1.0, -1.0):
+        for c, t, nr in zip(contacts, tangents, normals):
+            ex, ey = -nr[0] + sign * mu * t[0], -nr[1] + sign * mu * t[1]
+            for row, value in zip(rows, (ex, ey, ((c[0] - cx) * ey - (c[1] - cy) * ex) / size, 1.0)):
+                row.append(value)
+    delta = min_push_fraction / (2 * n)
+    res = linprog(np.zeros(2 * n), A_eq=np.array(rows), b_eq=np.array([0.0, 0.0, 0.0, 1.0]),
+                  bounds=[(delta, None)] * (2 * n), method="highs")
+    return res.status == 0
+
+
+def lp_equilibria(contacts: np.ndarray, tangents: np.ndarray, normals: np.ndarray, mu: float,
+                  min_push_fraction: float) -> np.ndarray:
+    """bool[M]: :func:`lp_equilibrium` of each grasp of (M, n, 2) arrays."""
+    return np.array([lp_equilibrium(c, t, nr, mu, min_push_fraction)
+                     for c, t, nr in zip(contacts, tangents, normals)], dtype=bool)

@@ -4,8 +4,10 @@
 is available; without one the package installs all the same and the fast
 planner runs its numpy code, which gives identical results (tests compare
 both bit for bit). The compiled loops are the pair tables, steps 1 and 2 on
-candidate words, step 3 with its bookkeeping, step 4 (Ceva's test) and the
-metrics of three-finger grasps; the exact polygon test for points near the
+candidate words, step 3 with its bookkeeping and step 4 (Ceva's test) of
+three-finger grasps; steps 1 to 3 of n-finger grasps with their metrics
+(:mod:`.fast_fingers`); step 4 with friction (:mod:`.friction_fast`) and the
+metrics for any number of fingers. The exact polygon test for points near the
 grown object's boundary, the layout and the ranking stay in Python.
 ``planner="fast"`` uses them where they were built, ``planner="fast-numpy"``
 never.
@@ -13,6 +15,7 @@ never.
 
 from __future__ import annotations
 
+import math
 import sys
 
 import numpy as np
@@ -118,11 +121,66 @@ def fill_tables(ctx, tables, inside_out_pairs: set) -> None:
 
 
 def grasp_metrics(ctx, rows: np.ndarray, sigma: int) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`.vectorized.grasp_metrics` of three-finger grasps (point rows), compiled."""
+    """:func:`.vectorized.grasp_metrics` of grasps given as point rows (fingers in cyclic order), compiled."""
     rows = np.ascontiguousarray(rows, dtype=np.int64)
     pts = ctx.points
     (gx, gy), (px, py), (mx, my) = (pts.by_axis[name] for name in ("g", "g_plus", "g_minus"))
     lam, area = np.empty(len(rows)), np.empty(len(rows))
-    _kernel.metrics3(rows, len(rows), gx, gy, px, py, mx, my, len(gx), float(ctx.params.path_displacement),
-                     int(sigma), lam, area)
+    _kernel.metrics(rows, len(rows), rows.shape[1], gx, gy, px, py, mx, my, len(gx),
+                    float(ctx.params.path_displacement), int(sigma), lam, area)
     return lam, area
+
+
+def friction_arguments(contacts, tangents, normals, mu: float, f: float, n: int, tables, tolerances) -> tuple:
+    """The kernel's arguments of the friction test of n-finger grasps: contacts, tangents and normals are
+    (x, y) arrays over the points, ``tables`` are :func:`.friction_fast.index_tables` of n fingers,
+    ``tolerances`` its (SINGULAR_VOLUME, BARYCENTRIC_SLACK, MIN_GRASP_SIZE)."""
+    pairs, triples, tetra = tables
+    return (contacts[0], contacts[1], tangents[0], tangents[1], normals[0], normals[1], float(mu),
+            1.0 / math.sqrt(1.0 + mu * mu), 1.0 - f, f / (2 * n), pairs, len(pairs), triples, len(triples), tetra,
+            len(tetra), *map(float, tolerances))
+
+
+def friction(rows: np.ndarray, arguments: tuple) -> np.ndarray:
+    """:func:`.friction_fast.equilibrium` of grasps given as point rows (M, n), compiled (``arguments``:
+    :func:`friction_arguments`)."""
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    out = np.empty(len(rows), dtype=np.uint8)
+    cx, cy, tx, ty, nx, ny, mu, scale, keep, delta, *tables = arguments
+    _kernel.friction(rows, len(rows), rows.shape[1], cx, cy, tx, ty, nx, ny, len(cx), mu, scale, keep, delta, *tables,
+                     out)
+    return out.view(bool)
+
+
+def steps_n(lo: int, hi: int, comb: np.ndarray, fingers: int, counts: np.ndarray, starts: np.ndarray,
+            offsets: np.ndarray, masks: np.ndarray, terms: np.ndarray, g: tuple, io: bool, angle_tie: float,
+            passed: list, friction_args: tuple | None = None):
+    """Steps 1 to 3 of candidates lo..hi-1 of a group of n-finger combinations (the table of
+    :func:`.fast_fingers.combination_table`, side masks and terms of :class:`.fast_fingers.SideTables`;
+    ``angle_tie``: :data:`.cyclic.ANGLE_TIE`): (rows in cyclic order, keys, lambda_mean, area) of the
+    survivors; adds to passed[0..2] the candidates that pass steps 1, 2 and 3. With ``friction_args``
+    (:func:`friction_arguments`) also step 4 with friction: the survivors are those in equilibrium,
+    and passed[3] counts the ones it rejects."""
+    cap = hi - lo
+    rows = np.empty((cap, fingers), dtype=np.int64)
+    keys = np.empty(cap, dtype=np.int64)
+    lam, area = np.empty(cap), np.empty(cap)
+    n_out, p1, p2, p3 = _kernel.steps_n(lo, hi, comb, len(comb), fingers, counts, starts, len(counts), offsets, masks,
+                                        terms, len(masks), g[0], g[1], len(g[0]), int(io), float(angle_tie), rows,
+                                        keys, lam, area, friction_args)
+    passed[0] += p1
+    passed[1] += p2
+    passed[2] += p3
+    if friction_args is not None:
+        passed[3] += p3 - n_out
+    return rows[:n_out], keys[:n_out], lam[:n_out], area[:n_out]
+
+
+def cyclic_orders(rows: np.ndarray, gx: np.ndarray, gy: np.ndarray, angle_tie: float) -> np.ndarray:
+    """:func:`.cyclic.cyclic_permutation` of grasps given as point rows (M, n > 3), compiled (the code
+    steps_n orders candidates with)."""
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    perm = np.empty(rows.shape, dtype=np.int64)
+    _kernel.cyclic_orders(rows, len(rows), rows.shape[1], np.ascontiguousarray(gx, dtype=float),
+                          np.ascontiguousarray(gy, dtype=float), len(gx), float(angle_tie), perm)
+    return perm

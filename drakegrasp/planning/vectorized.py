@@ -27,15 +27,15 @@ def lengths(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 def cyclic_order(rows: np.ndarray, g_all: np.ndarray) -> np.ndarray:
-    """Rows reordered by angle around the centroid of their grasp points (unchanged for 3)."""
-    n = rows.shape[1]
-    if n == 3:
+    """Rows reordered by angle around the centroid of their grasp points, ties in enumeration order
+    (unchanged for 3), as the reference sorts its math.atan2 angles. The angles are compared, not
+    computed: numpy's arctan2 is not the C library's and breaks exact ties (collinear vectors) that
+    math.atan2 keeps (:mod:`.cyclic`)."""
+    if rows.shape[1] == 3:
         return rows
-    g = g_all[rows]
-    centroid = g.sum(axis=1) / n
-    angle = np.arctan2(g[..., 1] - centroid[:, None, 1], g[..., 0] - centroid[:, None, 0])
-    order = np.argsort(angle, axis=1, kind="stable")  # ties keep enumeration order
-    return np.take_along_axis(rows, order, axis=1)
+    from drakegrasp.planning.cyclic import cyclic_permutation
+
+    return np.take_along_axis(rows, cyclic_permutation(rows, g_all[:, 0], g_all[:, 1]), axis=1)
 
 
 def side_stretch_table(ctx: PlanningContext, rows: np.ndarray, sigma: int) -> np.ndarray:
@@ -98,10 +98,10 @@ def step3_mask(ctx: PlanningContext, g: np.ndarray, sigma: int) -> np.ndarray:
 
 def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarray) -> np.ndarray:
     """Equilibrium: three-finger frictionless (Ceva concurrency and positively spanning pushes),
-    or with Coulomb friction for any number of fingers (see :mod:`.friction`)."""
+    or with Coulomb friction for any number of fingers (see :mod:`.friction_fast`)."""
     test = ctx.params.equilibrium_test
     if test == "friction":
-        from drakegrasp.planning.friction import friction_equilibrium
+        from drakegrasp.planning.friction_fast import friction_equilibrium
 
         contacts = g - ctx.params.finger_radius * nrm
         return friction_equilibrium(contacts, t, nrm, ctx.params.friction_coefficient,
@@ -112,11 +112,16 @@ def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarr
     return (ceva_residual(G, T) <= ctx.params.ceva_tolerance) & positively_spanning(N)
 
 
-def step4_rows(ctx: PlanningContext, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def step4_rows(ctx: PlanningContext, rows: np.ndarray, compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """:func:`step4_mask` of grasps given as point rows, and each grasp's Ceva residual (NaN
     where step 4 is not Ceva's test). For three frictionless fingers the coordinates are
-    gathered as (finger, grasp) arrays per axis, without (M, 3, 2) arrays."""
+    gathered as (finger, grasp) arrays per axis, without (M, 3, 2) arrays; the friction test
+    reads the point rows (in the compiled kernel with ``compiled``, the same verdicts)."""
     pts = ctx.points
+    if ctx.params.equilibrium_test == "friction":
+        from drakegrasp.planning.friction_fast import equilibrium_rows
+
+        return equilibrium_rows(pts, rows, ctx.params, compiled), np.full(len(rows), np.nan)
     if rows.shape[1] != 3 or ctx.params.equilibrium_test != "ceva":
         return (step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows]),
                 np.full(len(rows), np.nan))
@@ -220,10 +225,12 @@ def lengths_xy(p: list, q: list) -> np.ndarray:
 
 
 class FoundCollector:
-    """Accumulates immobilizing grasps and rejection counts across blocks."""
+    """Accumulates immobilizing grasps and rejection counts across blocks. ``compiled``: step 4
+    with friction and the metrics run in the compiled kernel (the same results)."""
 
-    def __init__(self, n_fingers: int):
+    def __init__(self, n_fingers: int, compiled: bool = False):
         self.n_fingers = n_fingers
+        self.compiled = compiled
         self.rejected = {"step1": 0, "step2": 0, "step3": 0, "step4": 0}
         self.parts: list[tuple] = []
         self.n_trials = 0
@@ -236,7 +243,7 @@ class FoundCollector:
 
     def finish_after_step3(self, ctx, rows, keys, sigma):
         """Step 4 and the metrics on the survivors of steps 1 to 3."""
-        ok4, residual = step4_rows(ctx, rows)
+        ok4, residual = step4_rows(ctx, rows, self.compiled)
         self.rejected["step4"] += int(np.count_nonzero(~ok4))
         self.finish_after_step4(ctx, rows[ok4], keys[ok4], residual[ok4], sigma)
 
@@ -244,6 +251,8 @@ class FoundCollector:
         """The metrics of the immobilizing grasps (the survivors of steps 1 to 4), by
         ``metrics`` (same signature as :func:`grasp_metrics`, its default)."""
         if len(rows):
+            if metrics is None and self.compiled:
+                from drakegrasp.planning.kernel import grasp_metrics as metrics
             lam, area = (metrics or grasp_metrics)(ctx, rows, sigma)
             self.parts.append((rows, keys, np.full(len(rows), sigma < 0), lam, area, residual))
 
@@ -252,9 +261,10 @@ class FoundCollector:
             return ImmobilizingSet(np.zeros((0, self.n_fingers), np.int64), np.zeros(0, np.int64),
                                    np.zeros(0, bool), np.zeros(0), np.zeros(0))
         rows, keys, io, lam, area, residual = (np.concatenate(x) for x in zip(*self.parts))
-        order = np.argsort(keys, kind="stable")
-        return ImmobilizingSet(rows[order], keys[order], io[order], lam[order], area[order],
-                               ceva_residual=residual[order])
+        if len(keys) > 1 and not np.all(keys[1:] > keys[:-1]):  # in enumeration order already: most often
+            order = np.argsort(keys, kind="stable")
+            rows, keys, io, lam, area, residual = (x[order] for x in (rows, keys, io, lam, area, residual))
+        return ImmobilizingSet(rows, keys, io, lam, area, ceva_residual=residual)
 
 
 def combination_blocks(ctx: PlanningContext, chunk: int = CHUNK_CANDIDATES):

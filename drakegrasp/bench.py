@@ -65,7 +65,8 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def _run(ctx, implementation):
+def time_evaluation(ctx, implementation):
+    """(seconds, evaluation, index of the optimum) of one run of a planner implementation on ``ctx``."""
     t = time.perf_counter()
     evaluation = implementation(ctx)
     best = rank(evaluation.found, ctx.params)
@@ -101,7 +102,7 @@ def time_case(ctx, planners: list[str], repeats: dict, runs_per_round: dict | No
             if i >= repeats[p]:
                 continue
             for j in range(runs_per_round.get(p, 1)):
-                dt, evaluation, best = _run(ctx, impls[p])
+                dt, evaluation, best = time_evaluation(ctx, impls[p])
                 (warm if j else cold)[p].append(dt)
                 results[p] = (evaluation, best)
     medians = {p: statistics.median(warm[p] or cold[p]) for p in planners}

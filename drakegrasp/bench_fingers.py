@@ -26,11 +26,11 @@ import statistics
 import time
 import numpy as np
 
+from drakegrasp.bench import time_evaluation
 from drakegrasp.config import PlannerParams
 from drakegrasp.geometry.edges import edge_model_from_shape
 from drakegrasp.geometry.shapes import Shape, polygon_loop
 from drakegrasp.planning import kernel
-from drakegrasp.planning.evaluation import rank
 from drakegrasp.planning.planner import implementations, prepare
 
 MM = 1e-3
@@ -72,13 +72,6 @@ def _context(shape: str, n: int, test: str, spacing_mm: float):
     return prepare(edge_model_from_shape(SHAPES[shape], spacing_mm * MM), params)
 
 
-def _run(ctx, implementation):
-    t = time.perf_counter()
-    evaluation = implementation(ctx)
-    best = rank(evaluation.found, ctx.params)
-    return time.perf_counter() - t, evaluation, best
-
-
 def _same(a, b) -> bool:
     """Same counts, immobilizing set (keys, rows), optimum; metrics equal to rounding."""
     (ea, ba), (eb, bb) = a, b
@@ -100,11 +93,11 @@ def time_planners(ctx, repeats: int) -> dict:
     if n <= LARGE_CASE:  # a run of each first, untimed: lazy imports and caches fill once per process
         for p in planners:
             if p != "reference":
-                _run(ctx, impls[p])
+                time_evaluation(ctx, impls[p])
     for i in range(max(rounds.values())):
         for p in planners:
             if i < rounds.get(p, 0):
-                dt, evaluation, best = _run(ctx, impls[p])
+                dt, evaluation, best = time_evaluation(ctx, impls[p])
                 times[p].append(dt)
                 results[p] = (evaluation, best)
     evaluation = results["fast"][0]

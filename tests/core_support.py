@@ -2,6 +2,8 @@
 
 import math
 
+import numpy as np
+import pytest
 import shapely
 from hypothesis import assume, strategies as st
 
@@ -68,3 +70,20 @@ def random_parts(draw):
                            path_displacement=draw(st.floats(0.5, 1.5)) * MM,
                            segment_mode=draw(st.sampled_from(["concave-first", "all"])))
     return shape, s, params
+
+
+def assert_same(a, b):
+    """Two plan results are the same: counts, immobilizing set (keys and cyclically ordered rows),
+    metrics, Ceva residuals and optimum."""
+    assert (a.n_potential, a.n_trials, a.n_immobilizing) == (b.n_potential, b.n_trials, b.n_immobilizing)
+    assert a.rejected == b.rejected
+    assert np.array_equal(a.immobilizing.key, b.immobilizing.key)
+    assert np.array_equal(a.immobilizing.points, b.immobilizing.points)
+    np.testing.assert_allclose(a.immobilizing.lambda_mean, b.immobilizing.lambda_mean, rtol=1e-12)
+    np.testing.assert_allclose(a.immobilizing.area, b.immobilizing.area, rtol=1e-12)
+    np.testing.assert_allclose(a.immobilizing.ceva_residual, b.immobilizing.ceva_residual, rtol=1e-9, atol=1e-15)
+    assert (a.best is None) == (b.best is None)
+    if a.best is not None:
+        assert a.best.type == b.best.type
+        assert [f.contact for f in a.best.fingers] == [f.contact for f in b.best.fingers]
+        assert a.best.quality == pytest.approx(b.best.quality, rel=1e-12)

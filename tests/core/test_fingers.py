@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
-from core_support import example_model, three_holes
+from core_support import assert_same, example_model, three_holes
 from drakegrasp.config import PlannerParams
 from drakegrasp.geometry.edges import edge_model_from_shape
 from drakegrasp.geometry.shapes import Shape, circle_loop, polygon_loop
@@ -20,21 +20,6 @@ from drakegrasp.planning.vectorized import step1_mask, step2_mask
 MM = 1e-3
 ARRAY_PLANNERS = ("fast", "fast-numpy", "vectorized")
 needs_kernel = pytest.mark.skipif(not kernel.available(), reason="the compiled kernel was not built here")
-
-
-def assert_same(a, b):
-    """Same counts, immobilizing set (keys and cyclically ordered rows), metrics and optimum."""
-    assert (a.n_potential, a.n_trials, a.n_immobilizing) == (b.n_potential, b.n_trials, b.n_immobilizing)
-    assert a.rejected == b.rejected
-    assert np.array_equal(a.immobilizing.key, b.immobilizing.key)
-    assert np.array_equal(a.immobilizing.points, b.immobilizing.points)
-    np.testing.assert_allclose(a.immobilizing.lambda_mean, b.immobilizing.lambda_mean, rtol=1e-12)
-    np.testing.assert_allclose(a.immobilizing.area, b.immobilizing.area, rtol=1e-12)
-    assert (a.best is None) == (b.best is None)
-    if a.best is not None:
-        assert a.best.type == b.best.type
-        assert [f.contact for f in a.best.fingers] == [f.contact for f in b.best.fingers]
-        assert a.best.quality == pytest.approx(b.best.quality, rel=1e-12)
 
 
 def star(radii_mm, angles, holes=()):

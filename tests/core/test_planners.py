@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given
 
-from core_support import SMALL_EXAMPLES, example_model, random_parts, three_holes
+from core_support import SMALL_EXAMPLES, assert_same, example_model, random_parts, three_holes
 from drakegrasp.config import PlannerParams
 from drakegrasp.geometry.edges import edge_model_from_shape
 from drakegrasp.planning import plan
@@ -16,21 +16,6 @@ from drakegrasp.planning.planner import prepare
 MM = 1e-3
 #: The array planners, each checked against the reference ("fast" is compiled where it was built).
 ARRAY_PLANNERS = ("fast", "fast-numpy", "vectorized")
-
-
-def assert_same(a, b):
-    assert (a.n_potential, a.n_trials, a.n_immobilizing) == (b.n_potential, b.n_trials, b.n_immobilizing)
-    assert a.rejected == b.rejected
-    assert np.array_equal(a.immobilizing.key, b.immobilizing.key)
-    assert np.array_equal(a.immobilizing.points, b.immobilizing.points)
-    np.testing.assert_allclose(a.immobilizing.lambda_mean, b.immobilizing.lambda_mean, rtol=1e-12)
-    np.testing.assert_allclose(a.immobilizing.area, b.immobilizing.area, rtol=1e-12)
-    np.testing.assert_allclose(a.immobilizing.ceva_residual, b.immobilizing.ceva_residual, rtol=1e-9, atol=1e-15)
-    assert (a.best is None) == (b.best is None)
-    if a.best is not None:
-        assert a.best.type == b.best.type
-        assert [f.contact for f in a.best.fingers] == [f.contact for f in b.best.fingers]
-        assert a.best.quality == pytest.approx(b.best.quality, rel=1e-12)
 
 
 @pytest.mark.parametrize("name", SMALL_EXAMPLES)

@@ -36,7 +36,7 @@ import numpy as np
 from pydrake.common import MemoryFile
 from pydrake.geometry import (AddCompliantHydroelasticProperties, AddContactMaterial, AddRigidHydroelasticProperties,
                               CollisionFilterDeclaration, Cylinder, GeometrySet, InMemoryMesh, Mesh,
-                              ProximityProperties)
+                              MeshcatVisualizer, MeshcatVisualizerParams, ProximityProperties, Rgba, Role)
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
@@ -60,6 +60,15 @@ from drakegrasp.verification.verdict import (MOBILE, DisturbanceMetrics, GraspGe
 PART_MESH_COLLISION = "collision"
 #: Least preload of a finger, as a fraction of the mean, where the normals do not balance.
 MIN_PRELOAD_FRACTION = 0.1
+#: Frames per second (of simulated time) of a check's Meshcat recording; the visualizer
+#: publishes at the same rate.
+RECORDING_FRAMES_PER_SECOND = 64.0
+#: How a check given a Meshcat draws its diagram: the collision geometry only (the part's true
+#: shape that meets the fingertips, and the fingertips; no visual meshes, which would only make a
+#: recording larger), shown from the start, at the recording's rate, under this Meshcat path.
+RECORDING_VISUALIZER = MeshcatVisualizerParams(publish_period=1.0 / RECORDING_FRAMES_PER_SECOND,
+                                               role=Role.kProximity, prefix="planar_check",
+                                               default_color=Rgba(0.75, 0.75, 0.78, 1.0), visible_by_default=True)
 
 
 @dataclass(frozen=True)
@@ -169,12 +178,17 @@ class GripCommand(LeafSystem):
 
 
 class PlanarCheck:
-    """The planar check of one part with ``n_fingers`` fingertips of radius ``finger_radius`` (m)."""
+    """The planar check of one part with ``n_fingers`` fingertips of radius ``finger_radius`` (m).
+
+    ``meshcat`` (optional, a ``pydrake.geometry.Meshcat``): draw the diagram there
+    (:data:`RECORDING_VISUALIZER`) and record each check; without it the diagram has no
+    visualizer at all."""
 
     def __init__(self, body: PartBody, finger_radius: float, n_fingers: int = 3,
-                 params: Optional[PlanarCheckParams] = None):
+                 params: Optional[PlanarCheckParams] = None, meshcat=None):
         t0 = time.perf_counter()
         self.body, self.finger_radius, self.n_fingers = body, float(finger_radius), int(n_fingers)
+        self.meshcat = meshcat
         self.params = p = params or PlanarCheckParams()
         mp = body.mass_properties
         self.mass = mp.mass
@@ -259,6 +273,8 @@ class PlanarCheck:
         grip = builder.AddSystem(GripCommand(self.n_fingers, self.settle_end / 3.0))
         grip.set_name("grip_command")
         builder.Connect(grip.get_output_port(), plant.get_desired_state_input_port(fingers))
+        if self.meshcat is not None:
+            MeshcatVisualizer.AddToBuilder(builder, scene_graph, self.meshcat, RECORDING_VISUALIZER)
         self.diagram = builder.Build()
         self.plant, self.scene_graph, self.part, self.joint = plant, scene_graph, part, joint
         self.fingers, self.grip, self.disturbance = fingers, grip, disturbance
@@ -296,7 +312,19 @@ class PlanarCheck:
         Where SAP fails to converge, the grasp is simulated again with the parameters'
         ``fallback_approximation`` (a second plant, built on first need); the verdict says which
         contact model it comes from. Raises :class:`~drakegrasp.errors.DrakeGraspError` if that
-        fails too."""
+        fails too. A check built with a ``meshcat`` also records the simulation there (replacing
+        any earlier recording) and publishes it, so that ``meshcat.StaticHtml()`` holds it."""
+        if self.meshcat is None:
+            return self._simulate(grasp)
+        self.meshcat.DeleteRecording()
+        self.meshcat.StartRecording(RECORDING_FRAMES_PER_SECOND, set_visualizations_while_recording=False)
+        try:
+            return self._simulate(grasp)
+        finally:
+            self.meshcat.StopRecording()
+            self.meshcat.PublishRecording()
+
+    def _simulate(self, grasp: GraspGeometry) -> PlanarVerdict:
         t_wall, t_cpu = time.perf_counter(), time.process_time()
         try:
             return self._check(grasp, t_wall, t_cpu)
@@ -308,7 +336,7 @@ class PlanarCheck:
         if self._fallback is None:
             self._fallback = PlanarCheck(self.body, self.finger_radius, self.n_fingers,
                                          replace(self.params, contact_approximation=fallback,
-                                                 fallback_approximation=None))
+                                                 fallback_approximation=None), self.meshcat)
         verdict = self._fallback.check(grasp)
         return replace(verdict, wall_time_s=time.perf_counter() - t_wall, cpu_time_s=time.process_time() - t_cpu)
 

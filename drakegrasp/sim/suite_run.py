@@ -8,7 +8,13 @@ checks it in the planar contact simulation. ``example``, ``image``, ``outline`` 
 runs plan their input directly and check the best grasp on the same body. Nothing here varies
 between two runs of the same spec but the timings, which are kept apart (``row["timings_s"]``
 is removed by the runner into its own file), so the rows of a pool and of a Dask cluster are
-the same.
+the same. A part run's row also records the camera errors it drew (``camera_errors``, see
+:data:`drakegrasp.suites.spec.CAMERA_ERRORS`), so that the report can set success against each.
+
+:func:`capture_media` repeats one run with media on (never during the suite itself): the image
+the planner got (the palm camera's, perturbed, for a part run; the input image, or a drawing of
+the input outline, for the others), the plan plot and a Meshcat recording of the planar check
+as one static HTML page. None of it goes into the row.
 """
 
 from __future__ import annotations
@@ -25,6 +31,15 @@ WALL_CLOCK_FIELDS = ("wall_time_s", "cpu_time_s")
 #: Digits kept of every float in a row (m, rad): far below any tolerance, and the same on every
 #: worker.
 ROW_DIGITS = 12
+#: Resolution (dots per inch) of the media's figures (plan plot, outline drawing).
+MEDIA_DPI = 80
+#: The recording's viewpoint: at this multiple of the grasp's extent (the grasp points' largest
+#: distance from their centre plus the finger radius) from the grasp's centre, this elevation
+#: (rad) above the plane, from -y.
+RECORDING_VIEW_DISTANCE_FACTOR = 3.0
+RECORDING_VIEW_ELEVATION = 0.9
+#: Colour (RGBA) of the fingertips in the recording (the part has the visualizer's default).
+RECORDING_FINGERTIP_RGBA = [1.0, 0.55, 0.1, 1.0]
 
 
 def _round(value):
@@ -53,12 +68,15 @@ def _planner_params(settings: dict, example):
 
 def _noisy(image, noise: dict, rng):
     """The camera image as the planner gets it: pixel noise, blur and exposure on the grey levels,
-    and the believed camera pose and focal length off by the drawn errors."""
+    and the believed camera pose and focal length off by the drawn errors. Returns the image and
+    the errors (the names of :data:`~drakegrasp.suites.spec.CAMERA_ERRORS`): the drawn ones
+    (exposure, height, x, y, yaw and focal errors) and the fixed ones (pixel and blur sigma)."""
     import cv2
 
     from drakegrasp.cell.camera import PinholeIntrinsics
 
-    colour = image.color.astype(np.float64) * (1.0 + rng.normal(0.0, noise.get("exposure", 0.0)))
+    exposure = rng.normal(0.0, noise.get("exposure", 0.0))
+    colour = image.color.astype(np.float64) * (1.0 + exposure)
     if noise.get("blur_sigma", 0.0) > 0:
         colour = cv2.GaussianBlur(colour, (0, 0), noise["blur_sigma"])
     colour = colour + rng.normal(0.0, noise.get("pixel_sigma", 0.0), colour.shape)
@@ -66,12 +84,19 @@ def _noisy(image, noise: dict, rng):
     yaw = rng.normal(0.0, noise.get("yaw_error", 0.0))
     c, s = np.cos(yaw), np.sin(yaw)
     X_TC[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ X_TC[:3, :3]
-    X_TC[:2, 3] += rng.normal(0.0, noise.get("xy_error", 0.0), 2)
-    X_TC[2, 3] += rng.normal(0.0, noise.get("height_error", 0.0))
+    xy = rng.normal(0.0, noise.get("xy_error", 0.0), 2)
+    X_TC[:2, 3] += xy
+    height = rng.normal(0.0, noise.get("height_error", 0.0))
+    X_TC[2, 3] += height
     k = image.intrinsics
-    f = 1.0 + rng.normal(0.0, noise.get("focal_error", 0.0))
+    focal = rng.normal(0.0, noise.get("focal_error", 0.0))
+    f = 1.0 + focal
+    errors = {"pixel_sigma": noise.get("pixel_sigma", 0.0), "blur_sigma": noise.get("blur_sigma", 0.0),
+              "exposure": exposure, "height_error": height, "x_error": xy[0], "y_error": xy[1],
+              "yaw_error": yaw, "focal_error": focal}
     return replace(image, color=np.clip(np.rint(colour), 0, 255).astype(np.uint8), X_TC=X_TC,
-                   intrinsics=PinholeIntrinsics(k.width, k.height, k.fx * f, k.fy * f, k.cx, k.cy))
+                   intrinsics=PinholeIntrinsics(k.width, k.height, k.fx * f, k.fy * f, k.cx, k.cy)), \
+        {key: float(value) for key, value in errors.items()}
 
 
 def _best_geometry(result):
@@ -81,15 +106,86 @@ def _best_geometry(result):
     return found[0] if found else (None, None)
 
 
-def _check(verification: str, body, geometry, finger_radius: float, n_fingers: int):
+def _check(verification: str, body, geometry, finger_radius: float, n_fingers: int, media=None):
     if verification == "none" or geometry is None:
         return None
     from drakegrasp.sim.planar_check import PlanarCheck
 
-    return PlanarCheck(body, finger_radius, n_fingers).check(geometry)
+    if media is None:
+        return PlanarCheck(body, finger_radius, n_fingers).check(geometry)
+    from pydrake.geometry import Meshcat
+
+    meshcat = Meshcat()  # a server on a free port, closed when it is no longer referenced
+    verdict = PlanarCheck(body, finger_radius, n_fingers, meshcat=meshcat).check(geometry)
+    _frame_recording(meshcat, body, geometry, finger_radius)
+    media["recording.html"] = meshcat.StaticHtml()
+    return verdict
 
 
-def _part_run(spec, rng) -> dict:
+def _frame_recording(meshcat, body, geometry, finger_radius: float) -> None:
+    """Point the recording's camera at the grasp, colour the fingertips, hide the grid and axes."""
+    from drakegrasp.sim.planar_check import RECORDING_VISUALIZER
+
+    g = np.asarray(geometry.grasp_points, float)
+    centre = g.mean(axis=0)
+    extent = float(np.max(np.linalg.norm(g - centre, axis=1))) + finger_radius
+    target = np.array([centre[0], centre[1], 0.5 * (body.z_range[0] + body.z_range[1])])
+    d = RECORDING_VIEW_DISTANCE_FACTOR * extent
+    e = RECORDING_VIEW_ELEVATION
+    meshcat.SetCameraPose(target + d * np.array([0.0, -np.cos(e), np.sin(e)]), target)
+    for i in range(len(g)):  # the visualizer's path of fingertip i: prefix/instance/body/instance/geometry
+        meshcat.SetProperty(f"{RECORDING_VISUALIZER.prefix}/fingertips/finger{i}_tip/fingertips/finger{i}_tip",
+                            "color", RECORDING_FINGERTIP_RGBA)
+    for path in ("/Grid", "/Axes"):
+        meshcat.SetProperty(path, "visible", False)
+
+
+def _png_of_image(image: np.ndarray) -> bytes:
+    """PNG bytes of a grey (H x W) or RGB (H x W x 3) uint8 image."""
+    import cv2
+
+    pixels = image if image.ndim == 2 else cv2.cvtColor(np.ascontiguousarray(image[..., :3]), cv2.COLOR_RGB2BGR)
+    ok, data = cv2.imencode(".png", pixels)
+    if not ok:
+        raise RuntimeError("could not encode the image as PNG")
+    return data.tobytes()
+
+
+def _png_of_figure(figure) -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=MEDIA_DPI)
+    return buffer.getvalue()
+
+
+def _outline_figure(model, title: str):
+    """A Figure of the input outline (the edge model's material, holes included), in mm."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(4.5, 4.0))
+    ax = fig.subplots()
+    material = model.material
+    for ring, fill in [(material.exterior, "#d9d9d9"), *[(r, "white") for r in material.interiors]]:
+        xy = np.asarray(ring.coords) * 1e3
+        ax.fill(xy[:, 0], xy[:, 1], color=fill, zorder=0)
+        ax.plot(xy[:, 0], xy[:, 1], color="k", lw=1.0)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"x_{model.frame} (mm)")
+    ax.set_ylabel(f"y_{model.frame} (mm)")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _plan_media(media, model, result, title: str) -> None:
+    if media is not None:
+        from drakegrasp.viz.plot import plan_figure
+
+        media["plan.png"] = _png_of_figure(plan_figure(model, result, title=title))
+
+
+def _part_run(spec, rng, row: dict, media=None) -> None:
     from drakegrasp.catalog import get_example
     from drakegrasp.cell.camera import view_of
     from drakegrasp.cell.camera_planning import plan_camera_image, planner_params_for
@@ -104,17 +200,22 @@ def _part_run(spec, rng) -> dict:
 
     station = make_station(Scenario(part=spec.target, seed=spec.seed % (2 ** 31)))
     view = view_of(station)
-    seen = replace(view, image=_noisy(view.image, spec.camera_noise, rng))
+    image, row["camera_errors"] = _noisy(view.image, spec.camera_noise, rng)
+    seen = replace(view, image=image)
+    if media is not None:  # the grey image, which is what the vision gets
+        media["input.png"] = _png_of_image(image.gray)
     overrides = {k: v for k, v in (("finger_radius", spec.settings.get("finger_radius")),
                                    ("path_displacement", spec.settings.get("delta_g")),
                                    ("spacing", spec.settings.get("spacing")),
                                    ("n_fingers", spec.settings.get("fingers"))) if v is not None}
     params, spacing = planner_params_for(seen, **overrides)
     result, model = plan_camera_image(seen, params, spacing)
-    row = {"plan": _plan_summary(result), "pose": {"X_TP": view.X_TP.tolist()}}
+    row["plan"] = _plan_summary(result)
+    row["pose"] = {"X_TP": view.X_TP.tolist()}
+    _plan_media(media, model, result, f"{spec.id}: {spec.target} through the palm camera")
     geometry, _ = _best_geometry(result)
     if geometry is None:
-        return row
+        return
     # the best grasp carried to the true part: camera-model frame -> T (believed) -> P (true pose)
     shift = seen.image.X_TC[:2, 3]
     X_PT = np.linalg.inv(view.X_TP)
@@ -127,10 +228,9 @@ def _part_run(spec, rng) -> dict:
     on_outline = check_grasp(prepare(truth, params), contacts, result.best.type == INSIDE_OUT)
     row["planner_on_true_outline"] = "immobilizing" if on_outline.immobilizing else on_outline.failed_step
     verdict = _check(spec.verification, part_body(example=example), carried, params.finger_radius,
-                     params.n_fingers)
+                     params.n_fingers, media)
     row["grasp"] = carried.to_dict()
     row["simulation"] = None if verdict is None else verdict.to_dict()
-    return row
 
 
 def _plan_summary(result) -> dict:
@@ -141,7 +241,7 @@ def _plan_summary(result) -> dict:
             "message": result.message}
 
 
-def _direct_run(spec) -> dict:
+def _direct_run(spec, row: dict, media=None) -> None:
     from drakegrasp.catalog import get_example
     from drakegrasp.geometry.edges import edge_model_from_shape
     from drakegrasp.planning import plan
@@ -171,25 +271,30 @@ def _direct_run(spec) -> dict:
             inp = load_planning_input(outline=path, units=settings.get("units"), **keywords)
         model, params = inp.model, inp.planner_params
         body = part_body(model=model)
+    if media is not None:
+        if spec.kind == "image":
+            import cv2
+
+            media["input.png"] = _png_of_image(cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB))
+        else:
+            media["input.png"] = _png_of_figure(_outline_figure(model, f"{spec.id}: {spec.kind} {spec.target}"))
     result = plan(model, params)
-    row = {"plan": _plan_summary(result), "planner_on_true_outline": None}
+    row.update({"plan": _plan_summary(result), "planner_on_true_outline": None})
+    _plan_media(media, model, result, f"{spec.id}: {spec.kind} {spec.target}")
     geometry, verdict_of_planner = _best_geometry(result)
     if geometry is not None:
         row["planner_on_true_outline"] = verdict_of_planner.verdict if spec.kind != "image" else None
-        verdict = _check(spec.verification, body, geometry, params.finger_radius, params.n_fingers)
+        verdict = _check(spec.verification, body, geometry, params.finger_radius, params.n_fingers, media)
         row["grasp"] = geometry.to_dict()
         row["simulation"] = None if verdict is None else verdict.to_dict()
-    return row
 
 
-def run_one(spec) -> dict:
-    """The row of one run (``spec``: a :class:`~drakegrasp.suites.spec.RunSpec`); a failure is a row
-    with its error, never an exception."""
+def _run(spec, media=None) -> dict:
     t = time.perf_counter()
     row = {**spec.to_dict(), "error": None}
     try:
         rng = np.random.default_rng(spec.seed)
-        row.update(_part_run(spec, rng) if spec.kind == "part" else _direct_run(spec))
+        _part_run(spec, rng, row, media) if spec.kind == "part" else _direct_run(spec, row, media)
     except Exception as error:  # noqa: BLE001 - a failed run is a row with its error
         row["error"] = f"{type(error).__name__}: {error}".splitlines()[0]
         row["traceback_tail"] = traceback.format_exc().strip().splitlines()[-3:]
@@ -199,3 +304,22 @@ def run_one(spec) -> dict:
         for key in WALL_CLOCK_FIELDS:
             row["timings_s"][f"simulation_{key}"] = row["simulation"].pop(key, None)
     return row
+
+
+def run_one(spec) -> dict:
+    """The row of one run (``spec``: a :class:`~drakegrasp.suites.spec.RunSpec`); a failure is a row
+    with its error, never an exception."""
+    return _run(spec)
+
+
+def capture_media(spec) -> dict:
+    """Run ``spec`` again with media on: ``{"row": its row (timings apart, as the runner writes
+    it), "files": {name: bytes or str}, "seconds": wall time}``. The files (whichever the run
+    reached): ``input.png`` (the image the planner got, or a drawing of the input outline),
+    ``plan.png`` (the plan plot) and ``recording.html`` (Meshcat's static page of the planar
+    check's recording). A failure is in the row, never an exception."""
+    t = time.perf_counter()
+    files: dict = {}
+    row = _run(spec, files)
+    row.pop("timings_s", None)
+    return {"row": row, "files": files, "seconds": time.perf_counter() - t}

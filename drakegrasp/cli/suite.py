@@ -16,12 +16,15 @@ def add_parser(sub) -> None:
     p.add_argument("--resume", action="store_true", help="skip the runs already in DIR/results.jsonl")
     p.add_argument("--only", metavar="RUN_ID", help="run one run alone (its id from results.jsonl)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar, even on a terminal")
+    p.add_argument("--no-media", action="store_true",
+                   help="no media of the worst runs in the report (the suite's media: N repeats them with "
+                        "their camera image, plan plot and a recording of the check)")
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
-    from drakegrasp.sim.suite_run import run_one
-    from drakegrasp.suites.report import build_report
+    from drakegrasp.sim.suite_run import capture_media, run_one
+    from drakegrasp.suites.report import build_report, make_media
     from drakegrasp.suites.runner import run_suite
     from drakegrasp.suites.spec import load_suite, only
 
@@ -30,9 +33,12 @@ def run(args) -> int:
     summary = run_suite(runs, args.out, run_one, workers=args.workers, scheduler=args.scheduler,
                         dask_local=args.dask_local, resume=args.resume or args.only is not None,
                         progress=False if args.no_progress else None)
-    report = build_report(spec, args.out)
+    media = None if args.no_media else make_media(spec, args.out, capture_media)
+    report = build_report(spec, args.out, media=not args.no_media)
     c = report["counts"]
     print(f"suite {spec.name}: {summary['done']} runs done, {summary['skipped']} already there, "
           f"{c['failed']} failed; {c['held']} held, {c['escaped']} escaped, {c['no_grasp']} without a grasp; "
-          f"report in {args.out}/report.html")
+          + ("no media" if media is None else
+             f"media of {media['captured']} runs made ({media['seconds']:.1f} s), {media['kept']} already there")
+          + f"; report in {args.out}/report.html")
     return 0

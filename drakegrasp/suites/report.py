@@ -1,27 +1,60 @@
 """The suite's report: ``report.json`` (counts, success per case, planner against simulation,
-timings, software versions) and ``report.html``, one self-contained page with its plots.
+success against each camera error, the worst runs, timings, software versions) and
+``report.html``, one self-contained page with its plots and the worst runs' media.
 
 A run *succeeds* when the planner found a grasp and the planar check held it. The confusion
 matrix sets the planner's verdict of the executed grasp on the true outline (for a camera run,
 the grasp carried to the true part; for a direct run, the planner's own) against the
 simulation's: ``immobilizing_held``, ``immobilizing_escaped``, ``rejected_held``,
 ``rejected_escaped`` and their agreement ``rate``.
+
+``success_by_error`` bins each camera error's magnitude (:data:`ERROR_BINS` equal bins from 0 to
+the largest drawn) over the part runs that drew it (their case gave it a standard deviation),
+with the runs, the held ones and the rate per bin: how success falls with each error.
+
+Media (:func:`make_media`, after the runs): the worst runs (:func:`worst_runs`) are repeated
+alone, each from its seed, with media on (the run function is passed in, as for the runs: the
+CLI passes :func:`drakegrasp.sim.suite_run.capture_media`). Their files go to
+``DIR/media/RUN_ID/`` with a ``media.json`` that names the row they were made for (a digest of
+it), so that a resumed suite whose worst runs already have their media does no work, and says
+whether the repeat gave the same row. The page embeds them: the images as data URIs, the
+recording (Meshcat's static page) in an ``iframe`` ``srcdoc``, so that ``report.html`` stays one
+file that can be mailed or archived alone (a linked file would be lost when the page is moved;
+the price is about 2.3 MB per recording, most of it Meshcat's viewer, which the browser starts
+only when the frame is scrolled into view). The same recording is also in ``DIR/media``.
 """
 
 from __future__ import annotations
 
 import base64
+import hashlib
 import html
 import io
 import json
 import platform
+import shutil
 import statistics
+import time
 from pathlib import Path
+from typing import Callable, Optional
 
 from drakegrasp.suites.runner import TIMINGS, read_rows
+from drakegrasp.suites.spec import CAMERA_ERRORS
 
 #: How many of the worst runs the page lists.
 WORST_RUNS = 5
+#: Bins of each camera error's magnitude in ``success_by_error`` (equal widths from 0 to the
+#: largest magnitude drawn).
+ERROR_BINS = 4
+#: Folder (in the suite's output folder) of the worst runs' media, and each run's manifest in it.
+MEDIA = "media"
+MANIFEST = "media.json"
+#: The media files a run may have, and what the page calls them.
+MEDIA_FILES = {"input.png": "image the planner got", "plan.png": "plan", "recording.html": "planar check"}
+#: Order of the outcomes in :func:`worst_runs` (worst first).
+WORST_ORDER = ("escaped", "no_grasp", "failed", "not_checked", "held")
+#: Size (CSS pixels) of a recording's frame on the page.
+RECORDING_FRAME = (720, 420)
 
 
 def _held(row) -> bool | None:
@@ -34,6 +67,103 @@ def _largest_displacement(row) -> float:
     values = [d.get("peak_displacement") for d in sim.get("disturbances", []) if d.get("peak_displacement") is not None]
     settle = (sim.get("settle") or {}).get("displacement")
     return max(values + ([settle] if settle is not None else []), default=float("inf") if sim.get("escaped_during") else 0.0)
+
+
+def outcome(row) -> str:
+    """``failed`` (an error), ``no_grasp``, ``held``, ``escaped`` or ``not_checked`` (a grasp and
+    no simulation: ``verification: none``)."""
+    if row.get("error") is not None:
+        return "failed"
+    if (row.get("plan") or {}).get("best") is None:
+        return "no_grasp"
+    held = _held(row)
+    return "not_checked" if held is None else ("held" if held else "escaped")
+
+
+def worst_runs(rows: list[dict], count: int) -> list[dict]:
+    """The ``count`` worst rows: escaped first, then without a grasp, failed, not checked, held
+    (:data:`WORST_ORDER`); within each, the largest displacement first, then by id."""
+    rank = {name: i for i, name in enumerate(WORST_ORDER)}
+    key = lambda r: (rank[outcome(r)], -_largest_displacement(r), r["id"])  # noqa: E731
+    return sorted(rows, key=key)[:max(count, 0)]
+
+
+def success_by_error(rows: list[dict], bins: int = ERROR_BINS) -> dict:
+    """Per camera error (:data:`~drakegrasp.suites.spec.CAMERA_ERRORS`) that some run drew, the
+    runs that drew it binned by its magnitude: ``[{bin_low, bin_high, n, held, rate}]`` (units
+    of the error; ``bin_high`` of the last bin included; ``rate`` None for an empty bin)."""
+    out = {}
+    for name, (sigma, unit) in CAMERA_ERRORS.items():
+        drawn = [(abs(r["camera_errors"][name]), _held(r) is True) for r in rows
+                 if name in (r.get("camera_errors") or {}) and (r.get("camera_noise") or {}).get(sigma, 0.0) > 0]
+        if not drawn:
+            continue
+        top = max(v for v, _ in drawn)
+        k = bins if top > 0 else 1
+        width = top / k
+        table = [{"bin_low": i * width, "bin_high": top if i == k - 1 else (i + 1) * width, "n": 0, "held": 0}
+                 for i in range(k)]
+        for value, held in drawn:
+            b = table[min(int(value / width), k - 1) if width > 0 else 0]
+            b["n"] += 1
+            b["held"] += held
+        for b in table:
+            b["rate"] = b["held"] / b["n"] if b["n"] else None
+        out[name] = {"unit": unit, "bins": table}
+    return out
+
+
+def row_digest(row: dict) -> str:
+    """A digest of a row as the runner writes it (sorted keys): which row media were made for."""
+    return hashlib.sha256(json.dumps(row, sort_keys=True).encode()).hexdigest()
+
+
+def _manifest(out: Path, run_id: str) -> Optional[dict]:
+    path = out / MEDIA / run_id / MANIFEST
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    if not all((path.parent / name).is_file() for name in manifest.get("files", [])):
+        return None
+    return manifest
+
+
+def make_media(spec, out_dir, capture: Callable, count: Optional[int] = None) -> dict:
+    """Repeat the ``count`` (default: the suite's ``media``) worst runs of ``out_dir`` with
+    ``capture`` (a RunSpec -> ``{"row", "files", "seconds"}``) and write their media into
+    ``out_dir/media``; a run whose media were made for its present row is skipped, and media of
+    runs no longer among the worst are removed. Returns ``{"captured", "kept", "seconds"}``."""
+    out = Path(out_dir)
+    count = spec.media if count is None else count
+    by_id = {r.id: r for r in spec.runs}
+    chosen = [r for r in worst_runs(read_rows(out), count) if r["id"] in by_id]
+    summary = {"captured": 0, "kept": 0, "seconds": 0.0}
+    t = time.perf_counter()
+    for row in chosen:
+        digest = row_digest(row)
+        manifest = _manifest(out, row["id"])
+        if manifest is not None and manifest.get("row_digest") == digest:
+            summary["kept"] += 1
+            continue
+        folder = out / MEDIA / row["id"]
+        if folder.exists():
+            shutil.rmtree(folder)
+        folder.mkdir(parents=True)
+        got = capture(by_id[row["id"]])
+        for name, data in got["files"].items():
+            (folder / name).write_bytes(data if isinstance(data, bytes) else data.encode())
+        (folder / MANIFEST).write_text(json.dumps(
+            {"id": row["id"], "row_digest": digest, "files": sorted(got["files"]), "seconds": got["seconds"],
+             "reproduced": got["row"] == row, "error": got["row"].get("error")}, indent=1))
+        summary["captured"] += 1
+    keep = {r["id"] for r in chosen}
+    if (out / MEDIA).is_dir():
+        for folder in (out / MEDIA).iterdir():
+            if folder.name not in keep and (folder / MANIFEST).is_file():
+                shutil.rmtree(folder)
+    summary["seconds"] = time.perf_counter() - t
+    return summary
 
 
 def versions() -> dict:
@@ -51,8 +181,9 @@ def versions() -> dict:
     return out
 
 
-def build_report(spec, out_dir) -> dict:
-    """Write ``report.json`` and ``report.html`` into ``out_dir`` from its rows; the report dict."""
+def build_report(spec, out_dir, media: bool = True) -> dict:
+    """Write ``report.json`` and ``report.html`` into ``out_dir`` from its rows (and, with
+    ``media``, the worst runs' media that :func:`make_media` wrote); the report dict."""
     out = Path(out_dir)
     rows = read_rows(out)
     timings = {}
@@ -82,6 +213,18 @@ def build_report(spec, out_dir) -> dict:
     judged = sum(matrix.values())
     matrix["rate"] = (matrix["immobilizing_held"] + matrix["rejected_escaped"]) / judged if judged else None
     run_times = [t["run"] for t in timings.values() if "run" in t]
+    repeat = f"drakegrasp suite {spec.path} --out DIR --only RUN_ID"
+    worst = []
+    for r in worst_runs(rows, max(WORST_RUNS, spec.media if media else 0)):
+        manifest = _manifest(out, r["id"]) if media else None
+        fresh = manifest is not None and manifest.get("row_digest") == row_digest(r)
+        worst.append({"id": r["id"], "outcome": outcome(r), "largest_displacement": _largest_displacement(r),
+                      "repeat": repeat.replace("RUN_ID", r["id"]),
+                      "media": None if not fresh else {
+                          "files": {name: f"{MEDIA}/{r['id']}/{name}" for name in manifest["files"]},
+                          "reproduced": manifest["reproduced"], "error": manifest.get("error"),
+                          "seconds": manifest["seconds"]}})
+    media_times = [w["media"]["seconds"] for w in worst if w["media"]]
     report = {
         "name": spec.name, "seed": spec.seed, "verification": spec.verification,
         "counts": {"runs": len(rows), "failed": sum(r.get("error") is not None for r in rows),
@@ -89,14 +232,15 @@ def build_report(spec, out_dir) -> dict:
                    "escaped": sum(_held(r) is False for r in rows),
                    "not_checked": sum(r.get("error") is None and _held(r) is None and
                                       (r.get("plan") or {}).get("best") is not None for r in rows)},
-        "cases": cases, "agreement": matrix,
+        "cases": cases, "agreement": matrix, "success_by_error": success_by_error(rows),
+        "worst_runs": worst,
         "timings_s": {"median_run": statistics.median(run_times) if run_times else None,
-                      "total_run": sum(run_times)},
+                      "total_run": sum(run_times), "media_runs": len(media_times), "total_media": sum(media_times)},
         "versions": versions(),
-        "repeat_one": f"drakegrasp suite {spec.path} --out DIR --only RUN_ID",
+        "repeat_one": repeat,
     }
     (out / "report.json").write_text(json.dumps(report, indent=1))
-    (out / "report.html").write_text(_page(report, rows))
+    (out / "report.html").write_text(_page(report, rows, out))
     return report
 
 
@@ -148,33 +292,108 @@ def _figures(report: dict, rows: list[dict]) -> list[tuple[str, str]]:
     ax.set_title(f"planner vs simulation (rate {m['rate']:.2f})" if m["rate"] is not None else "planner vs simulation")
     fig.tight_layout()
     out.append(("Agreement", _png(fig)))
+    if report["success_by_error"]:
+        out.append(("Success against each camera error", _png(_error_figure(report["success_by_error"]))))
     return out
 
 
-def _page(report: dict, rows: list[dict]) -> str:
+def _error_figure(by_error: dict):
+    """One panel per camera error: the success rate per bin of its magnitude, runs per bin above."""
+    from matplotlib.figure import Figure
+
+    names = list(by_error)
+    columns = min(len(names), 4)
+    lines = -(-len(names) // columns)
+    fig = Figure(figsize=(2.8 * columns, 2.4 * lines + 0.4), layout="constrained")
+    axes = fig.subplots(lines, columns, squeeze=False)
+    for ax in axes.flat[len(names):]:
+        ax.set_axis_off()
+    for ax, name in zip(axes.flat, names):
+        bins = by_error[name]["bins"]
+        for b in bins:
+            width = (b["bin_high"] - b["bin_low"]) or 0.5
+            centre = 0.5 * (b["bin_low"] + b["bin_high"]) if b["bin_high"] > b["bin_low"] else b["bin_low"]
+            if b["n"]:
+                ax.bar(centre, b["rate"], width=0.9 * width, color="#2ca02c")
+            ax.text(centre, (b["rate"] or 0.0) + 0.03, f"n={b['n']}", ha="center", fontsize=7)
+        low, high = bins[0]["bin_low"], bins[-1]["bin_high"]
+        pad = 0.05 * (high - low) or 0.5
+        ax.set_xlim(low - pad, high + pad)
+        ax.set_ylim(0, 1.15)
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3))
+        ax.set_xlabel(f"|{name}| ({by_error[name]['unit']})", fontsize=8)
+        ax.set_ylabel("success rate", fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.suptitle("success against each camera error's magnitude", fontsize=10)
+    return fig
+
+
+def _data_uri(path: Path, mime: str) -> str:
+    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode()
+
+
+def _media_section(report: dict, out: Path) -> str:
+    e = html.escape
+    parts = []
+    for w in report["worst_runs"]:
+        m = w["media"]
+        if m is None:
+            continue
+        files = m["files"]
+        note = "" if m["reproduced"] else " <b>(the repeat did not give the same row)</b>"
+        error = f"<p>error: {e(m['error'])}</p>" if m.get("error") else ""
+        images = "".join(f"<figure><img class='media' alt='{e(MEDIA_FILES[name])} of {e(w['id'])}' "
+                          f"src='{_data_uri(out / files[name], 'image/png')}'><figcaption>{e(MEDIA_FILES[name])}"
+                          "</figcaption></figure>" for name in ("input.png", "plan.png") if name in files)
+        recording = ""
+        if "recording.html" in files:
+            width, height = RECORDING_FRAME
+            recording = (f"<figure><iframe class='recording' title='planar check of {e(w['id'])}' loading='lazy' "
+                         f"width='{width}' height='{height}' "
+                         f"srcdoc=\"{e((out / files['recording.html']).read_text(), quote=True)}\"></iframe>"
+                         f"<figcaption>planar check (Meshcat recording: press play in its controls; also "
+                         f"<code>{e(files['recording.html'])}</code>)</figcaption></figure>")
+        parts.append(f"<section id='media-{e(w['id'])}'><h3>{e(w['id'])}: {e(w['outcome'])}, largest displacement "
+                     f"{w['largest_displacement'] * 1e3:.3f} mm{note}</h3>{error}<p><code>{e(w['repeat'])}</code></p>"
+                     f"<div class='media'>{images}</div>{recording}</section>")
+    return "".join(parts)
+
+
+def _page(report: dict, rows: list[dict], out: Path) -> str:
     e = html.escape
     counts = "".join(f"<tr><th>{e(k)}</th><td>{v}</td></tr>" for k, v in report["counts"].items())
     rate = lambda c: "" if c["success_rate"] is None else f"{c['success_rate']:.2f}"  # noqa: E731
     cases = "".join(f"<tr><td>{c['case']}</td><td>{e(json.dumps(c['input']))}</td><td>{c['runs']}</td>"
                     f"<td>{c['held']}</td><td>{c['no_grasp']}</td><td>{c['failed']}</td><td>{rate(c)}</td></tr>"
                     for c in report["cases"])
-    worst = sorted((r for r in rows if r.get("error") is None), key=_largest_displacement, reverse=True)[:WORST_RUNS]
+    by_id = {r["id"]: r for r in rows}
+    link = lambda w: f"<a href='#media-{e(w['id'])}'>below</a>" if w["media"] else ""  # noqa: E731
     failed = [r for r in rows if r.get("error") is not None][:WORST_RUNS]
     worst_rows = "".join(
-        f"<tr><td>{e(r['id'])}</td><td>{e(r['kind'])} {e(str(r['target']))}</td>"
-        f"<td>{e(str((r.get('simulation') or {}).get('verdict', 'not checked')))}</td>"
-        f"<td>{_largest_displacement(r) * 1e3:.3f}</td><td>{e(str(r.get('planner_on_true_outline')))}</td>"
-        f"<td><code>{e(report['repeat_one'].replace('RUN_ID', r['id']))}</code></td></tr>" for r in worst)
+        f"<tr><td>{e(w['id'])}</td><td>{e(by_id[w['id']]['kind'])} {e(str(by_id[w['id']]['target']))}</td>"
+        f"<td>{e(w['outcome'])}</td><td>{w['largest_displacement'] * 1e3:.3f}</td>"
+        f"<td>{e(str(by_id[w['id']].get('planner_on_true_outline')))}</td>"
+        f"<td>{link(w)}</td>"
+        f"<td><code>{e(w['repeat'])}</code></td></tr>" for w in report["worst_runs"][:WORST_RUNS])
     failed_rows = "".join(f"<tr><td>{e(r['id'])}</td><td>{e(r['error'])}</td></tr>" for r in failed)
-    figures = "".join(f"<h2>{e(title)}</h2><img alt='{e(title)}' src='{src}'>" for title, src in _figures(report, rows))
+    figures = "".join(f"<h2>{e(title)}</h2><img class='plot' alt='{e(title)}' src='{src}'>"
+                      for title, src in _figures(report, rows))
+    if not report["success_by_error"]:
+        figures += "<h2>Success against each camera error</h2><p>No run drew a camera error.</p>"
+    media = _media_section(report, out)
+    t = report["timings_s"]
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{e(report['name'])}</title>"
             "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
-            "td,th{border:1px solid #ccc;padding:3px 8px;font-size:13px}</style></head><body>"
+            "td,th{border:1px solid #ccc;padding:3px 8px;font-size:13px}div.media{display:flex;flex-wrap:wrap}"
+            "img.media{max-width:640px;max-height:480px}iframe.recording{border:1px solid #ccc}</style></head><body>"
             f"<h1>Suite {e(report['name'])}</h1><p>seed {report['seed']}, verification {e(report['verification'])}, "
             f"versions {e(json.dumps(report['versions']))}</p>"
             f"<h2>Summary</h2><table>{counts}</table>"
+            f"<p>runs {t['total_run']:.1f} s in all (median {t['median_run'] or 0.0:.2f} s); media of "
+            f"{t['media_runs']} runs {t['total_media']:.1f} s</p>"
             "<h2>Cases</h2><table><tr><th>case</th><th>input</th><th>runs</th><th>held</th><th>no grasp</th>"
             f"<th>failed</th><th>success</th></tr>{cases}</table>{figures}"
-            "<h2>Worst runs</h2><table><tr><th>run</th><th>input</th><th>simulation</th><th>largest displacement (mm)"
-            f"</th><th>planner on the true outline</th><th>repeat alone</th></tr>{worst_rows}</table>"
-            f"<h2>Failed runs</h2><table>{failed_rows or '<tr><td>none</td></tr>'}</table></body></html>")
+            "<h2>Worst runs</h2><table><tr><th>run</th><th>input</th><th>outcome</th><th>largest displacement (mm)"
+            f"</th><th>planner on the true outline</th><th>media</th><th>repeat alone</th></tr>{worst_rows}</table>"
+            f"<h2>Failed runs</h2><table>{failed_rows or '<tr><td>none</td></tr>'}</table>"
+            f"<h2>Media of the worst runs</h2>{media or '<p>none (media off, or no run)</p>'}</body></html>")

@@ -4,6 +4,7 @@
 name: parts-monte-carlo
 seed: 7
 verification: planar          # planar | none   (full: not yet)
+media: 3                      # the worst runs repeated for the report's media (0: none)
 defaults: {spacing: 0.8e-3, delta_g: 1.6e-3}
 cases:
   - part: part1               # a built-in part or example, drawn at random poses under the palm camera
@@ -45,8 +46,19 @@ KINDS = ("part", "example", "image", "outline", "shapes")
 SETTINGS = ("spacing", "delta_g", "finger_radius", "fingers", "pixel_size", "weights")
 #: The camera errors of a part case (standard deviations).
 CAMERA_NOISE = ("pixel_sigma", "blur_sigma", "exposure", "height_error", "xy_error", "yaw_error", "focal_error")
+#: The camera errors a part run records in its row (``camera_errors``), each with the field of
+#: ``camera_noise`` it is drawn with and its unit: the drawn ones (a normal draw of that standard
+#: deviation; ``x_error`` and ``y_error`` both from ``xy_error``) and the fixed ones (``pixel_sigma``
+#: and ``blur_sigma``, the same for every run of a case).
+CAMERA_ERRORS = {"pixel_sigma": ("pixel_sigma", "grey levels"), "blur_sigma": ("blur_sigma", "px"),
+                 "exposure": ("exposure", "relative"), "height_error": ("height_error", "m"),
+                 "x_error": ("xy_error", "m"), "y_error": ("xy_error", "m"), "yaw_error": ("yaw_error", "rad"),
+                 "focal_error": ("focal_error", "relative")}
 #: Most runs one suite may expand to (a guard against a typo such as ``count: 5000000``).
 MAX_RUNS = 100_000
+#: How many of the worst runs the report repeats for their media, unless the suite's ``media``
+#: says otherwise (each costs about one run again, with its recording).
+MEDIA_RUNS = 3
 
 
 @dataclass(frozen=True)
@@ -77,6 +89,8 @@ class SuiteSpec:
     runs: tuple[RunSpec, ...]
     path: str
     cases: tuple[dict, ...]
+    #: How many of the worst runs get media in the report (0: none).
+    media: int = MEDIA_RUNS
 
 
 def _number(value, where: str, low: float = 0.0, integer: bool = False) -> float:
@@ -131,7 +145,7 @@ def load_suite(path: str) -> SuiteSpec:
     except (yaml.YAMLError, UnicodeDecodeError) as error:
         first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
         raise InvalidParameterError(f"suite file {str(path)!r} is not valid YAML: {first}") from None
-    top = _mapping(data, "file", ("name", "seed", "verification", "defaults", "cases"))
+    top = _mapping(data, "file", ("name", "seed", "verification", "media", "defaults", "cases"))
     name = top.get("name", file.stem)
     if not isinstance(name, str) or not name:
         raise InvalidParameterError(f"suite name must be a non-empty string, got {name!r}")
@@ -141,6 +155,7 @@ def load_suite(path: str) -> SuiteSpec:
         raise InvalidParameterError(f"suite verification must be one of {', '.join(VERIFICATIONS)}, "
                                     f"got {verification!r}" + (" (full needs the execution stage in suites: "
                                                                "not yet)" if verification == "full" else ""))
+    media = _number(top.get("media", MEDIA_RUNS), "media", 0, integer=True)
     defaults = _settings(top.get("defaults"), "defaults")
     cases = top.get("cases")
     if not isinstance(cases, list) or not cases:
@@ -150,7 +165,7 @@ def load_suite(path: str) -> SuiteSpec:
         runs += _expand(case, c, seed, verification, defaults, file.parent)
         if len(runs) > MAX_RUNS:
             raise InvalidParameterError(f"suite expands to more than {MAX_RUNS} runs (at case {c})")
-    return SuiteSpec(name, seed, verification, tuple(runs), str(file), tuple(cases))
+    return SuiteSpec(name, seed, verification, tuple(runs), str(file), tuple(cases), media)
 
 
 def _expand(case, c: int, seed: int, verification: str, defaults: dict, base: Path) -> list[RunSpec]:

@@ -1,0 +1,153 @@
+"""The suite report's pure parts on synthetic rows: outcomes, the worst runs, success against each
+camera error, and the media step (with a stand-in for the Drake run) and its embedding."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import re
+
+import pytest
+
+from drakegrasp.suites.report import (MANIFEST, MEDIA, build_report, make_media, outcome, row_digest,
+                                      success_by_error, worst_runs)
+from drakegrasp.suites.runner import RESULTS
+from drakegrasp.suites.spec import load_suite
+
+
+def row(i, verdict="immobilized", peak=1e-4, best=True, error=None, errors=None, noise=None, case=0):
+    sim = None if verdict is None else {"verdict": verdict, "disturbances": [{"peak_displacement": peak}],
+                                        "settle": {"displacement": 0.0}, "escaped_during": None}
+    out = {"id": f"{case:03d}-{i:04d}", "case": case, "kind": "part", "target": "part1", "error": error,
+           "plan": None if error else {"best": {"quality": 0.9} if best else None},
+           "simulation": sim if best and not error else None, "camera_noise": noise or {}}
+    if errors is not None:
+        out["camera_errors"] = errors
+    return out
+
+
+def test_outcomes_and_the_worst_runs_come_in_their_order():
+    rows = [row(0, peak=1e-3), row(1, "mobile", peak=5e-3), row(2, best=False), row(3, error="ImageError: x"),
+            row(4, peak=2e-3), row(5, "mobile", peak=9e-3), row(6, verdict=None)]
+    assert [outcome(r) for r in rows] == ["held", "escaped", "no_grasp", "failed", "held", "escaped", "not_checked"]
+    assert [r["id"][-1] for r in worst_runs(rows, 10)] == ["5", "1", "2", "3", "6", "4", "0"]
+    assert [r["id"][-1] for r in worst_runs(rows, 2)] == ["5", "1"]
+    assert worst_runs(rows, 0) == []
+
+
+def test_success_falls_with_an_error_binned_over_the_runs_that_drew_it():
+    noise = {"height_error": 0.005, "pixel_sigma": 2.0}
+    drawn = [0.0001, -0.0019, 0.0021, -0.0035, 0.004, 0.0011, -0.0002, 0.0039]
+    held = [True, True, True, False, False, False, True, False]
+    rows = [row(i, "immobilized" if h else "mobile",
+                errors={"height_error": v, "pixel_sigma": 2.0, "yaw_error": 0.0, "exposure": 0.0},
+                noise=noise) for i, (v, h) in enumerate(zip(drawn, held))]
+    rows.append(row(8, error="RuntimeError: late", errors={"height_error": 0.0031, "pixel_sigma": 2.0}, noise=noise))
+    rows.append(row(9, noise=noise))  # failed before drawing: no errors recorded, not counted
+    rows.append(row(10, errors={"height_error": 0.0, "pixel_sigma": 0.0}, noise={}))  # drew nothing
+    out = success_by_error(rows, bins=4)
+    assert set(out) == {"height_error", "pixel_sigma"}  # yaw and exposure: no run had a sigma for them
+    bins = out["height_error"]["bins"]
+    assert out["height_error"]["unit"] == "m"
+    assert [b["n"] for b in bins] == [2, 2, 1, 4]  # |v| in [0, 1), [1, 2), [2, 3), [3, 4] mm
+    assert sum(b["n"] for b in bins) == 9  # every run that drew it, the late failure too
+    assert [b["held"] for b in bins] == [2, 1, 1, 0]
+    assert [b["rate"] for b in bins] == [1.0, 0.5, 1.0, 0.0]
+    assert bins[0]["bin_low"] == 0.0 and bins[-1]["bin_high"] == pytest.approx(0.004)
+    assert all(a["bin_high"] == pytest.approx(b["bin_low"]) for a, b in zip(bins, bins[1:]))
+    fixed = out["pixel_sigma"]["bins"]
+    assert sum(b["n"] for b in fixed) == 9 and fixed[-1]["n"] == 9 and fixed[-1]["rate"] == pytest.approx(4 / 9)
+    assert [b["rate"] for b in fixed[:-1]] == [None] * 3
+
+
+SUITE = """
+name: fake
+seed: 1
+media: 2
+cases:
+  - part: part1
+    poses: 3
+    camera_noise: {height_error: 0.005}
+"""
+PNG = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8BQDwAEhQGAhKmMIQAAAABJRU5ErkJggg==")
+
+
+@pytest.fixture
+def suite(tmp_path):
+    path = tmp_path / "fake.yaml"
+    path.write_text(SUITE)
+    spec = load_suite(str(path))
+    out = tmp_path / "out"
+    out.mkdir()
+    rows = [row(0, peak=1e-4, errors={"height_error": 0.001}, noise={"height_error": 0.005}),
+            row(1, "mobile", peak=3e-3, errors={"height_error": 0.004}, noise={"height_error": 0.005}),
+            row(2, peak=2e-3, errors={"height_error": 0.002}, noise={"height_error": 0.005})]
+    (out / RESULTS).write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in rows))
+    return spec, out, {r["id"]: r for r in rows}
+
+
+def capturer(rows, calls):
+    def capture(run):
+        calls.append(run.id)
+        return {"row": rows[run.id], "seconds": 0.25,
+                "files": {"input.png": PNG, "plan.png": PNG,
+                          "recording.html": f"<html><script>var run = '{run.id}' && 1;</script></html>"}}
+    return capture
+
+
+def test_media_of_the_worst_runs_are_made_once_and_embedded(suite):
+    spec, out, rows = suite
+    calls = []
+    first = make_media(spec, out, capturer(rows, calls))
+    assert calls == ["000-0001", "000-0002"] and first["captured"] == 2 and first["kept"] == 0
+    manifest = json.loads((out / MEDIA / "000-0001" / MANIFEST).read_text())
+    assert manifest["row_digest"] == row_digest(rows["000-0001"]) and manifest["reproduced"] is True
+    again = make_media(spec, out, capturer(rows, calls))  # a resumed suite: nothing to do
+    assert calls == ["000-0001", "000-0002"] and again["captured"] == 0 and again["kept"] == 2
+    report = build_report(spec, out)
+    media = {w["id"]: w["media"] for w in report["worst_runs"]}
+    assert media["000-0000"] is None and media["000-0001"]["files"]["plan.png"] == "media/000-0001/plan.png"
+    assert report["timings_s"]["media_runs"] == 2 and report["timings_s"]["total_media"] == 0.5
+    page = (out / "report.html").read_text()
+    assert "<script" not in page  # the recordings are inside srcdoc attributes, escaped
+    images = re.findall(r"<img class='media'[^>]*src='data:image/png;base64,([^']+)'", page)
+    assert len(images) == 4 and all(base64.b64decode(i) == PNG for i in images)
+    frames = [html.unescape(f) for f in re.findall(r'srcdoc="([^"]*)"', page)]
+    assert frames == [f"<html><script>var run = '{i}' && 1;</script></html>" for i in ("000-0001", "000-0002")]
+    assert "data:image/png;base64," in page and page.count("<img class='plot'") == 4
+    off = build_report(spec, out, media=False)
+    assert all(w["media"] is None for w in off["worst_runs"]) and "srcdoc" not in (out / "report.html").read_text()
+
+
+def test_media_follow_the_rows_and_fewer_worst_runs_remove_the_rest(suite, tmp_path):
+    spec, out, rows = suite
+    calls = []
+    make_media(spec, out, capturer(rows, calls))
+    changed = dict(rows["000-0002"], plan={"best": {"quality": 0.5}})
+    rows["000-0002"] = changed
+    (out / RESULTS).write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in rows.values()))
+    make_media(spec, out, capturer(rows, calls))
+    assert calls == ["000-0001", "000-0002", "000-0002"]  # only the changed row is repeated
+    make_media(spec, out, capturer(rows, calls), count=1)
+    assert sorted(p.name for p in (out / MEDIA).iterdir()) == ["000-0001"]
+    lying = dict(rows)
+    lying["000-0001"] = dict(rows["000-0001"], error="RuntimeError: not the same")
+    (out / MEDIA / "000-0001" / MANIFEST).unlink()
+    make_media(spec, out, capturer(lying, calls), count=1)
+    report = build_report(spec, out)
+    assert report["worst_runs"][0]["media"]["reproduced"] is False
+    assert "did not give the same row" in (out / "report.html").read_text()
+
+
+def test_the_suite_names_how_many_runs_get_media(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("cases: [{example: disc}]")
+    assert load_suite(str(path)).media == 3
+    path.write_text("media: 0\ncases: [{example: disc}]")
+    assert load_suite(str(path)).media == 0
+    for bad in ("-1", "1.5", "lots"):
+        path.write_text(f"media: {bad}\ncases: [{{example: disc}}]")
+        with pytest.raises(Exception, match="media") as caught:
+            load_suite(str(path))
+        assert "\n" not in str(caught.value)

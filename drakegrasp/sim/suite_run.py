@@ -107,6 +107,10 @@ def _best_geometry(result):
 
 
 def _check(verification: str, body, geometry, finger_radius: float, n_fingers: int, media=None):
+    """The verdict of the suite's ``verification`` on ``geometry`` (None for ``none``), and with
+    ``media`` its recording. The one place a run's check is chosen: a 3D check after the
+    execution (``verification: full``) is one more branch here, a name in
+    :data:`drakegrasp.suites.spec.VERIFICATIONS`, and a recording into ``media`` the same way."""
     if verification == "none" or geometry is None:
         return None
     from drakegrasp.sim.planar_check import PlanarCheck

@@ -1,9 +1,14 @@
 """A suite end to end: local processes and a local Dask cluster give the same rows; the report adds
-up; a failed run is a row; --resume does no work; the page renders with its plots."""
+up; a failed run is a row; --resume does no work (media included); the page renders with its
+plots; the worst runs' media are in the page: the palm camera's image, the plan plot and a
+recording of the planar check that holds the part's geometry."""
 
 from __future__ import annotations
 
+import base64
+import html
 import json
+import re
 import shutil
 import subprocess
 
@@ -51,8 +56,10 @@ def test_the_pool_and_a_local_dask_cluster_give_the_same_rows(suite_file, pool_r
     from drakegrasp.cli import main
 
     out = suite_file.parent / "dask"
-    assert main(["suite", str(suite_file), "--out", str(out), "--workers", "2", "--dask-local", "--no-progress"]) == 0
+    assert main(["suite", str(suite_file), "--out", str(out), "--workers", "2", "--dask-local", "--no-progress",
+                 "--no-media"]) == 0
     assert rows(out) == rows(pool_run) and len(rows(out)) == 8
+    assert not (out / "media").exists() and "srcdoc" not in (out / "report.html").read_text()
 
 
 def test_the_report_adds_up_and_a_failed_run_is_a_row(pool_run):
@@ -76,16 +83,20 @@ def test_resume_does_no_work_and_only_repeats_one_run(suite_file, pool_run, caps
     from drakegrasp.cli import main
 
     before = (pool_run / "results.jsonl").read_text()
+    manifests = {p: p.read_text() for p in (pool_run / "media").glob("*/media.json")}
+    assert len(manifests) == 3
     assert main(["suite", str(suite_file), "--out", str(pool_run), "--resume", "--no-progress"]) == 0
-    assert "0 runs done, 8 already there" in capsys.readouterr().out
+    said = capsys.readouterr().out
+    assert "0 runs done, 8 already there" in said and "media of 0 runs made" in said and "3 already there" in said
     assert (pool_run / "results.jsonl").read_text() == before
+    assert {p: p.read_text() for p in (pool_run / "media").glob("*/media.json")} == manifests
 
 
 def test_the_page_renders_with_its_plots(pool_run, tmp_path):
     import cv2
 
     page = (pool_run / "report.html").read_text()
-    assert page.count("data:image/png;base64,") == 3 and "<script" not in page
+    assert page.count("<img class='plot'") == 3 and "<script" not in page  # no camera run: no error plot
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if browser is None:
         pytest.skip("no chromium on this machine (make system-deps installs it)")
@@ -96,3 +107,89 @@ def test_the_page_renders_with_its_plots(pool_run, tmp_path):
     image = cv2.imread(str(shot))
     green = (image[..., 1] > 120) & (image[..., 0] < 90) & (image[..., 2] < 90)  # the success bars
     assert green.sum() > 500
+
+
+MEDIA_SUITE = """
+name: media
+seed: 4
+media: 1
+cases:
+  - part: part1
+    poses: 1
+    camera_noise: {pixel_sigma: 3.0, height_error: 0.004, yaw_error: 0.01}
+"""
+
+
+@pytest.fixture(scope="module")
+def media_run(tmp_path_factory):
+    from drakegrasp.cli import main
+
+    folder = tmp_path_factory.mktemp("media")
+    (folder / "media.yaml").write_text(MEDIA_SUITE)
+    out = folder / "out"
+    assert main(["suite", str(folder / "media.yaml"), "--out", str(out), "--workers", "2", "--no-progress"]) == 0
+    return out
+
+
+def test_the_worst_run_has_its_camera_image_plan_and_recording_in_the_page(media_run):
+    import cv2
+
+    from drakegrasp.catalog import get_example
+    from drakegrasp.cell.scenario import CAMERA_HEIGHT, CAMERA_WIDTH
+
+    report = json.loads((media_run / "report.json").read_text())
+    worst = report["worst_runs"][0]
+    assert worst["id"] == "000-0000" and worst["media"]["reproduced"] is True
+    page = (media_run / "report.html").read_text()
+    section = page[page.index("<section id='media-000-0000'>"):]
+    images = re.findall(r"<img class='media' alt='([^']*)' src='data:image/png;base64,([^']+)'", section)
+    assert [alt for alt, _ in images] == ["image the planner got of 000-0000", "plan of 000-0000"]
+    camera = cv2.imdecode(np.frombuffer(base64.b64decode(images[0][1]), np.uint8), cv2.IMREAD_UNCHANGED)
+    assert camera.shape == (CAMERA_HEIGHT, CAMERA_WIDTH)  # the grey image the vision got
+    assert 40 < float(camera.std())  # a bright part on the black table, not an empty frame
+    plan = cv2.imdecode(np.frombuffer(base64.b64decode(images[1][1]), np.uint8), cv2.IMREAD_COLOR)
+    assert plan.shape[0] > 200 and plan.shape[1] > 400
+    recording = html.unescape(re.search(r'srcdoc="([^"]*)"', section).group(1))
+    assert recording == (media_run / "media" / "000-0000" / "recording.html").read_text()
+    part = [c for c in meshcat_commands(recording) if c.get("type") == "set_object"
+            and c["path"].endswith("/part1/part/part1/collision")]
+    assert len(part) == 1
+    position = part[0]["object"]["geometries"][0]["data"]["attributes"]["position"]
+    vertices = np.frombuffer(position["array"].data, np.float32).reshape(-1, 3)
+    x0, y0, x1, y1 = get_example("part1").shape.polygon(1e-3).bounds
+    assert np.allclose(vertices[:, :2].min(axis=0), [x0, y0], atol=1e-4)
+    assert np.allclose(vertices[:, :2].max(axis=0), [x1, y1], atol=1e-4)
+    animated = [c for c in meshcat_commands(recording) if c.get("type") == "set_animation"]
+    assert any(a["path"].endswith("/part1/part") for a in animated[0]["animations"])
+    assert set(report["success_by_error"]) == {"pixel_sigma", "height_error", "yaw_error"}
+    assert page.count("<img class='plot'") == 4
+
+
+def meshcat_commands(page: str) -> list[dict]:
+    """The commands a Meshcat static page replays (msgpack, base64 in data URIs)."""
+    import msgpack
+
+    blobs = re.findall(r'fetch\("data:application/octet-binary;base64,([^"]+)"\)', page)
+    return [msgpack.unpackb(base64.b64decode(b), strict_map_key=False) for b in blobs]
+
+
+def test_a_planar_check_with_a_meshcat_gives_the_same_verdict():
+    from pydrake.geometry import Meshcat
+
+    from drakegrasp.inputs import load_planning_input
+    from drakegrasp.planning import plan
+    from drakegrasp.sim.planar_check import PlanarCheck, part_body
+    from drakegrasp.verification import ranked
+
+    inp = load_planning_input(example="triangle")
+    geometry, _ = ranked(plan(inp.model, inp.planner_params), 1)[0]
+    body = part_body(inp.model, inp.example)
+    radius, n = inp.planner_params.finger_radius, inp.planner_params.n_fingers
+    plain = PlanarCheck(body, radius, n).check(geometry).to_dict()
+    meshcat = Meshcat()
+    seen = PlanarCheck(body, radius, n, meshcat=meshcat).check(geometry).to_dict()
+    for key in ("wall_time_s", "cpu_time_s"):
+        plain.pop(key), seen.pop(key)
+    assert seen == plain
+    frames = [c for c in meshcat_commands(meshcat.StaticHtml()) if c.get("type") == "set_animation"]
+    assert len(frames) == 1 and len(frames[0]["animations"]) == n + 1  # the fingertips and the part

@@ -103,7 +103,36 @@ class GrownObject:
         return self._shapely.distance(self.material, self._shapely.points(centres)) - self.finger_radius
 
     def fits(self, centres: np.ndarray) -> np.ndarray:
+        """Whether a finger disc centred at each point keeps a clearance >= -tolerance: the same
+        answers as :meth:`fits_exact`, from the boundary segments near each point
+        (:class:`BoundarySegments`); the exact distance decides the few points within
+        ``FITS_EXACT_BAND`` of the threshold."""
+        centres = np.asarray(centres, float).reshape(-1, 2)
+        if len(centres) == 0:
+            return np.zeros(0, dtype=bool)
+        threshold = self.finger_radius - self.tolerance
+        if not threshold > 0:
+            return self.fits_exact(centres)
+        distance = self.boundary.distance(centres, threshold + FITS_EXACT_BAND)
+        distance[self._shapely.contains_xy(self._prepared_material, centres[:, 0], centres[:, 1])] = 0.0
+        ok = distance >= threshold
+        near = np.flatnonzero(np.abs(distance - threshold) <= FITS_EXACT_BAND)
+        if len(near):
+            ok[near] = self.fits_exact(centres[near])
+        return ok
+
+    def fits_exact(self, centres: np.ndarray) -> np.ndarray:
+        """:meth:`fits` by GEOS's distance to the whole material (the readable version)."""
         return self.clearance(centres) >= -self.tolerance
+
+    @cached_property
+    def boundary(self) -> "BoundarySegments":
+        return BoundarySegments(self.material, self.finger_radius)
+
+    @cached_property
+    def _prepared_material(self):
+        self._shapely.prepare(self.material)  # an index for containment; the geometry is unchanged
+        return self.material
 
     def contains_exact(self, points: np.ndarray) -> np.ndarray:
         """Whether each point lies inside the grown object (within the clearance tolerance)."""
@@ -127,6 +156,96 @@ class GrownObject:
         if len(unknown):
             inside[unknown] = self._shapely.contains_xy(self.grown, x[unknown], y[unknown])
         return inside
+
+
+#: Points whose distance to the material, from the nearby boundary segments, lies within this
+#: (m) of the fit threshold R_f - tol are decided by GEOS's distance to the whole material: the
+#: two computations of a point-to-segment distance agree to about 1e-17 m at the parts' sizes,
+#: so any difference in rounding cannot change an answer.
+FITS_EXACT_BAND = 1e-12
+#: Cell size of :class:`BoundarySegments`' grid, as a multiple of the finger radius.
+BOUNDARY_CELL_FRACTION = 1.0
+
+
+class BoundarySegments:
+    """The material's boundary segments binned on a grid, for distances up to a cutoff.
+
+    :meth:`distance` gives, for each point, the distance to the nearest boundary segment (the
+    distance to the material for a point outside it), computed as GEOS computes a point's
+    distance to a segment, when that is below the cutoff, and +inf otherwise.
+    """
+
+    def __init__(self, material, cell: float):
+        import shapely
+
+        rings = []
+        for polygon in shapely.get_parts(material):
+            rings += [np.asarray(polygon.exterior.coords)] + [np.asarray(r.coords) for r in polygon.interiors]
+        a = np.concatenate([r[:-1] for r in rings]) if rings else np.zeros((0, 2))
+        b = np.concatenate([r[1:] for r in rings]) if rings else np.zeros((0, 2))
+        self.a, self.b = a, b
+        self.cell = BOUNDARY_CELL_FRACTION * cell
+        self._binned_for = None
+
+    def _bin(self, cutoff: float) -> None:
+        """Every segment in each cell its bounding box grown by ``cutoff`` overlaps (the grid's
+        origin one cell beyond the grown boxes, so that every cell index is positive)."""
+        self.origin = np.minimum(self.a.min(axis=0), self.b.min(axis=0)) - cutoff - self.cell
+        lo = (np.minimum(self.a, self.b) - cutoff - self.origin) / self.cell
+        hi = (np.maximum(self.a, self.b) + cutoff - self.origin) / self.cell
+        c0, c1 = np.floor(lo).astype(np.int64), np.floor(hi).astype(np.int64)
+        self.columns = int(c1[:, 0].max(initial=0)) + 2
+        nx, ny = c1[:, 0] - c0[:, 0] + 1, c1[:, 1] - c0[:, 1] + 1
+        count = nx * ny
+        seg = np.repeat(np.arange(len(self.a)), count)
+        k = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        cx = c0[seg, 0] + k % nx[seg]
+        cy = c0[seg, 1] + k // nx[seg]
+        key = cy * self.columns + cx
+        order = np.argsort(key, kind="stable")
+        self.keys, self.segs = key[order], seg[order]
+        self._binned_for = cutoff
+
+    def distance(self, points: np.ndarray, cutoff: float) -> np.ndarray:
+        """Distance (m) from each point (N x 2) to the nearest boundary segment, where below
+        ``cutoff`` (m, at most the grid's cell), else +inf."""
+        out = np.full(len(points), np.inf)
+        if len(self.a) == 0 or len(points) == 0:
+            return out
+        if self._binned_for != cutoff:
+            self._bin(cutoff)
+        cell = np.floor((points - self.origin) / self.cell).astype(np.int64)
+        key = cell[:, 1] * self.columns + cell[:, 0]
+        valid = (cell[:, 0] >= 0) & (cell[:, 0] < self.columns) & (cell[:, 1] >= 0)
+        start = np.searchsorted(self.keys, key, side="left")
+        stop = np.searchsorted(self.keys, key, side="right")
+        stop[~valid] = start[~valid]
+        count = stop - start
+        if count.sum() == 0:
+            return out
+        which = np.repeat(np.arange(len(points)), count)
+        seg = self.segs[np.repeat(start - np.cumsum(count) + count, count) + np.arange(count.sum())]
+        d = point_segment_distance(points[which], self.a[seg], self.b[seg])
+        has = np.flatnonzero(count)
+        nearest = np.minimum.reduceat(d, np.cumsum(count)[has] - count[has])
+        out[has] = np.where(nearest < cutoff, nearest, np.inf)
+        return out
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from each point p to the segment a b (all N x 2), by GEOS's rule
+    (``Distance::pointToSegment``): to an end point when the projection falls outside the
+    segment, else |cross| / |b - a| written as |s| sqrt(len2)."""
+    px, py, ax, ay, bx, by = p[:, 0], p[:, 1], a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    dx, dy = bx - ax, by - ay
+    len2 = dx * dx + dy * dy
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = ((px - ax) * dx + (py - ay) * dy) / len2
+        s = ((ay - py) * dx - (ax - px) * dy) / len2
+        middle = np.abs(s) * np.sqrt(len2)
+    to_a = np.hypot(px - ax, py - ay)
+    to_b = np.hypot(px - bx, py - by)
+    return np.where((len2 == 0) | (r <= 0), to_a, np.where(r >= 1, to_b, middle))
 
 
 class ContainmentRaster:

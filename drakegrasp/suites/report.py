@@ -29,6 +29,7 @@ from __future__ import annotations
 import base64
 import hashlib
 import html
+import math
 import io
 import json
 import platform
@@ -38,7 +39,7 @@ import time
 from pathlib import Path
 from typing import Callable, Optional
 
-from drakegrasp.suites.runner import TIMINGS, read_rows
+from drakegrasp.suites.runner import MANIFEST, MEDIA, TIMINGS, read_rows
 from drakegrasp.suites.spec import CAMERA_ERRORS
 
 #: How many of the worst runs the page lists.
@@ -46,9 +47,6 @@ WORST_RUNS = 5
 #: Bins of each camera error's magnitude in ``success_by_error`` (equal widths from 0 to the
 #: largest magnitude drawn).
 ERROR_BINS = 4
-#: Folder (in the suite's output folder) of the worst runs' media, and each run's manifest in it.
-MEDIA = "media"
-MANIFEST = "media.json"
 #: The media files a run may have, and what the page calls them.
 MEDIA_FILES = {"input.png": "image the planner got", "plan.png": "plan", "recording.html": "planar check"}
 #: Order of the outcomes in :func:`worst_runs` (worst first).
@@ -133,7 +131,9 @@ def make_media(spec, out_dir, capture: Callable, count: Optional[int] = None) ->
     """Repeat the ``count`` (default: the suite's ``media``) worst runs of ``out_dir`` with
     ``capture`` (a RunSpec -> ``{"row", "files", "seconds"}``) and write their media into
     ``out_dir/media``; a run whose media were made for its present row is skipped, and media of
-    runs no longer among the worst are removed. Returns ``{"captured", "kept", "seconds"}``."""
+    runs no longer among the worst are removed. The captures run one after the other in this
+    process (the files are written here, wherever the runs ran). Returns ``{"captured", "kept",
+    "seconds"}``."""
     out = Path(out_dir)
     count = spec.media if count is None else count
     by_id = {r.id: r for r in spec.runs}
@@ -218,7 +218,8 @@ def build_report(spec, out_dir, media: bool = True) -> dict:
     for r in worst_runs(rows, max(WORST_RUNS, spec.media if media else 0)):
         manifest = _manifest(out, r["id"]) if media else None
         fresh = manifest is not None and manifest.get("row_digest") == row_digest(r)
-        worst.append({"id": r["id"], "outcome": outcome(r), "largest_displacement": _largest_displacement(r),
+        d = _largest_displacement(r)
+        worst.append({"id": r["id"], "outcome": outcome(r), "largest_displacement": d if math.isfinite(d) else None,
                       "repeat": repeat.replace("RUN_ID", r["id"]),
                       "media": None if not fresh else {
                           "files": {name: f"{MEDIA}/{r['id']}/{name}" for name in manifest["files"]},
@@ -328,6 +329,11 @@ def _error_figure(by_error: dict):
     return fig
 
 
+def _mm(displacement: Optional[float]) -> str:
+    """A displacement (m) in mm for the page; None (escaped before any was measured) as such."""
+    return "(escaped at once)" if displacement is None else f"{displacement * 1e3:.3f}"
+
+
 def _data_uri(path: Path, mime: str) -> str:
     return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode()
 
@@ -354,7 +360,7 @@ def _media_section(report: dict, out: Path) -> str:
                          f"<figcaption>planar check (Meshcat recording: press play in its controls; also "
                          f"<code>{e(files['recording.html'])}</code>)</figcaption></figure>")
         parts.append(f"<section id='media-{e(w['id'])}'><h3>{e(w['id'])}: {e(w['outcome'])}, largest displacement "
-                     f"{w['largest_displacement'] * 1e3:.3f} mm{note}</h3>{error}<p><code>{e(w['repeat'])}</code></p>"
+                     f"{_mm(w['largest_displacement'])} mm{note}</h3>{error}<p><code>{e(w['repeat'])}</code></p>"
                      f"<div class='media'>{images}</div>{recording}</section>")
     return "".join(parts)
 
@@ -371,7 +377,7 @@ def _page(report: dict, rows: list[dict], out: Path) -> str:
     failed = [r for r in rows if r.get("error") is not None][:WORST_RUNS]
     worst_rows = "".join(
         f"<tr><td>{e(w['id'])}</td><td>{e(by_id[w['id']]['kind'])} {e(str(by_id[w['id']]['target']))}</td>"
-        f"<td>{e(w['outcome'])}</td><td>{w['largest_displacement'] * 1e3:.3f}</td>"
+        f"<td>{e(w['outcome'])}</td><td>{_mm(w['largest_displacement'])}</td>"
         f"<td>{e(str(by_id[w['id']].get('planner_on_true_outline')))}</td>"
         f"<td>{link(w)}</td>"
         f"<td><code>{e(w['repeat'])}</code></td></tr>" for w in report["worst_runs"][:WORST_RUNS])

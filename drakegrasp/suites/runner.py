@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import sys
 from pathlib import Path
 from typing import Callable, Iterable, Optional
@@ -20,6 +21,10 @@ from drakegrasp.errors import InvalidParameterError
 
 RESULTS = "results.jsonl"
 TIMINGS = "timings.jsonl"
+#: Folder of the worst runs' media (:func:`drakegrasp.suites.report.make_media`) and the manifest
+#: in each run's folder; a suite run afresh (not resumed) removes them with the rows.
+MEDIA = "media"
+MANIFEST = "media.json"
 
 
 def done_ids(out_dir: Path) -> set[str]:
@@ -99,6 +104,10 @@ def run_suite(runs: Iterable, out_dir: str, run_one: Callable, workers: Optional
     if not resume and (out / RESULTS).exists():
         (out / RESULTS).unlink()
         (out / TIMINGS).unlink(missing_ok=True)
+        if (out / MEDIA).is_dir():
+            for folder in (out / MEDIA).iterdir():
+                if (folder / MANIFEST).is_file():
+                    shutil.rmtree(folder)
     todo = [r for r in runs if r.id not in skip]
     summary = {"runs": len(runs), "skipped": len(runs) - len(todo), "done": 0, "failed": 0}
     if not todo:

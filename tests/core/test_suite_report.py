@@ -12,7 +12,7 @@ import pytest
 
 from drakegrasp.suites.report import (MANIFEST, MEDIA, build_report, make_media, outcome, row_digest,
                                       success_by_error, worst_runs)
-from drakegrasp.suites.runner import RESULTS
+from drakegrasp.suites.runner import RESULTS, run_suite
 from drakegrasp.suites.spec import load_suite
 
 
@@ -138,6 +138,28 @@ def test_media_follow_the_rows_and_fewer_worst_runs_remove_the_rest(suite, tmp_p
     report = build_report(spec, out)
     assert report["worst_runs"][0]["media"]["reproduced"] is False
     assert "did not give the same row" in (out / "report.html").read_text()
+
+
+def test_a_part_that_escaped_at_once_is_the_worst_and_valid_json(suite):
+    spec, out, rows = suite
+    gone = dict(rows["000-0000"], simulation={"verdict": "mobile", "disturbances": [], "settle": {},
+                                              "escaped_during": "settling"})
+    (out / RESULTS).write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in [gone, rows["000-0001"]]))
+    report = build_report(spec, out, media=False)
+    assert [(w["id"], w["largest_displacement"]) for w in report["worst_runs"]] == [("000-0000", None),
+                                                                                 ("000-0001", 3e-3)]
+    json.loads((out / "report.json").read_text(), parse_constant=lambda c: pytest.fail(f"{c} in report.json"))
+    assert "(escaped at once)" in (out / "report.html").read_text()
+
+
+def test_a_suite_run_afresh_removes_the_media_with_the_rows(suite):
+    spec, out, rows = suite
+    make_media(spec, out, capturer(rows, []))
+    (out / MEDIA / "notes").mkdir()  # not ours: kept
+    run_suite([], out, run_one=None, resume=True)
+    assert (out / MEDIA / "000-0001" / MANIFEST).is_file()
+    run_suite([], out, run_one=None, resume=False)
+    assert not (out / RESULTS).exists() and sorted(p.name for p in (out / MEDIA).iterdir()) == ["notes"]
 
 
 def test_the_suite_names_how_many_runs_get_media(tmp_path):

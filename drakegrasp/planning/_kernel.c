@@ -18,6 +18,8 @@
  *                      eight grasps at a time
  *   friction       <-> friction_fast.equilibrium (step 4 with friction: a tetrahedron of the shrunk
  *                      edge wrenches that holds the origin), eight grasps at a time
+ *   segment_distance <-> grasp_points.point_segment_distance and the minimum over a point's nearby
+ *                      segments (BoundarySegments.distance)
  *   steps_n        <-> fast_fingers._steps_numpy (n fingers: cyclic order, steps 1 and 2 on the side
  *                      masks, step 3 from the masks' step-3 bit, the survivors' metrics from the tabulated
  *                      terms); the cyclic order and step 2 by other means than numpy's (cyclic.py and
@@ -1170,6 +1172,57 @@ done:
     return result;
 }
 
+/* grasp_points.BoundarySegments.distance after the grid lookup: for point i, the nearest of the
+ * segments order[start[i]] .. order[start[i] + count[i] - 1] (a to b), by
+ * grasp_points.point_segment_distance (GEOS's Distance::pointToSegment), +inf without any. */
+static PyObject *segment_distance(PyObject *self, PyObject *args) {
+    Py_ssize_t n, n_segments, n_order;
+    Py_buffer px_b, py_b, start_b, count_b, order_b, ax_b, ay_b, bx_b, by_b, out_b;
+    if (!PyArg_ParseTuple(args, "y*y*ny*y*y*ny*y*y*y*nw*", &px_b, &py_b, &n, &start_b, &count_b, &order_b, &n_order,
+                          &ax_b, &ay_b, &bx_b, &by_b, &n_segments, &out_b))
+        return NULL;
+    PyObject *result = NULL;
+    if (check_size(&px_b, n, 8, "px") || check_size(&py_b, n, 8, "py") || check_size(&start_b, n, 8, "start")
+        || check_size(&count_b, n, 8, "count") || check_size(&order_b, n_order, 8, "order")
+        || check_size(&ax_b, n_segments, 8, "ax") || check_size(&ay_b, n_segments, 8, "ay")
+        || check_size(&bx_b, n_segments, 8, "bx") || check_size(&by_b, n_segments, 8, "by")
+        || check_size(&out_b, n, 8, "out"))
+        goto done;
+    const double *px = px_b.buf, *py = py_b.buf, *ax = ax_b.buf, *ay = ay_b.buf, *bx = bx_b.buf, *by = by_b.buf;
+    const int64_t *start = start_b.buf, *count = count_b.buf, *order = order_b.buf;
+    double *out = out_b.buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (start[i] < 0 || count[i] < 0 || start[i] + count[i] > n_order) {
+            PyErr_SetString(PyExc_ValueError, "segment range out of range");
+            goto done;
+        }
+        double best = INFINITY, x = px[i], y = py[i];
+        for (int64_t m = start[i]; m < start[i] + count[i]; m++) {
+            int64_t j = order[m];
+            if (j < 0 || j >= n_segments) {
+                PyErr_SetString(PyExc_ValueError, "segment index out of range");
+                goto done;
+            }
+            double dx = bx[j] - ax[j], dy = by[j] - ay[j], len2 = dx * dx + dy * dy, d;
+            double r = ((x - ax[j]) * dx + (y - ay[j]) * dy) / len2;
+            if (len2 == 0 || r <= 0)
+                d = hypot(x - ax[j], y - ay[j]);
+            else if (r >= 1)
+                d = hypot(x - bx[j], y - by[j]);
+            else
+                d = fabs(((ay[j] - y) * dx - (ax[j] - x) * dy) / len2) * sqrt(len2);
+            if (d < best)
+                best = d;
+        }
+        out[i] = best;
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    RELEASE(&px_b, &py_b, &start_b, &count_b, &order_b, &ax_b, &ay_b, &bx_b, &by_b, &out_b);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"steps_1_2", steps_1_2, METH_VARARGS,
      "steps_1_2(lo, hi, comb, n_comb, stretch, n_entries, packed, n_packed, words, out_k, out_a, out_b, "
@@ -1203,6 +1256,9 @@ static PyMethodDef methods[] = {
      "n_points, io, angle_tie, rows, keys, lambda_mean, area, friction_args) -> (n_out, passed1, passed2, passed3): "
      "steps 1 to 3 of candidates lo..hi-1 of a group of n-finger combinations, the survivors' metrics, and with "
      "friction_args (a tuple, see _kernel.c) step 4 with friction."},
+    {"segment_distance", segment_distance, METH_VARARGS,
+     "segment_distance(px, py, n, start, count, order, n_order, ax, ay, bx, by, n_segments, out): out[i] the "
+     "distance from point i to the nearest of its segments order[start[i]:start[i] + count[i]] (+inf for none)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -203,12 +203,17 @@ class BoundarySegments:
         cy = c0[seg, 1] + k // nx[seg]
         key = cy * self.columns + cx
         order = np.argsort(key, kind="stable")
-        self.keys, self.segs = key[order], seg[order]
+        self.keys, self.segs = key[order], np.ascontiguousarray(seg[order], dtype=np.int64)
         self._binned_for = cutoff
 
-    def distance(self, points: np.ndarray, cutoff: float) -> np.ndarray:
+    @cached_property
+    def _ends(self) -> tuple:
+        return tuple(np.ascontiguousarray(v) for v in (self.a[:, 0], self.a[:, 1], self.b[:, 0], self.b[:, 1]))
+
+    def distance(self, points: np.ndarray, cutoff: float, compiled: bool | None = None) -> np.ndarray:
         """Distance (m) from each point (N x 2) to the nearest boundary segment, where below
-        ``cutoff`` (m, at most the grid's cell), else +inf."""
+        ``cutoff`` (m), else +inf. ``compiled``: the minimum over each point's segments in the
+        compiled kernel (None: where it was built); the same distances either way."""
         out = np.full(len(points), np.inf)
         if len(self.a) == 0 or len(points) == 0:
             return out
@@ -223,6 +228,14 @@ class BoundarySegments:
         count = stop - start
         if count.sum() == 0:
             return out
+        from drakegrasp.planning import kernel
+
+        if compiled if compiled is not None else kernel.available():
+            nearest = np.empty(len(points))
+            px, py = np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1])
+            kernel._kernel.segment_distance(px, py, len(points), start.astype(np.int64), count.astype(np.int64),
+                                            self.segs, len(self.segs), *self._ends, len(self.a), nearest)
+            return np.where(nearest < cutoff, nearest, np.inf)
         which = np.repeat(np.arange(len(points)), count)
         seg = self.segs[np.repeat(start - np.cumsum(count) + count, count) + np.arange(count.sum())]
         d = point_segment_distance(points[which], self.a[seg], self.b[seg])

@@ -78,3 +78,19 @@ def test_points_near_the_threshold_go_to_the_exact_test(monkeypatch):
     monkeypatch.setattr(grasp_points, "FITS_EXACT_BAND", 0.3 * inp.planner_params.finger_radius)
     np.testing.assert_array_equal(grown.fits(points), exact)
     assert calls and 0 < calls[0] < len(points)
+
+
+def test_the_compiled_boundary_distance_is_numpys_to_the_bit():
+    from drakegrasp.inputs import load_planning_input
+    from drakegrasp.planning import kernel
+
+    if not kernel.available():
+        pytest.skip("the compiled kernel was not built")
+    inp = load_planning_input(example="part3")
+    grown = GrownObject(inp.model, inp.planner_params)
+    points = np.random.default_rng(9).uniform(-0.12, 0.12, (5000, 2))
+    cutoff = inp.planner_params.finger_radius
+    compiled = grown.boundary.distance(points, cutoff, compiled=True)
+    numpy = grown.boundary.distance(points, cutoff, compiled=False)
+    assert np.isfinite(compiled).sum() > 100
+    np.testing.assert_array_equal(compiled, numpy)

@@ -134,13 +134,43 @@ def reachable_contacts(result, model, R: np.ndarray, t: np.ndarray) -> tuple[np.
 
 def _nearest(p: np.ndarray, q: np.ndarray, tolerance: float) -> np.ndarray:
     """Index of the nearest point of ``q`` to each point of ``p``; -1 where none lies within
-    ``tolerance``."""
-    from scipy.spatial import cKDTree
-
-    if len(q) == 0:
-        return np.full(len(p), -1, dtype=np.int64)
-    distance, nearest = cKDTree(q).query(p)
-    return np.where(distance <= tolerance, nearest, -1)
+    ``tolerance`` (m). The points of ``q`` are binned on a grid of cells ``tolerance`` wide, so
+    only the 3 x 3 cells around a point are searched (scipy's k-d tree gives the same answer;
+    its import alone costs ``plan --scene`` about 0.2 s)."""
+    p, q = np.asarray(p, float).reshape(-1, 2), np.asarray(q, float).reshape(-1, 2)
+    out = np.full(len(p), -1, dtype=np.int64)
+    if len(q) == 0 or len(p) == 0 or not tolerance > 0:
+        if len(q) and len(p) and tolerance == 0:
+            d = np.hypot(p[:, None, 0] - q[None, :, 0], p[:, None, 1] - q[None, :, 1])
+            hit = d.argmin(axis=1)
+            out = np.where(d[np.arange(len(p)), hit] <= 0.0, hit, -1)
+        return out
+    origin = np.minimum(p.min(axis=0), q.min(axis=0)) - 2 * tolerance
+    cell_q = np.floor((q - origin) / tolerance).astype(np.int64)
+    cell_p = np.floor((p - origin) / tolerance).astype(np.int64)
+    columns = int(max(cell_q[:, 0].max(), cell_p[:, 0].max())) + 3
+    key_q = cell_q[:, 1] * columns + cell_q[:, 0]
+    order = np.argsort(key_q, kind="stable")
+    sorted_keys = key_q[order]
+    best = np.full(len(p), np.inf)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            key = (cell_p[:, 1] + dy) * columns + cell_p[:, 0] + dx
+            start = np.searchsorted(sorted_keys, key, side="left")
+            count = np.searchsorted(sorted_keys, key, side="right") - start
+            if not count.any():
+                continue
+            which = np.repeat(np.arange(len(p)), count)
+            j = order[np.repeat(start - np.cumsum(count) + count, count) + np.arange(count.sum())]
+            d = np.sqrt((p[which, 0] - q[j, 0]) ** 2 + (p[which, 1] - q[j, 1]) ** 2)
+            # nearest first, ties to the lower index of q, as one pass over (point, distance, index)
+            pick = np.lexsort((j, d, which))
+            first = np.ones(len(pick), dtype=bool)
+            first[1:] = which[pick][1:] != which[pick][:-1]
+            w, dd, jj = which[pick][first], d[pick][first], j[pick][first]
+            better = (dd < best[w]) | ((dd == best[w]) & (jj < out[w]))
+            best[w[better]], out[w[better]] = dd[better], jj[better]
+    return np.where(best <= tolerance, out, -1)
 
 
 def _match_onto(a: tuple, b: tuple, tolerance: float) -> dict:

@@ -48,7 +48,7 @@ from drakegrasp.catalog import get_example, is_real_part
 from drakegrasp.cell.arm_ik import solve_arm_ik
 from drakegrasp.cell.first_image import first_image_height, part_pose
 from drakegrasp.cell.scenario import RANDOM_XY_FRACTION, RANDOM_YAW_RANGE, Scenario, validate_scenario
-from drakegrasp.cell.station_systems import GravityCompensation, PixelBinning
+from drakegrasp.cell.station_systems import GravityCompensation, SupersampledColor
 from drakegrasp.errors import DrakeGraspError, ModelFileError
 from drakegrasp.hardware import hand, package, puma
 from drakegrasp.hardware.fingertips import FINGERTIP_RADIUS
@@ -168,11 +168,12 @@ class Station(Diagram):
         camera = cell.camera
         k = cell.scenario.supersampling
         if k > 1:
-            width, height = cell.scenario.palm_camera.width, cell.scenario.palm_camera.height
-            binning = builder.AddSystem(PixelBinning(width, height, k))
-            binning.set_name("palm_camera.binning")
-            builder.Connect(camera.color_image_output_port(), binning.GetInputPort("rgb_image"))
-            rgb = binning.GetOutputPort("rgb_image")
+            color = builder.AddSystem(SupersampledColor(camera.default_color_render_camera(),
+                                                        camera.default_parent_frame_id(), camera.default_X_PB(), k))
+            color.set_name("palm_camera.supersampling")
+            builder.Connect(camera.color_image_output_port(), color.GetInputPort("rgb_image"))
+            builder.Connect(scene_graph.get_query_output_port(), color.GetInputPort("query_object"))
+            rgb = color.GetOutputPort("rgb_image")
         else:
             rgb = camera.color_image_output_port()
         depth = camera.depth_image_32F_output_port()
@@ -348,12 +349,14 @@ def render_lights() -> list:
 
 
 def _add_camera(builder, plant, scene_graph, cell: CellLayout):
-    """The palm camera: an RgbdSensor at the scenario's ``palm_camera`` config, rendering k x k
-    colour samples per pixel (k = supersampling) and the depth at the camera's own resolution
-    (the vision reads depth at pixel centres only; rendering it k x k finer cost 1.6 s at k = 3)."""
+    """The palm camera: an RgbdSensor at the scenario's ``palm_camera`` config, rendering colour
+    and depth with one sample per pixel; the station's colour output supersamples it k x k
+    (k = supersampling) where that can change a pixel (:class:`SupersampledColor`: part1's first
+    image 0.42 s instead of 0.81 s for the whole view at k = 3). The vision reads depth at pixel
+    centres only (rendering it k x k finer cost 1.6 s at k = 3)."""
     from pydrake.geometry import RenderEngineVtkParams
 
-    config = _render_config(cell.scenario)
+    config = _render_config(cell.scenario, supersampling=1)
     if not scene_graph.HasRenderer(config.renderer_name):
         params = config.renderer_class if isinstance(config.renderer_class, RenderEngineVtkParams) \
             else RenderEngineVtkParams()
@@ -364,8 +367,7 @@ def _add_camera(builder, plant, scene_graph, cell: CellLayout):
     base = config.X_PB.base_frame or f"{package.HAND_MODEL}::{hand.CAMERA_FRAME}"
     frame = _frame(plant, base)
     X_PB = frame.GetFixedPoseInBodyFrame() @ config.X_PB.GetDeterministicValue()
-    color, _ = config.MakeCameras()
-    _, depth = _render_config(cell.scenario, supersampling=1).MakeCameras()
+    color, depth = config.MakeCameras()
     sensor = builder.AddSystem(RgbdSensor(parent_id=plant.GetBodyFrameIdOrThrow(frame.body().index()),
                                           X_PB=X_PB, color_camera=color, depth_camera=depth))
     sensor.set_name(config.name)

@@ -77,6 +77,8 @@ RANDOM_YAW_RANGE = math.pi
 MAX_YAW = 1e3
 #: Largest seed of a random pose (Drake's YAML holds 64-bit integers).
 MAX_SEED = 2 ** 63 - 1
+#: Largest fingertip friction coefficient a scenario may set (rubber on metal is about 1).
+MAX_FRICTION = 2.0
 #: Range (m) of the first image's camera height (the station also checks it against the part's top).
 MIN_CAMERA_HEIGHT = 0.01
 MAX_CAMERA_HEIGHT = CAMERA_FAR
@@ -158,6 +160,11 @@ class Scenario:
       makes smaller shapes fill the image (see :mod:`drakegrasp.cell.first_image`).
     - ``camera_xy``: position over the table (m, in T) of the first image.
     - ``supersampling``: rendered samples per pixel and axis (averaged).
+    - ``fingertip_friction``: Coulomb friction coefficient (static and dynamic) of
+      the fingertips' collision geometries, replacing the model files' (0.3);
+      ``None`` keeps them. Drake combines it with the part's as 2 mu_a mu_b /
+      (mu_a + mu_b), so 0 makes every fingertip contact frictionless (the full
+      check's test of a sheet part held by its grooves alone).
     - ``finger_servo``: the PD gains of every finger axis; ``arm_servos``: of each
       arm joint (six). They are set on the plant's actuators before it is finalized
       (Drake cannot change them after); the model files hold the same defaults.
@@ -173,6 +180,7 @@ class Scenario:
     camera_height: Optional[float] = None
     camera_xy: list[float] = field(default_factory=lambda: [0.0, 0.0])
     supersampling: int = SUPERSAMPLING
+    fingertip_friction: Optional[float] = None
     finger_servo: ServoGains = field(default_factory=default_finger_servo)
     arm_servos: list[ServoGains] = field(default_factory=default_arm_servos)
     plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
@@ -426,6 +434,9 @@ def validate_scenario(scenario: Scenario) -> None:
         _finite(v, f"camera_xy[{i}]")
     _on_table(*scenario.camera_xy, "camera_xy")
     _validate_directives(scenario.directives)
+    mu = scenario.fingertip_friction
+    if mu is not None and not (_finite(mu, "fingertip_friction") >= 0 and mu <= MAX_FRICTION):
+        raise InvalidParameterError(f"scenario fingertip_friction must be from 0 to {MAX_FRICTION}, got {mu!r}")
     k = scenario.supersampling
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= 8:
         raise InvalidParameterError(f"scenario supersampling must be an integer from 1 to 8, got {k!r}")

@@ -13,6 +13,9 @@ input                   size   meaning
                                finger1_z, finger2_x, ... (joint positions)
 ======================  =====  ==============================================
 
+and, optional, ``applied_spatial_force``: the plant's external loads on bodies
+(a list of ExternallyAppliedSpatialForce; the full check's disturbances).
+
 outputs: ``puma.state_estimated`` (12: angles, rates), ``hand.state_estimated``
 (18), ``palm_camera.rgb_image`` and ``palm_camera.depth_image`` (at the
 camera's resolution, supersampling averaged), ``contact_results``,
@@ -141,6 +144,8 @@ class Station(Diagram):
         _set_servo_gains(plant, scenario, instances)
         plant.Finalize()
         _filter_collisions(plant, scene_graph, instances)
+        if scenario.fingertip_friction is not None:
+            _set_fingertip_friction(plant, scene_graph, instances["hand"], scenario.fingertip_friction)
         self.cell = _lay_out(scenario, plant, scene_graph, instances)
         self.cell.camera = _add_camera(builder, plant, scene_graph, self.cell)
         self._wire(builder, plant, scene_graph)
@@ -180,6 +185,7 @@ class Station(Diagram):
         name = cell.scenario.palm_camera.name
         builder.ExportOutput(rgb, f"{name}.rgb_image")
         builder.ExportOutput(depth, f"{name}.depth_image")
+        builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
         builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
         builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
         builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
@@ -211,6 +217,21 @@ def _instances(plant, part: str) -> dict:
             raise ModelFileError(f"the cell's directives add no model instance named {name!r} (the {key})")
         out[key] = plant.GetModelInstanceByName(name)
     return out
+
+
+def _set_fingertip_friction(plant, scene_graph, hand_instance, mu: float) -> None:
+    """Replace the Coulomb friction (static and dynamic ``mu``) of every fingertip's collision
+    geometry in the scene graph's model (the plant reads friction from the geometries'
+    proximity properties when it computes contact)."""
+    from pydrake.geometry import ProximityProperties, RoleAssign
+    from pydrake.multibody.plant import CoulombFriction
+
+    inspector = scene_graph.model_inspector()
+    for i in range(1, hand.N_FINGERS + 1):
+        for geometry in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(f"finger{i}", hand_instance)):
+            properties = ProximityProperties(inspector.GetProximityProperties(geometry))
+            properties.UpdateProperty("material", "coulomb_friction", CoulombFriction(mu, mu))
+            scene_graph.AssignRole(plant.get_source_id(), geometry, properties, RoleAssign.kReplace)
 
 
 def _filter_collisions(plant, scene_graph, instances) -> None:

@@ -1,11 +1,14 @@
 """Disturbance loads on the part: a schedule of ramped, held and released wrenches, and the
 LeafSystem that applies it as an ``ExternallyAppliedSpatialForce``.
 
-A :class:`Disturbance` is one in-plane load on the part, a force (N) through the part's centre
-of mass or a torque (N m) about the vertical through it, with its phases: ramp up, hold, ramp
-down (release), rest. Ramps are smooth (``3 s^2 - 2 s^3``), so the load has no step. A
-schedule is a tuple of disturbances that follow each other in time; :func:`disturbance_schedule`
-lays out the planar check's (forces in ``n`` directions, then torques both ways).
+A :class:`Disturbance` is one load on the part, a force (N) through the part's centre of mass
+or a torque (N m) about an axis through it, with its phases: ramp up, hold, ramp down
+(release), rest. The planar check's loads lie in the plane (a force in x, y; a torque about z);
+the full check adds the out-of-plane ones (a force along z, a tilting moment about x or y).
+Ramps are smooth (``3 s^2 - 2 s^3``), so the load has no step. A schedule is a tuple of
+disturbances that follow each other in time; :func:`disturbance_schedule` lays out the planar
+check's (forces in ``n`` directions, then torques both ways), :func:`out_of_plane_schedule`
+the full check's additions (a force up and down, tilting moments both ways about x and y).
 :class:`DisturbanceSource` outputs the load of a schedule at the context's time on the
 plant's ``applied_spatial_force`` input.
 """
@@ -13,7 +16,7 @@ plant's ``applied_spatial_force`` input.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.common.value import Value
@@ -26,19 +29,23 @@ from pydrake.systems.framework import LeafSystem
 class Disturbance:
     """One load: ``force`` (fx, fy) in N through the centre of mass and ``torque`` (N m) about
     z, ramped up from ``start`` (s) over ``ramp`` (s), held ``hold`` (s), ramped down over
-    ``ramp`` and followed by ``rest`` (s) without load."""
+    ``ramp`` and followed by ``rest`` (s) without load; out of the plane, ``force_z`` (N) and
+    the tilting moment ``moment_xy`` (N m about x and y). All in the world frame W."""
 
     name: str
     kind: str
-    """``"force"`` or ``"torque"``."""
+    """``"force"`` or ``"torque"`` (in the plane), ``"vertical force"`` or ``"tilt"`` (out of it)."""
     direction: float
-    """Force: its direction (rad from +x); torque: its sign (+1 counter-clockwise, -1)."""
+    """Force: its direction (rad from +x); torque and vertical force: its sign (+1 counter-clockwise
+    or up, -1); tilt: the direction of its axis in the plane (rad from +x)."""
     force: tuple[float, float]
     torque: float
     start: float
     ramp: float
     hold: float
     rest: float
+    force_z: float = 0.0
+    moment_xy: tuple[float, float] = (0.0, 0.0)
 
     @property
     def held_from(self) -> float:
@@ -63,7 +70,12 @@ class Disturbance:
     @property
     def magnitude(self) -> float:
         """|force| (N) or |torque| (N m)."""
-        return math.hypot(*self.force) if self.kind == "force" else abs(self.torque)
+        return float(np.linalg.norm([*self.force, self.force_z]) if "force" in self.kind else
+                     np.linalg.norm([*self.moment_xy, self.torque]))
+
+    def shifted(self, dt: float) -> "Disturbance":
+        """The same load ``dt`` (s) later."""
+        return replace(self, start=self.start + dt)
 
     def level(self, t: float) -> float:
         """Fraction (0..1) of the full load at time ``t`` (s)."""
@@ -102,6 +114,23 @@ def disturbance_schedule(start: float, force: float, torque: float, n_directions
     return tuple(out)
 
 
+def out_of_plane_schedule(start: float, force: float, moment: float, ramp: float, hold: float,
+                          rest: float) -> tuple[Disturbance, ...]:
+    """The full check's out-of-plane loads from ``start`` (s): a force ``force`` (N) up, then
+    down, then tilting moments ``moment`` (N m) about +x, -x, +y and -y, each with the given
+    ramp, hold and rest (s)."""
+    out, t = [], start
+    for sign in (1.0, -1.0):
+        name = "force " + ("up" if sign > 0 else "down")
+        out.append(Disturbance(name, "vertical force", sign, (0.0, 0.0), 0.0, t, ramp, hold, rest, sign * force))
+        t = out[-1].end
+    for axis, label in ((0.0, "x"), (math.pi, "-x"), (0.5 * math.pi, "y"), (1.5 * math.pi, "-y")):
+        m = (_clean(moment * math.cos(axis)), _clean(moment * math.sin(axis)))
+        out.append(Disturbance(f"tilt about {label}", "tilt", axis, (0.0, 0.0), 0.0, t, ramp, hold, rest, 0.0, m))
+        t = out[-1].end
+    return tuple(out)
+
+
 def _clean(x: float) -> float:
     """cos/sin of multiples of 45 degrees without their 1e-17 remainders."""
     return 0.0 if abs(x) < 1e-12 * (1.0 + abs(x)) else x
@@ -119,13 +148,25 @@ def wrench_at(schedule: tuple[Disturbance, ...], t: float) -> tuple[float, float
     return fx, fy, tau
 
 
+def spatial_wrench_at(schedule: tuple[Disturbance, ...], t: float) -> np.ndarray:
+    """The load [tau_x, tau_y, tau_z (N m), f_x, f_y, f_z (N)] of ``schedule`` at time ``t`` (s)."""
+    out = np.zeros(6)
+    for d in schedule:
+        s = d.level(t)
+        if s:
+            out += s * np.array([*d.moment_xy, d.torque, *d.force, d.force_z])
+    return out
+
+
 class DisturbanceSource(LeafSystem):
     """Applies a disturbance schedule to one body as an ``ExternallyAppliedSpatialForce``.
 
     Output ``spatial_forces``: a one-element list for the plant's
-    ``get_applied_spatial_force_input_port()``: the force of :func:`wrench_at` at the
-    context's time, applied at the point ``p_BoBq_B`` of the body (its centre of mass), the
-    torque about z; both expressed in the world frame W.
+    ``get_applied_spatial_force_input_port()``: the load of :func:`spatial_wrench_at` at the
+    context's time, applied at the point ``p_BoBq_B`` of the body (its centre of mass),
+    expressed in the world frame W. :meth:`set_schedule` replaces the schedule between phases
+    of a simulation (like :class:`~drakegrasp.sim.commands.CommandSource`'s trajectories, it is
+    not part of the context: one source serves one simulation at a time).
     """
 
     def __init__(self, body_index, p_BoBq_B, schedule: tuple[Disturbance, ...]):
@@ -137,12 +178,15 @@ class DisturbanceSource(LeafSystem):
                                        self._calc)
 
     def _calc(self, context, output) -> None:
-        fx, fy, tau = wrench_at(self.schedule, context.get_time())
+        w = spatial_wrench_at(self.schedule, context.get_time())
         applied = ExternallyAppliedSpatialForce()
         applied.body_index = self._body_index
         applied.p_BoBq_B = self._p_BoBq_B
-        applied.F_Bq_W = SpatialForce(tau=[0.0, 0.0, tau], f=[fx, fy, 0.0])
+        applied.F_Bq_W = SpatialForce(tau=w[:3], f=w[3:])
         output.set_value([applied])
+
+    def set_schedule(self, schedule: tuple[Disturbance, ...]) -> None:
+        self.schedule = tuple(schedule)
 
     @property
     def end(self) -> float:

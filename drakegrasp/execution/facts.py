@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Optional
+
 from drakegrasp.catalog import PARTS
 from drakegrasp.execution.params import Fingertip, PartFacts
 from drakegrasp.hardware import hand
@@ -16,15 +18,20 @@ def fingertip_of(name: str) -> Fingertip:
                      hand.GROOVE_CENTER_HEIGHT if grooved else 0.0, hand.GROOVE_DEPTH if grooved else 0.0)
 
 
-def combined_friction(fingertip: str) -> float:
-    """The Coulomb friction between ``fingertip`` and a part (Drake's rule: 2 a b / (a + b))."""
-    a, b = hand.FINGERTIP_FRICTION[fingertip], PART_FRICTION
-    return 2 * a * b / (a + b)
+def combined_friction(fingertip: str, fingertip_friction: Optional[float] = None) -> float:
+    """The Coulomb friction between ``fingertip`` and a part (Drake's rule: 2 a b / (a + b)), the
+    fingertip's coefficient ``fingertip_friction`` where given, else the hardware's."""
+    a = hand.FINGERTIP_FRICTION[fingertip] if fingertip_friction is None else fingertip_friction
+    b = PART_FRICTION
+    return 2 * a * b / (a + b) if a + b > 0 else 0.0
 
 
-def part_facts(part: str, mass: float, fingertip: str, top: float) -> PartFacts:
+def part_facts(part: str, mass: float, fingertip: str, top: float,
+               fingertip_friction: Optional[float] = None) -> PartFacts:
     """The part's kind and thickness from the catalog (a built-in example is a solid plate), its
-    mass (kg), the friction with ``fingertip``, and the estimate of its top's height (m)."""
+    mass (kg), the friction with ``fingertip`` (of coefficient ``fingertip_friction`` where
+    given), and the estimate of its top's height (m)."""
     spec = PARTS.get(part)
     kind = spec.kind if spec is not None else "solid"
-    return PartFacts(kind, spec.thickness if spec is not None else 0.0, mass, combined_friction(fingertip), top)
+    return PartFacts(kind, spec.thickness if spec is not None else 0.0, mass,
+                     combined_friction(fingertip, fingertip_friction), top)

@@ -9,13 +9,17 @@ passes ``probe_force`` (Contact made; its height recorded) -> Retract -> Drop; t
 Approach -> Grasp; then a lift of ``lift_height``. A monitor watches every step: a fingertip
 touching the part or another fingertip before Grasp (but the probing finger on the part's top)
 is recorded, and during the lift the part's largest displacement relative to the palm (slip).
+A ``after_lift`` callback gets the simulation with the part held up (:class:`HeldPart`): the
+full check (:mod:`drakegrasp.sim.full_check`) loads and shakes it there. The diagram carries a
+:class:`~drakegrasp.sim.disturbance.DisturbanceSource` on the part for it, with no load until a
+schedule is set.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -28,6 +32,7 @@ from drakegrasp.execution.plan import ExecutionPlan, plan_execution
 from drakegrasp.execution.positions import with_probed_height
 from drakegrasp.hardware import hand
 from drakegrasp.sim.commands import CommandSource, linear_move, smooth_move, through
+from drakegrasp.sim.disturbance import DisturbanceSource
 
 #: Speeds of the free moves: arm joints (rad/s) and finger axes (m/s).
 ARM_SPEED = 1.0
@@ -99,6 +104,24 @@ class ExecutionResult:
                             "touches_before_grasp": self.touches_before_grasp,
                             "lift_path_collisions": self.lift_path_collisions, "message": self.message},
                 "timings_s": self.timings_s}
+
+
+@dataclass
+class HeldPart:
+    """The simulation after the lift, as a check after it drives it: the simulator, the station,
+    the command source (the arm at ``q_arm``, the fingers at ``q_hand``, the palm at ``X_TH``), the
+    part's load source, the executed plan and its parameters, and the monitor (its ``slip``)."""
+
+    simulator: Simulator
+    station: object
+    commands: CommandSource
+    loads: DisturbanceSource
+    plan: ExecutionPlan
+    params: ExecutionParams
+    q_arm: np.ndarray
+    q_hand: np.ndarray
+    X_TH: np.ndarray
+    watch: object
 
 
 def depth_heights(image):
@@ -234,8 +257,16 @@ def _duration(delta, speed: float) -> float:
     return max(MIN_MOVE_TIME, float(np.max(np.abs(delta))) / speed)
 
 
-def execute(scenario, params: ExecutionParams | None = None, planner_params=None, meshcat=None) -> ExecutionResult:
-    """Plan and execute the grasp of ``scenario``'s part in its station (see the module docstring)."""
+#: How many of the camera plan's best grasps execution planning may try, best first.
+GRASPS_TRIED = 20
+
+
+def execute(scenario, params: ExecutionParams | None = None, planner_params=None, meshcat=None,
+            after_lift: Optional[Callable[[HeldPart], None]] = None, rank: Optional[int] = None) -> ExecutionResult:
+    """Plan and execute the grasp of ``scenario``'s part in its station (see the module docstring);
+    ``after_lift`` is called with the :class:`HeldPart` once the part is lifted. ``rank`` (1 =
+    the planner's optimum) executes that grasp of the camera plan or none; by default the best
+    executable one of the ``GRASPS_TRIED`` best."""
     from drakegrasp.catalog.bodies import top_height_at
     from drakegrasp.cell.camera import view_of
     from drakegrasp.cell.camera_planning import plan_through_camera
@@ -251,22 +282,31 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
     source = builder.AddSystem(CommandSource(cell.q_arm, cell.q_hand))
     builder.Connect(source.GetOutputPort("puma.position"), station.GetInputPort("puma.position"))
     builder.Connect(source.GetOutputPort("hand.position"), station.GetInputPort("hand.position"))
+    loads = builder.AddSystem(DisturbanceSource(cell.part_body.index(), cell.part_body.default_com(), ()))
+    builder.Connect(loads.GetOutputPort("spatial_forces"), station.GetInputPort("applied_spatial_force"))
     diagram = builder.Build()
     view = view_of(station)
     tip = fingertip_of(cell.fingertip)
     height_at, top = depth_heights(view.image)
-    facts = part_facts(scenario.part, cell.part_body.default_mass(), cell.fingertip, top)
+    facts = part_facts(scenario.part, cell.part_body.default_mass(), cell.fingertip, top,
+                       fingertip_friction=scenario.fingertip_friction)
     camera_plan = plan_through_camera(scenario, planner_params, view=view, finger_radius=tip.contact_radius(facts))
     timings["first_image_and_plans"] = time.perf_counter() - t0
 
     t1 = time.perf_counter()
     shift = camera_plan.X_T_camera_model[:2, 3]
     grasps = [(np.array([f.contact for f in g.fingers]) + shift, np.array([f.normal for f in g.fingers]))
-              for g in ranked_grasps(camera_plan.camera, 20)]
+              for g in ranked_grasps(camera_plan.camera, GRASPS_TRIED if rank is None else rank)]
+    if rank is not None:
+        grasps = grasps[rank - 1:rank]
     import shapely.affinity
 
     material_T = shapely.affinity.translate(camera_plan.camera_model.material, *shift)
     plan = plan_execution(grasps, material_T, facts, tip, height_at, params, q_reference=cell.q_arm)
+    if rank is not None and plan.grasp_rank is not None:
+        plan.grasp_rank += rank - 1
+    if rank is not None and not grasps:
+        plan.reason = f"there is no immobilizing grasp of rank {rank}"
     timings["execution_planning"] = time.perf_counter() - t1
     result = ExecutionResult(camera_plan, plan, timings_s=timings)
     if not plan.executable:
@@ -374,6 +414,11 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
                                                                    grasp, result)
         result.message = ("lifted" if result.lifted else "not lifted") + \
             f" {result.lift_height_m * 1e3:.1f} mm, slip {result.slip_m * 1e3:.2f} mm"
+        if result.lifted and after_lift is not None:
+            X_TH = plan.palm.X_TH.copy()
+            X_TH[2, 3] += params.lift_height
+            after_lift(HeldPart(simulator, station, source, loads, plan, params, source.arm_at(now()), grasp,
+                                X_TH, watch))
     result.touches_before_grasp = list(watch.touches)
     timings["simulation"] = time.perf_counter() - t2
     timings["simulated_s"] = now()

@@ -32,3 +32,25 @@ def station_part2_grooved(make_cached_station):
     from drakegrasp.cell.scenario import PlanarPose, Scenario
 
     return make_cached_station(Scenario(part="part2", pose=PlanarPose(0.0, 0.0, 0.3), fingertip="grooved"))
+
+
+#: Poses of the parts whose grasps are executed and checked in the cell (the execution and full
+#: check tests share these runs, about a minute each).
+EXECUTED_POSES = {"part1": (-0.012, 0.008, -1.4), "part2": (0.008, 0.012, 2.2), "part3": (0.015, -0.01, 0.6)}
+
+
+@pytest.fixture(scope="session")
+def full_checked():
+    """``run(part)``: the full check (execution, lift, loads, shake) of ``part`` at its pose in
+    EXECUTED_POSES, run once per session."""
+    from drakegrasp.cell.scenario import PlanarPose, Scenario
+    from drakegrasp.sim.full_check import full_check
+
+    done = {}
+
+    def run(part):
+        if part not in done:
+            done[part] = full_check(Scenario(part=part, pose=PlanarPose(*EXECUTED_POSES[part])))
+        return done[part]
+
+    return run

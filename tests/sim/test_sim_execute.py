@@ -2,7 +2,8 @@
 
 The issue's targets: every probed height within 0.1 mm of the true top; lifted by at least
 70 mm; slip within 0.5 mm; no fingertip touches the part or another fingertip before Grasp.
-One execution per part (about half a minute to a minute each), shared by the tests.
+One execution per part (about a minute each), shared with the full check's tests (conftest's
+``full_checked``: a sheet part is executed with frictionless fingertips there, held by its grooves).
 """
 
 from __future__ import annotations
@@ -12,22 +13,18 @@ import json
 import numpy as np
 import pytest
 
-from drakegrasp.cell.scenario import PlanarPose, Scenario
-
 pytestmark = pytest.mark.sim
 
 PROBE_TOLERANCE = 0.1e-3
 MIN_LIFT = 0.070
 MAX_SLIP = 0.5e-3
-#: Parts and poses of these tests: a solid part held by friction, a sheet part held by its groove.
-CASES = {"part3": PlanarPose(0.015, -0.01, 0.6), "part1": PlanarPose(-0.012, 0.008, -1.4)}
+#: Parts of these tests: a solid part held by friction, a sheet part held by its groove.
+CASES = ("part3", "part1")
 
 
-@pytest.fixture(scope="module", params=list(CASES))
-def executed(request):
-    from drakegrasp.sim.execute import execute
-
-    return request.param, execute(Scenario(part=request.param, pose=CASES[request.param]))
+@pytest.fixture(scope="module", params=CASES)
+def executed(request, full_checked):
+    return request.param, full_checked(request.param).execution
 
 
 def test_the_grasp_is_executed_probed_and_lifted_without_slipping(executed):

@@ -1,0 +1,253 @@
+"""The full check's parameters, measurements and verdict (pure data, no Drake).
+
+The full check (:mod:`drakegrasp.sim.full_check`) executes a grasp in the cell
+(:func:`drakegrasp.sim.execute.execute`: probe, grasp, lift), then, with the part held up in
+the hand, settles it, loads it in the plane (forces in ``n_force_directions`` directions, a
+torque both ways), out of it (a force up and down, tilting moments both ways about x and y)
+and shakes it (the palm on a horizontal circle), and measures how the part moves relative to
+the palm H. A sheet part is checked with frictionless fingertips (``sheet_fingertip_friction``):
+only its grooves hold it out of the plane, and only the grasp's geometry in it. A solid part
+is checked with the fingertips' friction (the cell's model, or ``solid_fingertip_friction``): a
+frictionless plain fingertip cannot lift it.
+
+Loads are sized as in the planar check, from the part: force m a, torque m a r_g, and out of
+the plane m a_z and m a_z r_g. Unlike the planar check's, the thresholds are lengths and angles
+of the cell (m, rad), not fractions of r_g: the same hand, servos and fingertips hold every
+part, and a millimetre of slip is a millimetre at the fixture whatever the part's size.
+:func:`judge_full` turns the measurements into a :class:`FullVerdict`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Optional, Sequence
+
+from drakegrasp.errors import InvalidParameterError
+from drakegrasp.verification.verdict import IMMOBILIZED, MOBILE
+
+#: The full check's verdict where the grasp could not be executed (no executable grasp, a probe
+#: that found nothing, a blocked path): the check has nothing to judge.
+NOT_EXECUTED = "not executed"
+
+
+@dataclass(frozen=True)
+class FullCheckParams:
+    """How the full check loads and shakes the lifted part and what counts as held."""
+
+    disturbance_acceleration: float = 2.5
+    """a, m/s^2: in-plane forces of m a (N) and torques of m a r_g (N m) about the vertical through
+    the centre of mass. A quarter g, the handling load of the cell: five times the peak
+    acceleration of the execution's own lift and about the shake's. The planar check's 1 g is
+    sized against its own preload (ten times the load); here the grip is the execution's, a
+    0.8 mm push for a sheet and twice the weight in friction for a solid, and at 1 g part2's
+    best grasp, one of whose fingers carries a sixth of the squeeze, loses that finger."""
+    out_of_plane_acceleration: float = 2.5
+    """a_z, m/s^2: vertical forces of m a_z (N) up and down, on top of gravity, and tilting moments
+    of m a_z r_g (N m). A solid part's friction grip holds twice its weight
+    (:class:`~drakegrasp.execution.params.ExecutionParams`): at a_z = 5 part3 slips by 0.7 mm
+    down and 2 mm under the tilts, at 2.5 by 0.06 and 0.3 mm."""
+    n_force_directions: int = 8
+    """Directions of the in-plane forces, evenly spaced from the table's +x (>= 4)."""
+    settle_time: float = 0.2
+    """s: the part held still before the first load; its drift over this time is measured."""
+    load_ramp: float = 0.04
+    """s: ramp up and ramp down (release) of each load (smooth, no step)."""
+    load_hold: float = 0.06
+    """s: each load held at its full value."""
+    rest_time: float = 0.06
+    """s: rest after each release, before what is left of the motion is read."""
+    shake_amplitude: float = 0.01
+    """m: radius of the palm's horizontal circle in the shake."""
+    shake_frequency: float = 2.5
+    """Hz: turns per second of the shake: its peak acceleration is (2 pi f)^2 A (2.5 m/s^2 by
+    default, as the loads), reached after the amplitude has ramped up over the first turn."""
+    shake_cycles: int = 3
+    """Turns of the shake; the first ramps the radius up, the last down (>= 2)."""
+    shake_waypoints_per_cycle: int = 16
+    """Palm poses per turn, each placed by the closed-form arm IK; the arm's command is a smooth
+    spline through them."""
+    sample_period: float = 0.005
+    """s: how often the part's pose and the finger forces are read."""
+    max_settle_displacement: float = 0.3e-3
+    """m: largest drift of a contact point or the centre of mass, relative to the palm, while
+    settling (the parts' best grasps drift by micrometres)."""
+    max_displacement: float = 2e-3
+    """m: largest displacement of a contact point or the centre of mass, relative to the palm,
+    under a load or the shake, from the settled pose (a groove's half width is 2.5 mm)."""
+    max_rotation: float = 0.05
+    """rad: largest rotation about the palm's normal under a load or the shake."""
+    max_tilt: float = 0.05
+    """rad: largest tilt of the part's plane from the palm's under a load or the shake."""
+    max_release_displacement: float = 0.5e-3
+    """m: displacement from the settled pose left after each load's rest (or the shake's)."""
+    max_release_angle: float = 0.01
+    """rad: rotation or tilt from the settled pose left after each load's rest (or the shake's)."""
+    min_contact_force: float = 0.02
+    """A finger keeps contact while its contact force stays above this fraction of its force at
+    the end of settling."""
+    escape_displacement: float = 0.02
+    """m: displacement relative to the palm at which the simulation stops: the part is lost."""
+    sheet_fingertip_friction: Optional[float] = 0.0
+    """Fingertip friction coefficient for a sheet part (None: the cell model's)."""
+    solid_fingertip_friction: Optional[float] = None
+    """Fingertip friction coefficient for a solid part (None: the cell model's, 0.3)."""
+
+    def __post_init__(self):
+        positive = ("disturbance_acceleration", "out_of_plane_acceleration", "settle_time", "load_ramp",
+                    "load_hold", "rest_time", "shake_amplitude", "shake_frequency", "sample_period",
+                    "max_settle_displacement", "max_displacement", "max_rotation", "max_tilt",
+                    "max_release_displacement", "max_release_angle", "escape_displacement")
+        for name in positive:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InvalidParameterError(f"{name} must be a positive number, got {value!r}")
+        value = self.min_contact_force
+        if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
+            raise InvalidParameterError(f"min_contact_force must be a number from 0 to below 1, got {value!r}")
+        for name, low in (("n_force_directions", 4), ("shake_cycles", 2), ("shake_waypoints_per_cycle", 8)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise InvalidParameterError(f"{name} must be an integer >= {low}, got {value!r}")
+        for name in ("sheet_fingertip_friction", "solid_fingertip_friction"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                      or not (math.isfinite(value) and value >= 0)):
+                raise InvalidParameterError(f"{name} must be a number >= 0 or None, got {value!r}")
+
+    def fingertip_friction(self, kind: str) -> Optional[float]:
+        """The fingertip friction the check runs a part of ``kind`` (``"sheet"`` or ``"solid"``) with."""
+        return self.sheet_fingertip_friction if kind == "sheet" else self.solid_fingertip_friction
+
+    def to_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class PhaseMetrics:
+    """One phase with the part held up (a load, or the shake), measured relative to the palm from
+    the settled pose: the peak displacement (m, the largest over the contact points and the
+    centre of mass), rotation about the palm's normal and tilt of the part's plane (rad), the
+    vertical displacement of the centre of mass (m, along the palm's normal), what is left of
+    them after the rest, the stiffness along the load at the end of the hold (N/m for a force,
+    N m/rad for a torque or a tilt; 0 for the shake or where the part gave way the wrong way),
+    each finger's smallest contact force over the phase as a fraction of its settled force."""
+
+    name: str
+    kind: str
+    direction: float
+    magnitude: float
+    peak_displacement: float
+    peak_rotation: float
+    peak_tilt: float
+    peak_vertical: float
+    residual_displacement: float
+    residual_angle: float
+    stiffness: float
+    min_force_fractions: tuple[float, ...]
+    kept_contact: bool
+    escaped: bool = False
+
+    @property
+    def out_of_plane(self) -> bool:
+        return self.kind in ("vertical force", "tilt")
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
+
+
+@dataclass(frozen=True)
+class FullVerdict:
+    """The full check of one executed grasp: ``immobilized``, ``mobile`` or ``not executed``,
+    why, and what was measured. Lengths m, angles rad, forces N."""
+
+    verdict: str
+    reasons: tuple[str, ...]
+    fingertip_friction: Optional[float]
+    """The fingertips' friction coefficient in the check (None: the model's)."""
+    lifted: bool
+    lift_height: float
+    lift_slip: float
+    settle_displacement: float
+    settle_forces: tuple[float, ...]
+    phases: tuple[PhaseMetrics, ...]
+    residual_displacement: Optional[float]
+    residual_angle: Optional[float]
+    mass: float
+    radius_of_gyration: float
+    force: float
+    torque: float
+    vertical_force: float
+    tilt_moment: float
+    shake_peak_acceleration: float
+    escaped_during: Optional[str]
+    sim_time_s: float
+    wall_time_s: float
+
+    @property
+    def held(self) -> bool:
+        return self.verdict == IMMOBILIZED
+
+    def _worst(self, key: str, out_of_plane: Optional[bool] = None) -> float:
+        values = [getattr(p, key) for p in self.phases if out_of_plane is None or p.out_of_plane == out_of_plane]
+        return max(values, default=0.0)
+
+    @property
+    def fingers_kept_contact(self) -> bool:
+        return bool(self.phases) and all(p.kept_contact for p in self.phases)
+
+    def to_dict(self) -> dict:
+        return {"verdict": self.verdict, "reasons": list(self.reasons),
+                "fingertip_friction": self.fingertip_friction,
+                "lift": {"lifted": self.lifted, "height": self.lift_height, "slip": self.lift_slip},
+                "settle": {"displacement": self.settle_displacement, "finger_forces": list(self.settle_forces)},
+                "phases": [p.to_dict() for p in self.phases],
+                "in_plane": {"peak_displacement": self._worst("peak_displacement", False),
+                             "peak_rotation": self._worst("peak_rotation", False)},
+                "out_of_plane": {"peak_displacement": self._worst("peak_displacement", True),
+                                 "peak_vertical": self._worst("peak_vertical", True),
+                                 "peak_tilt": self._worst("peak_tilt", True)},
+                "fingers_kept_contact": self.fingers_kept_contact,
+                "residual_displacement": self.residual_displacement, "residual_angle": self.residual_angle,
+                "escaped_during": self.escaped_during,
+                "scales": {"mass": self.mass, "radius_of_gyration": self.radius_of_gyration, "force": self.force,
+                           "torque": self.torque, "vertical_force": self.vertical_force,
+                           "tilt_moment": self.tilt_moment, "shake_peak_acceleration": self.shake_peak_acceleration},
+                "sim_time_s": self.sim_time_s, "wall_time_s": self.wall_time_s}
+
+
+def judge_full(settle_displacement: float, phases: Sequence[PhaseMetrics], params: FullCheckParams,
+               n_expected: int, residual: Optional[tuple[float, float]]) -> tuple[str, tuple[str, ...]]:
+    """(verdict, reasons) of a lifted part: immobilized when the settling drift, every one of the
+    ``n_expected`` phases and the final ``residual`` (m, rad) keep within ``params``' limits."""
+    p = params
+    mm = lambda x: f"{x * 1e3:.3g} mm"  # noqa: E731
+    reasons = []
+    if settle_displacement > p.max_settle_displacement:
+        reasons.append(f"settling: the part drifted {mm(settle_displacement)} (> {mm(p.max_settle_displacement)})")
+    for m in phases:
+        if m.escaped:
+            reasons.append(f"{m.name}: the part was lost (moved more than {mm(p.escape_displacement)})")
+            continue
+        if m.peak_displacement > p.max_displacement:
+            reasons.append(f"{m.name}: displacement {mm(m.peak_displacement)} (> {mm(p.max_displacement)})")
+        if m.peak_rotation > p.max_rotation:
+            reasons.append(f"{m.name}: rotation {m.peak_rotation:.3g} rad (> {p.max_rotation:g})")
+        if m.peak_tilt > p.max_tilt:
+            reasons.append(f"{m.name}: tilt {m.peak_tilt:.3g} rad (> {p.max_tilt:g})")
+        if m.residual_displacement > p.max_release_displacement:
+            reasons.append(f"{m.name}: stayed {mm(m.residual_displacement)} away after the release "
+                           f"(> {mm(p.max_release_displacement)})")
+        if m.residual_angle > p.max_release_angle:
+            reasons.append(f"{m.name}: stayed turned by {m.residual_angle:.3g} rad after the release "
+                           f"(> {p.max_release_angle:g})")
+        if not m.kept_contact:
+            reasons.append(f"{m.name}: a finger lost contact")
+    if residual is not None:
+        if residual[0] > p.max_release_displacement:
+            reasons.append(f"at the end the part stayed {mm(residual[0])} away (> {mm(p.max_release_displacement)})")
+        if residual[1] > p.max_release_angle:
+            reasons.append(f"at the end the part stayed turned by {residual[1]:.3g} rad (> {p.max_release_angle:g})")
+    if len(phases) < n_expected and not reasons:
+        reasons.append("the loads did not all run")
+    return (MOBILE if reasons else IMMOBILIZED), tuple(reasons)

@@ -1,0 +1,62 @@
+"""The full check's parameters and judgement (pure: no simulation)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from drakegrasp.errors import InvalidParameterError
+from drakegrasp.verification.full import FullCheckParams, PhaseMetrics, judge_full
+
+PARAMS = FullCheckParams()
+
+
+def phase(name="force 0 deg", kind="force", **changes) -> PhaseMetrics:
+    base = PhaseMetrics(name, kind, 0.0, 1.0, peak_displacement=0.1e-3, peak_rotation=1e-3, peak_tilt=1e-3,
+                        peak_vertical=0.01e-3, residual_displacement=0.01e-3, residual_angle=1e-4,
+                        stiffness=1e4, min_force_fractions=(0.9, 0.8, 0.95), kept_contact=True)
+    return replace(base, **changes)
+
+
+def phases(**changes):
+    return [phase(**changes)] + [phase(f"force {k}", kind="force") for k in range(1, 4)]
+
+
+def test_a_part_within_every_limit_is_immobilized():
+    assert judge_full(0.01e-3, phases(), PARAMS, 4, (0.05e-3, 1e-3)) == ("immobilized", ())
+
+
+@pytest.mark.parametrize("field, value, needle", [
+    ("peak_displacement", 2.5e-3, "displacement 2.5 mm"),
+    ("peak_rotation", 0.06, "rotation 0.06 rad"),
+    ("peak_tilt", 0.07, "tilt 0.07 rad"),
+    ("residual_displacement", 0.6e-3, "stayed 0.6 mm away"),
+    ("residual_angle", 0.02, "stayed turned by 0.02 rad"),
+    ("kept_contact", False, "a finger lost contact"),
+    ("escaped", True, "the part was lost"),
+])
+def test_each_limit_passed_makes_the_part_mobile_and_says_why(field, value, needle):
+    verdict, reasons = judge_full(0.01e-3, phases(**{field: value}), PARAMS, 4, (0.05e-3, 1e-3))
+    assert verdict == "mobile" and len(reasons) == 1 and needle in reasons[0] and "force 0 deg" in reasons[0]
+
+
+def test_settling_drift_the_final_residual_and_missing_loads_are_judged():
+    assert "drifted 0.4 mm" in judge_full(0.4e-3, phases(), PARAMS, 4, (0.0, 0.0))[1][0]
+    assert "at the end the part stayed 0.7 mm" in judge_full(0.0, phases(), PARAMS, 4, (0.7e-3, 0.0))[1][0]
+    assert judge_full(0.0, phases(), PARAMS, 5, (0.0, 0.0)) == ("mobile", ("the loads did not all run",))
+
+
+@pytest.mark.parametrize("field, value", [("disturbance_acceleration", 0.0), ("load_hold", -1.0),
+                                          ("max_tilt", float("nan")), ("shake_cycles", 1),
+                                          ("n_force_directions", 3.0), ("min_contact_force", 1.0),
+                                          ("sheet_fingertip_friction", -0.1), ("escape_displacement", True)])
+def test_bad_parameters_are_refused_by_name(field, value):
+    with pytest.raises(InvalidParameterError, match=field):
+        FullCheckParams(**{field: value})
+
+
+def test_the_fingertip_friction_follows_the_parts_kind():
+    p = FullCheckParams(sheet_fingertip_friction=0.0, solid_fingertip_friction=0.4)
+    assert p.fingertip_friction("sheet") == 0.0 and p.fingertip_friction("solid") == 0.4
+    assert FullCheckParams().fingertip_friction("solid") is None

@@ -1,11 +1,19 @@
 """``drakegrasp verify``: a grasp checked in a contact simulation against the planner's verdict.
 
-``verify (IMAGE | --example NAME) [--grasp best | --rank K | --contacts X1 Y1 ... | --sample K
-[--seed S]] [--depth planar] [--json]`` plans as ``plan`` does, then holds the part with the
-chosen grasp in the planar check (:mod:`drakegrasp.sim.planar_check`) and reports both
-verdicts; ``--sample K`` checks K immobilizing grasps and K rejected candidates and reports how
-far planner and simulation agree. Contacts are in the model's frame (m). The image's depth-image
-flag is ``--depth-image`` here (``--depth`` is the verification's depth).
+``verify (IMAGE | OUTLINE | --example NAME | --scene NAME) [--grasp best | --rank K | --contacts
+X1 Y1 ... | --sample K [--seed S]] [--depth planar|full] [--json]`` plans as ``plan`` does, then
+checks the chosen grasp in a contact simulation and reports the planner's verdict and the
+simulation's side by side:
+
+- ``--depth planar`` (the default) holds the part with the grasp in the planar check
+  (:mod:`drakegrasp.sim.planar_check`); ``--sample K`` checks K immobilizing grasps and K
+  rejected candidates and reports how far planner and simulation agree. Contacts are in the
+  model's frame (m). A scene is planned through its palm camera and checked on the camera's
+  outline extruded to the check's part height.
+- ``--depth full`` (a scene only) executes the grasp in the cell, lifts the part and loads and
+  shakes it (:mod:`drakegrasp.sim.full_check`): the best executable grasp, or ``--rank K``.
+
+The image's depth-image flag is ``--depth-image`` here (``--depth`` is the verification's depth).
 """
 
 from __future__ import annotations
@@ -14,17 +22,30 @@ import json
 import os
 import time
 
-from drakegrasp.cli.common import add_planner_flags, base_params, count, finite_float, positive_float, seed
+from drakegrasp.cli.common import (add_planner_flags, base_params, check_outputs, count, finite_float,
+                                   positive_float, seed, write_atomically)
 from drakegrasp.errors import DrakeGraspError, InvalidParameterError
+from drakegrasp.geometry.outline_dxf import UNITS
 
-#: Verification depths: the planar check (built) and the full grasp simulation (needs the execution stage).
+#: Verification depths: the planar check, and the full check of the executed grasp in the cell.
 DEPTHS = ("planar", "full")
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("verify", help="check a grasp in a contact simulation against the planner's verdict")
-    p.add_argument("image", nargs="?", help="top-down image of a light part on a dark table")
+    p.add_argument("image", nargs="?", metavar="FILE",
+                   help="top-down image of a light part on a dark table, or an outline drawing (.dxf, .svg)")
     p.add_argument("--example", metavar="NAME", help="verify on a built-in example instead of an image")
+    p.add_argument("--scene", metavar="NAME", help="verify in the Drake cell holding this part (its palm camera "
+                   "plans the grasp)")
+    p.add_argument("--pose", type=finite_float, nargs=3, metavar=("X", "Y", "YAW"),
+                   help="with --scene: the part's pose on the table (m, m, rad); default: drawn from --seed")
+    p.add_argument("--fingertip", choices=("grooved", "plain"), help="with --scene: fingertips (default: the "
+                   "part's own)")
+    p.add_argument("--scenario", metavar="FILE.yaml", help="with --scene: a scenario file (flags override it)")
+    p.add_argument("--scenario-name", metavar="NAME", help="a named scenario of --scenario's file, or of the "
+                   "shipped models/scenarios.yaml")
+    p.add_argument("--units", choices=tuple(UNITS), help="units of an outline drawing (default: its own, else mm)")
     p.add_argument("--pixel-size", type=positive_float, metavar="M", help="metres per pixel on the table")
     p.add_argument("--intrinsics", type=positive_float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
                    help="camera intrinsics in pixels (with --camera-height)")
@@ -40,46 +61,69 @@ def add_parser(sub) -> None:
                        "edge points")
     which.add_argument("--sample", type=count, metavar="K",
                        help="check K immobilizing grasps and K rejected candidates; report the agreement")
-    p.add_argument("--seed", type=seed, default=None, help="seed of --sample (default 0)")
+    p.add_argument("--seed", type=seed, default=None,
+                   help="seed of --sample (default 0); with --scene, of the part's random pose")
     p.add_argument("--depth", choices=DEPTHS, default="planar",
-                   help="planar: the part in the plane between servoed fingertips (default); full: not built yet")
+                   help="planar: the part in the plane between servoed fingertips (default); full: the grasp "
+                   "executed in the cell (--scene), the part lifted, loaded in and out of the plane and shaken")
+    p.add_argument("--html", metavar="FILE", help="with --depth full: write the simulation as a Meshcat "
+                   "recording in one HTML file")
     p.add_argument("--density", type=positive_float, metavar="KG_M3",
                    help="density of the part (default: the catalog's)")
     p.set_defaults(run=run)
 
 
+#: Flags of a scene only, and flags a scene does not take (its part is planned through the palm camera).
+SCENE_ONLY = (("--pose", "pose"), ("--fingertip", "fingertip"), ("--scenario", "scenario"), ("--html", "html"))
+NOT_FOR_SCENES = (("--pixel-size", "pixel_size"), ("--intrinsics", "intrinsics"),
+                  ("--camera-height", "camera_height"), ("--depth-image", "depth_image"),
+                  ("--threshold", "threshold"), ("--units", "units"), ("--scale", "scale"),
+                  ("--max-candidates", "max_candidates"), ("--max-edge-points", "max_edge_points"),
+                  ("--sample", "sample"))
+
+
+def _is_scene(args) -> bool:
+    return args.scene is not None or (args.scenario_name is not None and args.image is None
+                                      and args.example is None)
+
+
 def _check_flags(args) -> None:
-    if (args.image is None) == (args.example is None):
-        raise InvalidParameterError("give exactly one of an IMAGE file or --example NAME")
-    if args.depth == "full":
-        raise InvalidParameterError("--depth full needs the execution stage (palm placement, finger positions "
-                                    "and the grasp simulation in the cell), which is not built yet; "
-                                    "use --depth planar")
+    sources = [x for x in (args.image, args.example, args.scene) if x is not None]
+    if len(sources) != 1 and not (args.scenario_name and not sources):
+        raise InvalidParameterError("give exactly one of an IMAGE or outline FILE (.dxf, .svg), --example NAME "
+                                    "or --scene NAME")
+    if _is_scene(args):
+        given = [flag for flag, key in NOT_FOR_SCENES if getattr(args, key, None) not in (None, False)]
+        given += ["--sampling centred"] if args.sampling == "centred" else []
+        if given:
+            raise InvalidParameterError(f"{', '.join(given)}: not for --scene, whose part is planned through the "
+                                        "palm camera and checked one grasp at a time")
+        if args.depth == "full" and args.contacts is not None:
+            raise InvalidParameterError("--contacts goes with --depth planar: the full check executes a grasp of "
+                                        "the camera plan (the best executable, or --rank K)")
+    else:
+        given = [flag for flag, key in SCENE_ONLY + (("--scenario-name", "scenario_name"),)
+                 if getattr(args, key, None) not in (None, False)]
+        if given:
+            raise InvalidParameterError(f"{', '.join(given)}: go with --scene")
+        if args.depth == "full":
+            raise InvalidParameterError("--depth full executes the grasp in the Drake cell: give --scene NAME "
+                                        "(a part or built-in example on the table)")
+    if args.html is not None and args.depth != "full":
+        raise InvalidParameterError("--html goes with --depth full")
     if args.plot:
         raise InvalidParameterError(f"--plot {args.plot!r}: verify draws no figure")
-    if args.seed is not None and args.sample is None:
-        raise InvalidParameterError(f"--seed {args.seed} goes with --sample K")
+    if args.seed is not None and args.sample is None and not _is_scene(args):
+        raise InvalidParameterError(f"--seed {args.seed} goes with --sample K or --scene NAME")
     if args.contacts is not None and len(args.contacts) % 2:
         raise InvalidParameterError(f"--contacts needs X Y pairs, got {len(args.contacts)} numbers")
 
 
 def _selection(args, result):
     """(label, geometry, planner verdict) of each grasp to check."""
-    from drakegrasp.verification import contacts_verdict, ranked, sample
+    from drakegrasp.verification import select_grasps
 
-    if args.contacts is not None:
-        geometry, verdict = contacts_verdict(result, args.contacts)
-        return [("contacts", geometry, verdict)]
-    if args.sample is not None:
-        return sample(result, args.sample, seed=args.seed or 0)
-    k = args.rank or 1
-    grasps = ranked(result, count=k)
-    if not grasps and args.rank is None:  # no immobilizing grasp: a result (the plan's message says why)
-        return []
-    if len(grasps) < k:
-        raise InvalidParameterError(f"--rank {k}: there are only {len(grasps)} immobilizing grasps")
-    geometry, verdict = grasps[k - 1]
-    return [("best" if k == 1 else f"rank {k}", geometry, verdict)]
+    return select_grasps(result, contacts=args.contacts, n_sample=args.sample, rank=args.rank, seed=args.seed or 0)
 
 
 def _limits(args) -> dict:
@@ -90,19 +134,27 @@ def _limits(args) -> dict:
 
 def run(args) -> int:
     _check_flags(args)
-    from drakegrasp.inputs import load_planning_input
+    if _is_scene(args):
+        check_outputs({"--html": args.html}, inputs={"--scenario": args.scenario}, suffixes={"--html": ".html"})
+        from drakegrasp.cli.verify_scene import run_scene
+
+        return run_scene(args)
+    from drakegrasp.inputs import is_outline_file, load_planning_input
     from drakegrasp.planning import plan
 
     t_start = time.perf_counter()
+    outline = args.image if args.image is not None and is_outline_file(args.image) else None
     inp = load_planning_input(
-        image=args.image, example=args.example, pixel_size=args.pixel_size,
+        image=None if outline else args.image, outline=outline, units=args.units, example=args.example,
+        pixel_size=args.pixel_size,
         intrinsics=tuple(args.intrinsics) if args.intrinsics else None, camera_height=args.camera_height,
         depth=args.depth_image, finger_radius=args.finger_radius, spacing=args.spacing,
         path_displacement=args.delta_g, n_fingers=args.fingers, scale=args.scale, threshold_level=args.threshold,
         planner_params=base_params(args), **_limits(args))
     t = time.perf_counter()
     result = plan(inp.model, inp.planner_params, planner=args.planner)
-    timings = {"vision" if args.image else "edge_model": inp.seconds, "planning": time.perf_counter() - t}
+    timings = {"vision" if args.image and not outline else "edge_model": inp.seconds,
+               "planning": time.perf_counter() - t}
     t = time.perf_counter()
     chosen = _selection(args, result)
     timings["selection"] = time.perf_counter() - t

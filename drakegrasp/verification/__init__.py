@@ -26,7 +26,7 @@ from drakegrasp.verification.verdict import (PLANNER_IMMOBILIZING, PLANNER_NOT_A
                                              Agreement, GraspGeometry, PlanarCheckParams, PlannerVerdict,
                                              PlanarVerdict, VerifiedGrasp, judge)
 
-__all__ = ["ranked", "contacts_verdict", "sample", "Agreement", "GraspGeometry", "PlanarCheckParams",
+__all__ = ["ranked", "contacts_verdict", "sample", "select_grasps", "Agreement", "GraspGeometry", "PlanarCheckParams",
            "PlannerVerdict", "PlanarVerdict", "VerifiedGrasp", "judge"]
 
 #: Random candidates drawn per rejected grasp asked for, at most, when sampling.
@@ -240,3 +240,25 @@ def sample(result: PlanResult, k: int, seed: int = 0) -> list[tuple[str, GraspGe
         for j, (geometry, verdict) in enumerate(pools[s][:quota[s]]):
             out.append((f"rejected {s} {j + 1}", geometry, verdict))
     return out
+
+
+def select_grasps(result: PlanResult, contacts=None, n_sample: Optional[int] = None, rank: Optional[int] = None,
+                  seed: int = 0) -> list[tuple[str, GraspGeometry, PlannerVerdict]]:
+    """(label, geometry, planner verdict) of the grasps a verification checks: the ``contacts``
+    given (X1 Y1 X2 Y2 ..., m, in the model's frame), or a sample of ``n_sample`` immobilizing
+    grasps and as many rejected candidates, or the immobilizing grasp of ``rank`` (1, the
+    default, is the planner's optimum; no grasp at all where none is immobilizing and no rank
+    was asked for)."""
+    if contacts is not None:
+        geometry, verdict = contacts_verdict(result, contacts)
+        return [("contacts", geometry, verdict)]
+    if n_sample is not None:
+        return sample(result, n_sample, seed=seed)
+    k = rank or 1
+    grasps = ranked(result, count=k)
+    if not grasps and rank is None:  # no immobilizing grasp: a result (the plan's message says why)
+        return []
+    if len(grasps) < k:
+        raise InvalidParameterError(f"--rank {k}: there are only {len(grasps)} immobilizing grasps")
+    geometry, verdict = grasps[k - 1]
+    return [("best" if k == 1 else f"rank {k}", geometry, verdict)]

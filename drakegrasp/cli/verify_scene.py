@@ -1,0 +1,151 @@
+"""``drakegrasp verify --scene NAME``: a scene's grasp, planned through its palm camera, checked in
+the planar check (``--depth planar``) or executed and checked in the cell (``--depth full``)."""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+
+from drakegrasp.cli.common import write_atomically
+from drakegrasp.errors import InvalidParameterError
+
+
+def _scenario(args):
+    from drakegrasp.cli.scene import scenario_from_args
+
+    args.scale = None
+    return scenario_from_args(args)
+
+
+def run_scene(args) -> int:
+    from drakegrasp.cli.scene import drake_log_deferred
+    from drakegrasp.cli.common import base_params
+
+    t_start = time.perf_counter()
+    with drake_log_deferred(min_level=logging.WARNING):
+        scenario = _scenario(args)
+        if args.depth == "full":
+            out, verified = _full(args, scenario, base_params(args))
+        else:
+            out, verified = _planar(args, scenario, base_params(args))
+    out["timings_s"]["total"] = time.perf_counter() - t_start
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(_summary(out))
+    return 0
+
+
+def _planar(args, scenario, planner_params):
+    from drakegrasp.cell.camera_planning import plan_through_camera
+    from drakegrasp.verification import select_grasps
+    from drakegrasp.sim.planar_check import PlanarCheck, part_body
+    from drakegrasp.verification.verdict import PlanarCheckParams, VerifiedGrasp
+
+    t = time.perf_counter()
+    camera_plan = plan_through_camera(scenario, planner_params, finger_radius=_contact_radius(scenario))
+    result = camera_plan.camera
+    timings = {"scene_and_plans": time.perf_counter() - t}
+    chosen = select_grasps(result, contacts=args.contacts, rank=args.rank)
+    t = time.perf_counter()
+    check_params = PlanarCheckParams(density=args.density)
+    body = part_body(camera_plan.camera_model, None, check_params)
+    params = result.context.params
+    check = PlanarCheck(body, params.finger_radius, params.n_fingers, check_params)
+    timings["build"] = time.perf_counter() - t
+    verified = [VerifiedGrasp(label, geometry, verdict, check.check(geometry)) for label, geometry, verdict in chosen]
+    timings["checks"] = [v.simulation.wall_time_s for v in verified]
+    out = {"part": scenario.part, "frame": "camera model", "depth": "planar", "plan": _plan_dict(result),
+           "body": {"source": body.source, "density": body.density, "mass": check.mass,
+                    "radius_of_gyration": check.radius_of_gyration},
+           "check_params": check_params.to_dict(), "verdicts": [v.to_dict() for v in verified], "timings_s": timings}
+    return out, verified
+
+
+def _contact_radius(scenario) -> float:
+    """The fingertip's contact radius for the scene's part, as execution plans with it (a sheet
+    part in a grooved tip touches the groove's flanks, inside the tip's radius)."""
+    from drakegrasp.execution.facts import fingertip_of, part_facts
+    from drakegrasp.modelgen import default_fingertip
+
+    fingertip = scenario.fingertip or default_fingertip(scenario.part)
+    return fingertip_of(fingertip).contact_radius(part_facts(scenario.part, 1.0, fingertip, 0.0))
+
+
+def _plan_dict(result) -> dict:
+    return {"n_potential": result.n_potential, "n_immobilizing": result.n_immobilizing,
+            "rejected": dict(result.rejected), "message": result.message}
+
+
+def _full(args, scenario, planner_params):
+    from drakegrasp.sim.full_check import full_check
+    from drakegrasp.verification import ranked
+
+    if args.density is not None:
+        raise InvalidParameterError(f"--density {args.density}: the full check's part is the cell's model, "
+                                    "with its own mass")
+    meshcat = None
+    if args.html is not None:
+        from drakegrasp.viz.meshcat import start_meshcat
+
+        meshcat = start_meshcat()
+    rank = args.rank
+    checked = full_check(scenario, planner_params=planner_params, meshcat=meshcat, rank=rank)
+    if args.html is not None:
+        write_atomically(args.html, lambda tmp: Path(tmp).write_text(meshcat.StaticHtml()), "--html")
+    execution, verdict = checked.execution, checked.verdict
+    camera = execution.camera_plan.camera
+    verdicts = []
+    executed = execution.plan.grasp_rank
+    if executed is not None:
+        grasps = ranked(camera, count=executed + 1)
+        geometry, planner = grasps[executed]
+        label = "best" if executed == 0 else f"rank {executed + 1}"
+        verdicts.append({"label": label, "grasp": geometry.to_dict(), "planner": planner.to_dict(),
+                         "simulation": verdict.to_dict(), "agrees": planner.immobilizing == verdict.held})
+    out = {"part": scenario.part, "frame": "camera model", "depth": "full", "plan": _plan_dict(camera),
+           "check_params": checked.params.to_dict(), "verdicts": verdicts,
+           "execution": execution.to_dict(), "timings_s": {**execution.timings_s, "check": verdict.wall_time_s}}
+    if not verdicts:
+        out["not_executed"] = {"verdict": verdict.verdict, "reasons": list(verdict.reasons)}
+    if args.html is not None:
+        out["html"] = args.html
+    return out, verdicts
+
+
+def _summary(out: dict) -> str:
+    lines = [f"{out['part']} through the palm camera: {out['plan']['message']}"]
+    if out["depth"] == "planar":
+        checked = [_planar_line(v) for v in out["verdicts"]] or ["  nothing to verify"]
+        return "\n".join(lines + checked + [f"time: {out['timings_s']['total']:.2f} s"])
+    if not out["verdicts"]:
+        return "\n".join(lines + [f"full check: {out['not_executed']['verdict']}: "
+                                  + "; ".join(out["not_executed"]["reasons"]),
+                                  f"time: {out['timings_s']['total']:.1f} s"])
+    v = out["verdicts"][0]
+    s = v["simulation"]
+    mu = "the model's friction" if s["fingertip_friction"] is None else f"fingertip friction {s['fingertip_friction']:g}"
+    lines.append(f"  {v['label']}: planner {v['planner']['verdict']}; full check ({mu}) {s['verdict']}")
+    lines.append(f"    lifted {s['lift']['height'] * 1e3:.1f} mm (slip {s['lift']['slip'] * 1e3:.2f} mm); in the plane: "
+                 f"displacement {s['in_plane']['peak_displacement'] * 1e3:.3g} mm, rotation "
+                 f"{s['in_plane']['peak_rotation']:.3g} rad; out of it: displacement "
+                 f"{s['out_of_plane']['peak_displacement'] * 1e3:.3g} mm, tilt {s['out_of_plane']['peak_tilt']:.3g} rad")
+    shake = next((p for p in s["phases"] if p["kind"] == "shake"), None)
+    if shake is not None:
+        lines.append(f"    shake ({s['scales']['shake_peak_acceleration']:.2g} m/s^2): displacement "
+                     f"{shake['peak_displacement'] * 1e3:.3g} mm")
+    if s["reasons"]:
+        lines.append(f"    why: {'; '.join(s['reasons'][:3])}")
+    if "html" in out:
+        lines.append(f"recording written to {out['html']}")
+    lines.append(f"time: {out['timings_s']['total']:.1f} s ({s['sim_time_s']:.1f} s simulated)")
+    return "\n".join(lines)
+
+
+def _planar_line(v: dict) -> str:
+    s, p = v["simulation"], v["planner"]
+    planner = p["verdict"] + (f" ({p['failed_step']})" if p["failed_step"] else "")
+    worst = max((d["peak_displacement"] for d in s["disturbances"]), default=0.0)
+    return f"  {v['label']}: planner {planner}; planar check {s['verdict']}; largest displacement {worst * 1e3:.3g} mm"

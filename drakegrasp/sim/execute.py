@@ -262,11 +262,14 @@ GRASPS_TRIED = 20
 
 
 def execute(scenario, params: ExecutionParams | None = None, planner_params=None, meshcat=None,
-            after_lift: Optional[Callable[[HeldPart], None]] = None, rank: Optional[int] = None) -> ExecutionResult:
+            after_lift: Optional[Callable[[HeldPart], None]] = None, rank: Optional[int] = None,
+            perceive: Optional[Callable] = None) -> ExecutionResult:
     """Plan and execute the grasp of ``scenario``'s part in its station (see the module docstring);
     ``after_lift`` is called with the :class:`HeldPart` once the part is lifted. ``rank`` (1 =
     the planner's optimum) executes that grasp of the camera plan or none; by default the best
-    executable one of the ``GRASPS_TRIED`` best."""
+    executable one of the ``GRASPS_TRIED`` best. ``perceive(view) -> view`` turns the rendered
+    first view into what the planner gets (a suite's camera errors: a noisy image, a believed
+    camera pose that is off); everything is then planned on what it returns."""
     from drakegrasp.catalog.bodies import top_height_at
     from drakegrasp.cell.camera import view_of
     from drakegrasp.cell.camera_planning import plan_through_camera
@@ -286,6 +289,8 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
     builder.Connect(loads.GetOutputPort("spatial_forces"), station.GetInputPort("applied_spatial_force"))
     diagram = builder.Build()
     view = view_of(station)
+    if perceive is not None:
+        view = perceive(view)
     tip = fingertip_of(cell.fingertip)
     height_at, top = depth_heights(view.image)
     facts = part_facts(scenario.part, cell.part_body.default_mass(), cell.fingertip, top,

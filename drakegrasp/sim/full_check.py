@@ -59,9 +59,10 @@ def part_kind(part: str) -> str:
 
 
 def full_check(scenario, params: Optional[FullCheckParams] = None, execution_params=None, planner_params=None,
-               meshcat=None, rank: Optional[int] = None) -> FullCheckResult:
+               meshcat=None, rank: Optional[int] = None, perceive=None) -> FullCheckResult:
     """Execute ``scenario``'s best executable grasp (or the camera plan's grasp of ``rank``, 1 the
-    best) and check it held up (see the module docstring)."""
+    best; ``perceive`` as in :func:`~drakegrasp.sim.execute.execute`) and check it held up (see
+    the module docstring)."""
     from drakegrasp.sim.execute import execute
 
     p = params or FullCheckParams()
@@ -71,7 +72,8 @@ def full_check(scenario, params: Optional[FullCheckParams] = None, execution_par
     t0 = time.perf_counter()
     measured = {}
     execution = execute(scenario, execution_params, planner_params, meshcat,
-                        after_lift=lambda held: measured.update(_Holding(held, p).run()), rank=rank)
+                        after_lift=lambda held: measured.update(_Holding(held, p).run()), rank=rank,
+                        perceive=perceive)
     wall = time.perf_counter() - t0
     sim_time = execution.timings_s.get("simulated_s", 0.0)
     if "phases" not in measured:

@@ -1,4 +1,4 @@
-"""One run of a suite: its input -> plan -> planar check of the best grasp; a JSON-ready row.
+"""One run of a suite: its input -> plan -> check of the best grasp; a JSON-ready row.
 
 A ``part`` run draws its pose on the table from its seed, renders the palm camera's first
 image, applies the case's camera errors (image noise, blur and exposure; an error of the
@@ -8,7 +8,11 @@ checks it in the planar contact simulation. ``example``, ``image``, ``outline`` 
 runs plan their input directly and check the best grasp on the same body. Nothing here varies
 between two runs of the same spec but the timings, which are kept apart (``row["timings_s"]``
 is removed by the runner into its own file), so the rows of a pool and of a Dask cluster are
-the same. A part run's row also records the camera errors it drew (``camera_errors``, see
+the same. With ``verification: full`` a ``part`` or ``example`` run is instead executed in the
+cell (:mod:`drakegrasp.sim.full_check`): the first image with the case's camera errors, the
+plan, probing, grasp and lift, then the loads and the shake; its row adds the execution's
+outcome, and its ``simulation`` is the full check's verdict (its phases as ``disturbances``,
+as the report reads them). A part run's row also records the camera errors it drew (``camera_errors``, see
 :data:`drakegrasp.suites.spec.CAMERA_ERRORS`), so that the report can set success against each.
 
 :func:`capture_media` repeats one run with media on (never during the suite itself): the image
@@ -189,6 +193,45 @@ def _plan_media(media, model, result, title: str) -> None:
         media["plan.png"] = _png_of_figure(plan_figure(model, result, title=title))
 
 
+def _full_run(spec, rng, row: dict, media=None) -> None:
+    """``verification: full``: the part at its drawn pose in the cell, the first image as the
+    case's camera errors make it, planned, executed (probing, grasp, lift), loaded and shaken."""
+    from drakegrasp.cell.scenario import Scenario
+    from drakegrasp.sim.full_check import full_check
+
+    def perceive(view):
+        image, row["camera_errors"] = _noisy(view.image, spec.camera_noise, rng)
+        if media is not None:
+            media["input.png"] = _png_of_image(image.gray)
+        return replace(view, image=image)
+
+    meshcat = None
+    if media is not None:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+    checked = full_check(Scenario(part=spec.target, seed=spec.seed % (2 ** 31)), meshcat=meshcat,
+                         perceive=perceive if spec.kind == "part" else None)
+    execution = checked.execution
+    camera_plan = execution.camera_plan
+    row["plan"] = _plan_summary(camera_plan.camera)
+    row["pose"] = {"X_TP": camera_plan.view.X_TP.tolist()}
+    on_outline = (camera_plan.comparison or {}).get("camera_best_on_outline")
+    row["planner_on_true_outline"] = None if not on_outline else \
+        ("immobilizing" if on_outline["immobilizing"] else on_outline["failed_step"])
+    _plan_media(media, camera_plan.camera_model, camera_plan.camera_in_model_frame(),
+                f"{spec.id}: {spec.target} through the palm camera")
+    plan = execution.plan
+    row["execution"] = {"executable": plan.executable, "grasp_rank": plan.grasp_rank, "reason": plan.reason,
+                        "probe_errors": [p.to_dict()["error"] for p in execution.probes],
+                        "message": execution.message}
+    if camera_plan.camera.best is not None:
+        row["simulation"] = {k: v for k, v in checked.verdict.to_dict().items()}
+        row["simulation"]["disturbances"] = row["simulation"].pop("phases")
+    if meshcat is not None:
+        media["recording.html"] = meshcat.StaticHtml()
+
+
 def _part_run(spec, rng, row: dict, media=None) -> None:
     from drakegrasp.catalog import get_example
     from drakegrasp.cell.camera import view_of
@@ -298,7 +341,12 @@ def _run(spec, media=None) -> dict:
     row = {**spec.to_dict(), "error": None}
     try:
         rng = np.random.default_rng(spec.seed)
-        _part_run(spec, rng, row, media) if spec.kind == "part" else _direct_run(spec, row, media)
+        if spec.verification == "full":
+            _full_run(spec, rng, row, media)
+        elif spec.kind == "part":
+            _part_run(spec, rng, row, media)
+        else:
+            _direct_run(spec, row, media)
     except Exception as error:  # noqa: BLE001 - a failed run is a row with its error
         row["error"] = f"{type(error).__name__}: {error}".splitlines()[0]
         row["traceback_tail"] = traceback.format_exc().strip().splitlines()[-3:]

@@ -352,12 +352,13 @@ def _media_section(report: dict, out: Path) -> str:
                           f"src='{_data_uri(out / files[name], 'image/png')}'><figcaption>{e(MEDIA_FILES[name])}"
                           "</figcaption></figure>" for name in ("input.png", "plan.png") if name in files)
         recording = ""
+        check = f"{report.get('verification', 'planar')} check"
         if "recording.html" in files:
             width, height = RECORDING_FRAME
-            recording = (f"<figure><iframe class='recording' title='planar check of {e(w['id'])}' loading='lazy' "
+            recording = (f"<figure><iframe class='recording' title='{e(check)} of {e(w['id'])}' loading='lazy' "
                          f"width='{width}' height='{height}' "
                          f"srcdoc=\"{e((out / files['recording.html']).read_text(), quote=True)}\"></iframe>"
-                         f"<figcaption>planar check (Meshcat recording: press play in its controls; also "
+                         f"<figcaption>{e(check)} (Meshcat recording: press play in its controls; also "
                          f"<code>{e(files['recording.html'])}</code>)</figcaption></figure>")
         parts.append(f"<section id='media-{e(w['id'])}'><h3>{e(w['id'])}: {e(w['outcome'])}, largest displacement "
                      f"{_mm(w['largest_displacement'])} mm{note}</h3>{error}<p><code>{e(w['repeat'])}</code></p>"

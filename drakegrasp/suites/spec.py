@@ -3,7 +3,7 @@
 ```yaml
 name: parts-monte-carlo
 seed: 7
-verification: planar          # planar | none   (full: not yet)
+verification: planar          # planar | full | none (full: part and example cases, executed in the cell)
 media: 3                      # the worst runs repeated for the report's media (0: none)
 defaults: {spacing: 0.8e-3, delta_g: 1.6e-3}
 cases:
@@ -37,7 +37,9 @@ import numpy as np
 from drakegrasp.errors import InvalidParameterError
 
 #: What ``verification`` may say.
-VERIFICATIONS = ("planar", "none")
+VERIFICATIONS = ("planar", "full", "none")
+#: The case kinds ``verification: full`` takes: those the Drake cell holds (``models/``).
+FULL_KINDS = ("part", "example")
 #: The generators of ``shapes`` cases.
 GENERATORS = ("random-notched",)
 #: The case kinds, by their key.
@@ -153,8 +155,7 @@ def load_suite(path: str) -> SuiteSpec:
     verification = top.get("verification", "planar")
     if verification not in VERIFICATIONS:
         raise InvalidParameterError(f"suite verification must be one of {', '.join(VERIFICATIONS)}, "
-                                    f"got {verification!r}" + (" (full needs the execution stage in suites: "
-                                                               "not yet)" if verification == "full" else ""))
+                                    f"got {verification!r}")
     media = _number(top.get("media", MEDIA_RUNS), "media", 0, integer=True)
     defaults = _settings(top.get("defaults"), "defaults")
     cases = top.get("cases")
@@ -178,6 +179,10 @@ def _expand(case, c: int, seed: int, verification: str, defaults: dict, base: Pa
     if len(kinds) != 1:
         raise InvalidParameterError(f"suite {where} needs exactly one of {', '.join(KINDS)}, got {sorted(case)}")
     kind = kinds[0]
+    if verification == "full" and kind not in FULL_KINDS:
+        raise InvalidParameterError(f"suite {where}: verification full executes the grasp in the cell, which holds "
+                                    f"the built-in parts and examples only ({' and '.join(FULL_KINDS)} cases), "
+                                    f"not {kind} cases")
     allowed = {"part": ("part", "poses", "camera_noise", "settings"), "example": ("example", "settings"),
                "image": ("image", "pixel_size", "settings"), "outline": ("outline", "units", "settings"),
                "shapes": ("shapes", "settings")}[kind]

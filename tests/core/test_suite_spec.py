@@ -55,7 +55,8 @@ def test_a_suite_expands_into_runs_with_seeds_of_their_own(tmp_path):
     ("cases: [{image: missing.png, pixel_size: 1e-4}]", "missing.png"),
     ("cases: [{shapes: {generator: blobs}}]", "blobs"),
     ("cases: [{shapes: {generator: random-notched, count: 10000000}}]", "count"),
-    ("verification: full\ncases: [{example: disc}]", "full"),
+    ("verification: full\ncases: [{shapes: {generator: random-notched, count: 2}}]", "not shapes cases"),
+    ("verification: fuller\ncases: [{example: disc}]", "fuller"),
     ("seed: -1\ncases: [{example: disc}]", "seed"),
     ("defaults: {spacing: -1}\ncases: [{example: disc}]", "spacing"),
     ("defaults: {sparkle: 1}\ncases: [{example: disc}]", "sparkle"),
@@ -82,3 +83,12 @@ def test_generated_shapes_are_valid_and_repeat_with_their_seed():
     assert random_notched(11).shape == shapes[11].shape
     assert len({s.shape for s in shapes}) == 40
     assert sum(len(s.shape.holes) > 0 for s in shapes) > 5
+
+
+def test_a_full_suite_takes_parts_and_examples_with_their_camera_errors(tmp_path):
+    text = "verification: full\ncases:\n  - part: part2\n    poses: 2\n    camera_noise: {xy_error: 0.001}\n" \
+           "  - example: square-1\n"
+    spec = load_suite(write(tmp_path, text))
+    assert [r.verification for r in spec.runs] == ["full"] * 3
+    assert [r.kind for r in spec.runs] == ["part", "part", "example"]
+    assert spec.runs[0].camera_noise == {"xy_error": 0.001} and spec.runs[0].seed != spec.runs[1].seed

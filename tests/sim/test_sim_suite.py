@@ -193,3 +193,23 @@ def test_a_planar_check_with_a_meshcat_gives_the_same_verdict():
     assert seen == plain
     frames = [c for c in meshcat_commands(meshcat.StaticHtml()) if c.get("type") == "set_animation"]
     assert len(frames) == 1 and len(frames[0]["animations"]) == n + 1  # the fingertips and the part
+
+
+def test_a_full_run_executes_the_grasp_in_the_cell(tmp_path):
+    """``verification: full``: a part at its drawn pose, planned through a camera whose believed
+    pose is off by the drawn errors, executed, lifted, loaded and shaken; the row records the
+    execution and the full check."""
+    from drakegrasp.sim.suite_run import run_one
+    from drakegrasp.suites.spec import load_suite
+
+    path = tmp_path / "full.yaml"
+    path.write_text("name: full\nseed: 5\nverification: full\ncases:\n"
+                    "  - part: square-2\n    camera_noise: {xy_error: 0.0005, yaw_error: 0.002}\n")
+    spec = load_suite(str(path)).runs[0]
+    row = run_one(spec)
+    assert row["error"] is None, row
+    assert row["execution"]["executable"] and row["camera_errors"]["x_error"] != 0.0
+    sim = row["simulation"]
+    assert sim["verdict"] in ("immobilized", "mobile") and sim["lift"]["lifted"] is True
+    assert {d["kind"] for d in sim["disturbances"]} == {"force", "torque", "vertical force", "tilt", "shake"}
+    assert "wall_time_s" not in sim and row["timings_s"]["simulation_wall_time_s"] > 0

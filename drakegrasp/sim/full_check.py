@@ -224,8 +224,10 @@ class _Holding:
         out["residual"] = (end["displacement"], max(end["rotation"], end["tilt"]))
         return out
 
-    def _phase(self, t_held: float, t_end: float, X_ref, settled, on_held=None) -> tuple:
-        """Run a phase to ``t_end``: (peaks dict, least force fractions, escaped, motion at t_held, motion at the end)."""
+    def _phase(self, t_held: float, t_end: float, X_ref, settled) -> tuple:
+        """Run a phase to ``t_end``: (peaks dict, least force fractions, escaped, motion at t_held,
+        motion at the end, motion at the end from the pose at the start)."""
+        X_before, _ = self.poses()
         peak = {"displacement": 0.0, "rotation": 0.0, "tilt": 0.0, "vertical": 0.0}
         least = np.full(len(settled), np.inf)
         reference = np.where(settled > 0, settled, np.inf)
@@ -240,16 +242,18 @@ class _Holding:
         at_held = self.moved(X_ref)
         if not escaped:
             escaped = self.advance(t_end, X_ref, sample)
-        return peak, np.where(np.isfinite(least), least, 0.0), escaped, at_held, self.moved(X_ref)
+        return (peak, np.where(np.isfinite(least), least, 0.0), escaped, at_held, self.moved(X_ref),
+                self.moved(X_before))
 
-    def _metrics(self, name, kind, direction, magnitude, peak, least, escaped, end, stiffness) -> PhaseMetrics:
+    def _metrics(self, name, kind, direction, magnitude, peak, least, escaped, end, slip, stiffness) -> PhaseMetrics:
         return PhaseMetrics(name, kind, float(direction), float(magnitude), peak["displacement"], peak["rotation"],
                             peak["tilt"], peak["vertical"], end["displacement"], max(end["rotation"], end["tilt"]),
                             stiffness, tuple(float(x) for x in least),
-                            bool(np.all(least > self.p.min_contact_force)), bool(escaped))
+                            bool(np.all(least > self.p.min_contact_force)), bool(escaped), slip["displacement"],
+                            max(slip["rotation"], slip["tilt"]))
 
     def _load(self, d, X_ref, settled) -> PhaseMetrics:
-        peak, least, escaped, held, end = self._phase(d.released_at, d.end, X_ref, settled)
+        peak, least, escaped, held, end, slip = self._phase(d.released_at, d.end, X_ref, settled)
         if d.kind == "force":
             along = float(np.array([math.cos(d.direction), math.sin(d.direction)]) @ held["com_W"][:2])
         elif d.kind == "vertical force":
@@ -259,7 +263,7 @@ class _Holding:
         else:  # a tilt about the in-plane axis at angle `direction`
             along = float(np.array([math.cos(d.direction), math.sin(d.direction)]) @ held["w_W"][:2])
         stiffness = d.magnitude / along if along > 0 and not escaped else 0.0
-        return self._metrics(d.name, d.kind, d.direction, d.magnitude, peak, least, escaped, end, stiffness)
+        return self._metrics(d.name, d.kind, d.direction, d.magnitude, peak, least, escaped, end, slip, stiffness)
 
     def _shake(self, X_ref, settled, peak_force: float) -> PhaseMetrics:
         p, held = self.p, self.held
@@ -277,5 +281,6 @@ class _Holding:
         start = self.context.get_time()
         held.commands.set_arm(through(start, [1.0 / (p.shake_frequency * n)] * total, q))
         end_of_shake = held.commands.arm.end_time()
-        peak, least, escaped, _, end = self._phase(end_of_shake, end_of_shake + 2 * p.rest_time, X_ref, settled)
-        return self._metrics("shake", "shake", 0.0, peak_force, peak, least, escaped, end, 0.0)
+        peak, least, escaped, _, end, slip = self._phase(end_of_shake, end_of_shake + 2 * p.rest_time, X_ref,
+                                                         settled)
+        return self._metrics("shake", "shake", 0.0, peak_force, peak, least, escaped, end, slip, 0.0)

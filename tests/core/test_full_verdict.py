@@ -31,8 +31,8 @@ def test_a_part_within_every_limit_is_immobilized():
     ("peak_displacement", 2.5e-3, "displacement 2.5 mm"),
     ("peak_rotation", 0.06, "rotation 0.06 rad"),
     ("peak_tilt", 0.07, "tilt 0.07 rad"),
-    ("residual_displacement", 0.6e-3, "stayed 0.6 mm away"),
-    ("residual_angle", 0.02, "stayed turned by 0.02 rad"),
+    ("slip_displacement", 0.6e-3, "left the part 0.6 mm further away"),
+    ("slip_angle", 0.02, "turned by 0.02 rad more"),
     ("kept_contact", False, "a finger lost contact"),
     ("escaped", True, "the part was lost"),
 ])
@@ -43,7 +43,8 @@ def test_each_limit_passed_makes_the_part_mobile_and_says_why(field, value, need
 
 def test_settling_drift_the_final_residual_and_missing_loads_are_judged():
     assert "drifted 0.4 mm" in judge_full(0.4e-3, phases(), PARAMS, 4, (0.0, 0.0))[1][0]
-    assert "at the end the part stayed 0.7 mm" in judge_full(0.0, phases(), PARAMS, 4, (0.7e-3, 0.0))[1][0]
+    assert "at the end the part stayed 1.2 mm" in judge_full(0.0, phases(), PARAMS, 4, (1.2e-3, 0.0))[1][0]
+    assert judge_full(0.0, phases(residual_displacement=0.7e-3), PARAMS, 4, (0.7e-3, 0.0))[0] == "immobilized"
     assert judge_full(0.0, phases(), PARAMS, 5, (0.0, 0.0)) == ("mobile", ("the loads did not all run",))
 
 

@@ -33,7 +33,8 @@ def test_the_best_grasp_of_each_part_holds_when_lifted_loaded_and_shaken(full_ch
     for ph in v.phases:
         assert ph.peak_displacement <= p.max_displacement and ph.peak_tilt <= p.max_tilt, ph
         assert ph.kept_contact and not ph.escaped, ph
-    assert v.residual_displacement <= p.max_release_displacement
+        assert ph.slip_displacement <= p.max_release_displacement, ph
+    assert v.residual_displacement <= p.max_residual_displacement
 
 
 @pytest.mark.parametrize("part", PARTS)

@@ -35,6 +35,10 @@ PROCESS_IMAGES = ("part1-a", "part2-a", "part3-a")
 PROCESS_RUNS = 5
 #: Wall-clock limit (s) of one ``drakegrasp plan`` process.
 PROCESS_TIMEOUT_S = 120.0
+#: The image resampled for the scaling sweep, and the factors of its side lengths: OpenCV's area
+#: resampling below 1, bicubic above (the part's edges stay sharp to about a pixel either way).
+SIZES_IMAGE = "part1-a"
+SIZE_FACTORS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 
 
 def stored_images(folder: Optional[Path] = None) -> list[dict]:
@@ -106,6 +110,79 @@ def time_image(meta: dict, repeats: int) -> dict:
             "fast_min_s": min(fast), **compare_models(models["fast"], models["readable"])}
 
 
+def resampled(meta: dict, factor: float) -> tuple[np.ndarray, object]:
+    """The stored image resampled by ``factor`` per side, and its scale (the intrinsics resampled
+    with it: focal lengths times the factor, pixel centres kept where they are on the sensor)."""
+    import cv2
+
+    from drakegrasp.vision import ImageScale
+
+    grey, _, _ = _vision_inputs(meta)
+    h, w = grey.shape
+    size = (max(1, round(w * factor)), max(1, round(h * factor)))
+    fx, fy = size[0] / w, size[1] / h
+    image = grey if factor == 1.0 else cv2.resize(grey, size, interpolation=cv2.INTER_AREA if factor < 1
+                                                   else cv2.INTER_CUBIC)
+    k = meta["intrinsics"]
+    scale = ImageScale.from_intrinsics(k["fx"] * fx, k["fy"] * fy, (k["cx"] + 0.5) * fx - 0.5,
+                                       (k["cy"] + 0.5) * fy - 0.5, meta["camera_height_above_top"])
+    return image, scale
+
+
+def time_sizes(meta: dict, repeats: int, factors: tuple[float, ...] = SIZE_FACTORS) -> list[dict]:
+    """The fast and the readable vision on the image resampled to each size, side by side
+    (medians as in :func:`time_image`)."""
+    from drakegrasp.config import VisionParams
+    from drakegrasp.vision import edge_model_from_image
+
+    params = VisionParams(spacing=meta["spacing"])
+    out = []
+    for factor in factors:
+        image, scale = resampled(meta, factor)
+        readable, fast, models = [], [], {}
+        for implementation in ("readable", "fast"):  # warm-up: lazy imports, caches at this size
+            edge_model_from_image(image, scale, params, implementation=implementation)
+        for _ in range(repeats):
+            t = time.perf_counter()
+            models["readable"] = edge_model_from_image(image, scale, params, implementation="readable")
+            readable.append(time.perf_counter() - t)
+            for run in range(FAST_RUNS_PER_ROUND):
+                t = time.perf_counter()
+                models["fast"] = edge_model_from_image(image, scale, params, implementation="fast")
+                if run:
+                    fast.append(time.perf_counter() - t)
+        r, f = statistics.median(readable), statistics.median(fast)
+        out.append({"name": f"{meta['name']} x{factor:g}", "factor": factor, "image_shape": list(image.shape),
+                    "pixels": int(image.size), "readable_s": r, "fast_s": f, "ratio": r / f,
+                    **compare_models(models["fast"], models["readable"])})
+    return out
+
+
+def sizes_figure(report: dict):
+    """A log-log Figure: vision time against the image's pixel count, fast and readable."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7, 4.8))
+    ax = fig.subplots()
+    rows = sorted(report.get("sizes", []), key=lambda c: c["pixels"])
+    x = [c["pixels"] for c in rows]
+    for key, label, style in (("fast_s", "fast (default)", "o-"), ("readable_s", "readable", "s--")):
+        ax.loglog(x, [c[key] for c in rows], style, label=label)
+    for c in rows:
+        ax.annotate("x".join(str(v) for v in c["image_shape"][::-1]), (c["pixels"], c["fast_s"]),
+                    textcoords="offset points", xytext=(4, -12), fontsize=7)
+    if len(x) > 1:  # a line of slope 1 through the fast vision's largest image: linear growth
+        ax.loglog([x[0], x[-1]], [rows[-1]["fast_s"] * x[0] / x[-1], rows[-1]["fast_s"]], ":", color="grey",
+                  label="linear in pixels")
+    ax.set_xlabel("image size (pixels)")
+    ax.set_ylabel("vision time (s, median, warm)")
+    ax.set_title(f"edge model from {rows[0]['name'].split()[0] if rows else 'an image'} resampled")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def plan_command(meta: dict) -> list[str]:
     """``drakegrasp plan`` of a stored image (JSON output), in this interpreter."""
     return [sys.executable, "-m", "drakegrasp.cli", "plan", meta["path"], *meta["plan_flags"], "--json"]
@@ -150,11 +227,14 @@ def time_process(meta: dict, runs: int = PROCESS_RUNS) -> dict:
 
 
 def run_vision_bench(repeats: int = 7, folder: Optional[Path] = None, process_runs: int = PROCESS_RUNS,
-                     process_images: tuple[str, ...] = PROCESS_IMAGES, freed_memory_kept: bool = False) -> dict:
+                     process_images: tuple[str, ...] = PROCESS_IMAGES, freed_memory_kept: bool = False,
+                     sizes: bool = False, size_factors: tuple[float, ...] = SIZE_FACTORS) -> dict:
     """Time the readable and the fast vision side by side on every stored image, and the
     whole ``drakegrasp plan`` process on ``process_images`` (none with ``process_runs`` 0);
-    the report as a dict. ``freed_memory_kept`` records whether the caller kept freed heap
-    memory (:func:`drakegrasp.heap.keep_freed_memory`, as the command does)."""
+    with ``sizes``, also both on ``SIZES_IMAGE`` resampled by each of ``size_factors``
+    (:func:`time_sizes`, the report's ``"sizes"``). The report as a dict. ``freed_memory_kept``
+    records whether the caller kept freed heap memory (:func:`drakegrasp.heap.keep_freed_memory`,
+    as the command does)."""
     if repeats < 1:
         from drakegrasp.errors import InvalidParameterError
 
@@ -170,8 +250,10 @@ def run_vision_bench(repeats: int = 7, folder: Optional[Path] = None, process_ru
     processes = [time_process(by_name[name], process_runs) for name in process_images
                  if name in by_name and process_runs > 0]
     parts = [c for c in cases if c["part"].startswith("part")]
+    size_cases = time_sizes(by_name[SIZES_IMAGE], repeats, size_factors) if sizes and SIZES_IMAGE in by_name else []
     return {
         "cases": cases,
+        "sizes": size_cases,
         "processes": processes,
         "parts_fast_s_max": max((c["fast_s"] for c in parts), default=None),
         "all_identical": all(c["identical"] for c in cases),
@@ -190,6 +272,10 @@ def summary_lines(report: dict) -> list[str]:
         lines.append(f"{c['name']:13s} {shape:9s} readable {c['readable_s'] * 1e3:7.1f} ms  fast "
                      f"{c['fast_s'] * 1e3:6.2f} ms  ratio {c['ratio']:5.1f}x  identical {c['identical']}"
                      f"{'  (held out)' if c['held_out'] else ''}")
+    for c in report.get("sizes", []):
+        shape = "x".join(str(v) for v in c["image_shape"][::-1])
+        lines.append(f"{c['name']:13s} {shape:9s} readable {c['readable_s'] * 1e3:7.1f} ms  fast "
+                     f"{c['fast_s'] * 1e3:6.2f} ms  ratio {c['ratio']:5.1f}x  identical {c['identical']}  (resampled)")
     for p in report["processes"]:
         if p.get("error"):
             lines.append(f"plan {p['name']}: failed: {p['error']}")

@@ -24,7 +24,8 @@ def repeats(text: str) -> int:
 def add_parser(sub) -> None:
     bench = sub.add_parser("bench", help="time the fast planner against the reference, side by side")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.add_argument("--plot", metavar="FILE.png", help="log-log plot of time against n_potential")
+    bench.add_argument("--plot", metavar="FILE.png", help="log-log plot of time against n_potential (with --fingers: "
+                       "for each finger count; with --vision: vision time against image size)")
     bench.add_argument("--repeats", type=repeats, default=7, help=f"repeats per case, 1 to {MAX_REPEATS} "
                        "(median reported)")
     bench.add_argument("--quick", action="store_true", help="small sweep (for smoke tests)")
@@ -37,18 +38,27 @@ def add_parser(sub) -> None:
     stage.add_argument("--vision", action="store_true",
                        help="time the fast vision against the readable one on the stored palm camera images, "
                        "and drakegrasp plan IMAGE.png as a process, instead")
+    stage.add_argument("--pipeline", action="store_true",
+                       help="time the warm pipeline image -> edge model -> plan -> finger positions on part1's stored "
+                       "palm camera image (median and the split per stage) instead")
+    stage.add_argument("--scene", action="store_true",
+                       help="time drakegrasp plan --scene part1 as a process, and compare the palm camera's windowed "
+                       "supersampling with the whole view's on the parts and squares, instead")
     stage.add_argument("--planar-check", action="store_true",
                        help="time the planar contact check on the examples and parts instead")
     stage.add_argument("--fingers", action="store_true",
                        help="time three, four and five fingers (fast planner against the vectorized and reference "
                        "planners) and the friction test alone, instead; --plot draws time against candidates")
     bench.add_argument("--simulate", action="store_true", help="with --execution: simulate each execution too")
+    bench.add_argument("--supersampling", type=int, choices=range(1, 9), metavar="K",
+                       help="with --scene: render the stations' windowed images at K x K samples per pixel (the "
+                       "whole-view reference stays at 3)")
     bench.set_defaults(run=run)
 
 
 def _run_stage(args) -> int:
-    """``--vision``, ``--fingers``, ``--execution`` or ``--planar-check``: medians of that stage, as
-    lines or JSON."""
+    """``--vision``, ``--fingers``, ``--pipeline``, ``--scene``, ``--execution`` or ``--planar-check``:
+    medians of that stage, as lines or JSON."""
     if args.fingers:
         from drakegrasp.bench_fingers import fingers_figure, run_fingers_bench, summary_lines
 
@@ -62,9 +72,27 @@ def _run_stage(args) -> int:
     if args.vision:
         from drakegrasp.bench_vision import run_vision_bench, summary_lines
 
-        report = run_vision_bench(args.repeats, freed_memory_kept=bool(getattr(args, "freed_memory_kept", False)))
+        check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})
+        report = run_vision_bench(args.repeats, freed_memory_kept=bool(getattr(args, "freed_memory_kept", False)),
+                                  sizes=bool(args.plot))
+        if args.plot:
+            from drakegrasp.bench_vision import sizes_figure
+
+            save_figure(args.plot, sizes_figure(report), "--plot")
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
-        return 0 if all(c["same_structure"] for c in report["cases"]) else 1
+        return 0 if all(c["same_structure"] for c in report["cases"] + report.get("sizes", [])) else 1
+    if args.pipeline:
+        from drakegrasp.bench_pipeline import run_pipeline_bench, summary_lines
+
+        report = run_pipeline_bench(args.repeats)
+        print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
+        return 0 if report["same_plan"] and report["executable"] else 1
+    if args.scene:
+        from drakegrasp.bench_scene import run_scene_bench, summary_lines
+
+        report = run_scene_bench(process_runs=args.repeats, supersampling=args.supersampling)
+        print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
+        return 0 if report["all_same_best"] else 1
     if args.execution:
         from drakegrasp.bench_execution import run_execution_bench
 
@@ -90,7 +118,9 @@ def run(args) -> int:
 
     if args.simulate and not args.execution:
         raise InvalidParameterError("--simulate goes with --execution")
-    if args.execution or args.planar_check or args.vision or args.fingers:
+    if args.supersampling is not None and not args.scene:
+        raise InvalidParameterError("--supersampling goes with --scene")
+    if args.execution or args.planar_check or args.vision or args.fingers or args.pipeline or args.scene:
         return _run_stage(args)
 
     check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})

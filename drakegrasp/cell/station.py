@@ -372,9 +372,9 @@ def render_lights() -> list:
 def _add_camera(builder, plant, scene_graph, cell: CellLayout):
     """The palm camera: an RgbdSensor at the scenario's ``palm_camera`` config, rendering colour
     and depth with one sample per pixel; the station's colour output supersamples it k x k
-    (k = supersampling) where that can change a pixel (:class:`SupersampledColor`: part1's first
-    image 0.42 s instead of 0.81 s for the whole view at k = 3). The vision reads depth at pixel
-    centres only (rendering it k x k finer cost 1.6 s at k = 3)."""
+    (k = supersampling) where that can change a pixel (:class:`SupersampledColor`; part1's first
+    image 1.5 to 1.6 times faster than the whole view at k = 3, ``drakegrasp bench --scene``).
+    The vision reads depth at pixel centres only (rendering it k x k finer cost 1.6 s at k = 3)."""
     from pydrake.geometry import RenderEngineVtkParams
 
     config = _render_config(cell.scenario, supersampling=1)

@@ -137,7 +137,12 @@ class SupersampledColor(LeafSystem):
     window of :func:`supersampling_window` replaced by the mean of each pixel's k x k samples
     (:func:`block_means`), rendered by the same renderer with the same rays as the k times finer
     image of the whole view. Outside the window the scene is uniform and the sample is the mean.
-    For the first images of the parts the window is about two fifths of the image.
+    Measured (``drakegrasp bench --scene``, one run): the window is 0.38 of part1's first image
+    and 0.15 of the squares', rendered 1.5 to 3.3 times faster than the whole view; against the
+    whole view's render 5 to 115 pixels differ (the renderer's single-precision projection moves
+    a few samples on edges), the edge models keep their segments with points within 14 um
+    (0.03 px), and the best grasps are the same edge points. ``camera``
+    (the single-sample ColorRenderCamera), ``parent_frame_id`` and ``X_PB`` are the sensor's.
     """
 
     def __init__(self, camera, parent_frame_id, X_PB, k: int, margin: int = SUPERSAMPLE_WINDOW_MARGIN):
@@ -146,7 +151,8 @@ class SupersampledColor(LeafSystem):
 
         info = camera.core().intrinsics()
         width, height = info.width(), info.height()
-        self._camera, self._parent, self._X_PB, self._k, self._margin = camera, parent_frame_id, X_PB, k, margin
+        self.camera, self.parent_frame_id, self.X_PB = camera, parent_frame_id, X_PB
+        self._k, self._margin = k, margin
         self._principal_point = (info.center_x(), info.center_y())
         self.DeclareAbstractInputPort("rgb_image", Value(ImageRgba8U(width, height)))
         self.DeclareAbstractInputPort("query_object", Value(QueryObject()))
@@ -158,7 +164,7 @@ class SupersampledColor(LeafSystem):
 
     def render(self, query, window) -> np.ndarray:
         """The k x k means of ``window`` (rows v0:v1, columns u0:u1; H x W x 4 uint8)."""
-        image = query.RenderColorImage(window_camera(self._camera, self._k, window), self._parent, self._X_PB)
+        image = query.RenderColorImage(window_camera(self.camera, self._k, window), self.parent_frame_id, self.X_PB)
         return block_means(image.data, self._k)
 
     def _rgb(self, context, output) -> None:

@@ -49,3 +49,33 @@ def test_windowed_supersampling_matches_the_whole_view_and_outside_the_window_th
     differ = np.any(image != whole, axis=2)
     assert differ.sum() <= MAX_DIFFERING_FRACTION * (u1 - u0) * (v1 - v0)
     assert (image != samples[:, :, :3]).any()  # the supersampled pixels are not the single samples
+
+
+def test_the_scene_bench_compares_the_windowed_and_the_whole_view_plans():
+    """square-1 at its default pose (k = 3, windowed and whole): the same edge structure and
+    best grasp, points within a hundredth of a pixel's footprint."""
+    from drakegrasp.bench_scene import compare_scene, summary_lines
+
+    case = compare_scene("square-1")
+    assert case["supersampling"] == 3 and case["reference_supersampling"] == 3
+    assert 0 < case["window_fraction"] < 0.9
+    assert case["models"]["same_structure"] and case["same_best"]
+    assert case["best_relative_difference"]["windowed_best_in_whole"] == pytest.approx(1.0, abs=1e-6)
+    assert case["models"]["max_difference"]["points_m"] < 0.01 * case["pixel_footprint_m"]
+    lines = summary_lines({"process": None, "cases": [case]})
+    assert len(lines) == 1 and "square-1" in lines[0]
+
+
+def test_a_knife_edge_grasp_can_flip_with_a_few_pixels():
+    """The tests' small camera (k = 2): two pixels differ and the edge models agree within
+    1 um, but one grasp on the edge of Ceva's tolerance fails step 4 in the windowed image, and
+    it is the one of largest area, which normalizes Q_g: the best grasp differs (README, Known
+    limits). The plans otherwise agree."""
+    from drakegrasp.bench_scene import compare_scene
+
+    case = compare_scene("square-1-small-camera")
+    assert case["supersampling"] == 2 and case["reference_supersampling"] == 2
+    assert case["pixels_differing"] <= 10 and case["models"]["same_structure"]
+    assert case["models"]["max_difference"]["points_m"] < 1e-6
+    assert case["n_potential"]["windowed"] == case["n_potential"]["whole"]
+    assert abs(case["n_immobilizing"]["windowed"] - case["n_immobilizing"]["whole"]) <= 1

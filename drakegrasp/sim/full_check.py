@@ -24,6 +24,7 @@ of the part's plane, both in the world frame.
 from __future__ import annotations
 
 import math
+import statistics
 import time
 from dataclasses import dataclass, replace
 from typing import Optional
@@ -225,8 +226,9 @@ class _Holding:
         return out
 
     def _phase(self, t_held: float, t_end: float, X_ref, settled) -> tuple:
-        """Run a phase to ``t_end``: (peaks dict, least force fractions, escaped, motion at t_held,
-        motion at the end, motion at the end from the pose at the start)."""
+        """Run a phase to ``t_end``: (peaks dict, least force fractions, escaped, motion at t_held
+        from the pose at the start, motion at the end from the settled pose X_ref and from the
+        pose at the start). Peaks are from X_ref."""
         X_before, _ = self.poses()
         peak = {"displacement": 0.0, "rotation": 0.0, "tilt": 0.0, "vertical": 0.0}
         least = np.full(len(settled), np.inf)
@@ -239,7 +241,7 @@ class _Holding:
             np.minimum(least, self.forces() / reference, out=least)
 
         escaped = self.advance(t_held, X_ref, sample)
-        at_held = self.moved(X_ref)
+        at_held = self.moved(X_before)  # the load's own effect: a friction grip may have crept before it
         if not escaped:
             escaped = self.advance(t_end, X_ref, sample)
         return (peak, np.where(np.isfinite(least), least, 0.0), escaped, at_held, self.moved(X_ref),
@@ -284,3 +286,24 @@ class _Holding:
         peak, least, escaped, _, end, slip = self._phase(end_of_shake, end_of_shake + 2 * p.rest_time, X_ref,
                                                          settled)
         return self._metrics("shake", "shake", 0.0, peak_force, peak, least, escaped, end, slip, 0.0)
+
+
+def time_full_check(names=("part1", "part2", "part3"), params: Optional[FullCheckParams] = None) -> dict:
+    """Wall time of the full check of each part at its named scenario's pose (``models/scenarios.yaml``
+    where there is one, else the default scenario): per name, the wall time (s) of the whole
+    check and of its parts (the first image and plans, the simulation), the simulated time (s),
+    the wall time per simulated second, and the verdict; the median wall time over the names.
+    One run each (a check takes about a minute); for a person at a terminal, not a timed test."""
+    from drakegrasp.cell.scenario import Scenario, load_scenario, named_scenarios
+
+    out = {}
+    for name in names:
+        scenario = load_scenario(scenario_name=name) if name in named_scenarios() else Scenario(part=name)
+        checked = full_check(scenario, params)
+        v, t = checked.verdict, checked.execution.timings_s
+        out[name] = {"wall_s": v.wall_time_s, "first_image_and_plans_s": t.get("first_image_and_plans"),
+                     "simulation_s": t.get("simulation"), "simulated_s": v.sim_time_s,
+                     "wall_per_simulated_s": (t.get("simulation") or 0.0) / v.sim_time_s if v.sim_time_s else None,
+                     "verdict": v.verdict, "reasons": list(v.reasons)}
+    walls = [r["wall_s"] for r in out.values()]
+    return {"parts": out, "median_wall_s": statistics.median(walls) if walls else None}

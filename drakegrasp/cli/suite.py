@@ -33,7 +33,14 @@ def run(args) -> int:
     summary = run_suite(runs, args.out, run_one, workers=args.workers, scheduler=args.scheduler,
                         dask_local=args.dask_local, resume=args.resume or args.only is not None,
                         progress=False if args.no_progress else None)
-    media = None if args.no_media else make_media(spec, args.out, capture_media)
+    media = None
+    if not args.no_media:
+        import logging
+
+        from drakegrasp.cli.scene import drake_log_deferred
+
+        with drake_log_deferred(min_level=logging.WARNING):  # no "Meshcat listening ..." per recording
+            media = make_media(spec, args.out, capture_media)
     report = build_report(spec, args.out, media=not args.no_media)
     c = report["counts"]
     print(f"suite {spec.name}: {summary['done']} runs done, {summary['skipped']} already there, "

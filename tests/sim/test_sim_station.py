@@ -21,7 +21,7 @@ ARM_HOLD_TOLERANCE = 1e-5
 #: Largest motion (m) of a part resting on the compliant table.
 REST_TOLERANCE = 1e-4
 #: Exported ports and their sizes (None: abstract-valued).
-INPUTS = {"puma.position": 6, "hand.position": 9}
+INPUTS = {"puma.position": 6, "hand.position": 9, "applied_spatial_force": None}
 OUTPUTS = {"puma.state_estimated": 12, "hand.state_estimated": 18, "palm_camera.rgb_image": None,
            "palm_camera.depth_image": None, "contact_results": None, "body_poses": None, "query_object": None}
 
@@ -47,7 +47,9 @@ def _simulate(station, q_arm, q_hand, duration, then=(), stop=None):
 def test_station_exports_its_ports_by_name(station_part2_grooved):
     station = station_part2_grooved
     for name, size in INPUTS.items():
-        assert station.GetInputPort(name).size() == size
+        port = station.GetInputPort(name)
+        if size is not None:
+            assert port.size() == size
     for name, size in OUTPUTS.items():
         port = station.GetOutputPort(name)
         if size is not None:

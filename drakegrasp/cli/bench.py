@@ -46,6 +46,9 @@ def add_parser(sub) -> None:
                        "supersampling with the whole view's on the parts and squares, instead")
     stage.add_argument("--planar-check", action="store_true",
                        help="time the planar contact check on the examples and parts instead")
+    stage.add_argument("--full-check", action="store_true",
+                       help="time the full check (execution, lift, loads, shake) of part1, part2 and part3 in the "
+                       "cell instead (one run each, about a minute each)")
     stage.add_argument("--fingers", action="store_true",
                        help="time three, four and five fingers (fast planner against the vectorized and reference "
                        "planners) and the friction test alone, instead; --plot draws time against candidates")
@@ -57,8 +60,8 @@ def add_parser(sub) -> None:
 
 
 def _run_stage(args) -> int:
-    """``--vision``, ``--fingers``, ``--pipeline``, ``--scene``, ``--execution`` or ``--planar-check``:
-    medians of that stage, as lines or JSON."""
+    """``--vision``, ``--fingers``, ``--pipeline``, ``--scene``, ``--execution``, ``--planar-check`` or
+    ``--full-check``: medians of that stage, as lines or JSON."""
     if args.fingers:
         from drakegrasp.bench_fingers import fingers_figure, run_fingers_bench, summary_lines
 
@@ -102,6 +105,14 @@ def _run_stage(args) -> int:
                  + (f"; simulated execution {c['execution_wall_s']:.1f} s wall for {c['simulated_s']:.1f} s "
                     f"simulated, lifted {c['lifted']}, slip {c['slip_m'] * 1e3:.2f} mm" if args.simulate else "")
                  for c in report["cases"]]
+    elif args.full_check:
+        from drakegrasp.sim.full_check import time_full_check
+
+        report = time_full_check()
+        lines = [f"{name:6s} full check {r['wall_s']:.1f} s wall (first image and plans {r['first_image_and_plans_s']:.1f} s, "
+                 f"simulation {r['simulation_s']:.1f} s for {r['simulated_s']:.1f} s simulated), {r['verdict']}"
+                 for name, r in report["parts"].items()]
+        lines.append(f"median {report['median_wall_s']:.1f} s wall per check")
     else:
         from drakegrasp.sim.planar_check import time_planar_check
 
@@ -120,7 +131,8 @@ def run(args) -> int:
         raise InvalidParameterError("--simulate goes with --execution")
     if args.supersampling is not None and not args.scene:
         raise InvalidParameterError("--supersampling goes with --scene")
-    if args.execution or args.planar_check or args.vision or args.fingers or args.pipeline or args.scene:
+    if (args.execution or args.planar_check or args.full_check or args.vision or args.fingers or args.pipeline
+            or args.scene):
         return _run_stage(args)
 
     check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})

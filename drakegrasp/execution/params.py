@@ -33,8 +33,11 @@ class ExecutionParams:
     """Push (m) past the contact of the Grasp command for a sheet part held by the groove."""
     push_solid_min: float = 0.5e-3
     """Smallest push (m) for a solid part held by friction."""
-    grip_safety: float = 2.0
-    """Safety factor on the friction grip that holds a solid part's weight."""
+    grip_safety: float = 3.0
+    """Safety factor on the friction grip that holds a solid part's weight: the fingers push so that
+    friction could hold this many times the weight. At 2, part3's best grasps held the lift but
+    slipped by 0.7 mm under the full check's quarter-g push down and by up to 2.8 mm under its
+    tilting moments; at 3, by 0.2 mm at most."""
     servo_stiffness: float = 1.0e5
     """Stiffness (N/m) of a finger axis' position servo: force = stiffness x push."""
     solid_grip_height_fraction: float = 0.5

@@ -40,13 +40,14 @@ class FullCheckParams:
     the centre of mass. A quarter g, the handling load of the cell: five times the peak
     acceleration of the execution's own lift and about the shake's. The planar check's 1 g is
     sized against its own preload (ten times the load); here the grip is the execution's, a
-    0.8 mm push for a sheet and twice the weight in friction for a solid, and at 1 g part2's
+    0.8 mm push for a sheet and three times the weight in friction for a solid, and at 1 g part2's
     best grasp, one of whose fingers carries a sixth of the squeeze, loses that finger."""
     out_of_plane_acceleration: float = 2.5
     """a_z, m/s^2: vertical forces of m a_z (N) up and down, on top of gravity, and tilting moments
-    of m a_z r_g (N m). A solid part's friction grip holds twice its weight
-    (:class:`~drakegrasp.execution.params.ExecutionParams`): at a_z = 5 part3 slips by 0.7 mm
-    down and 2 mm under the tilts, at 2.5 by 0.06 and 0.3 mm."""
+    of m a_z r_g (N m). A solid part's friction grip holds three times its weight
+    (:class:`~drakegrasp.execution.params.ExecutionParams`); with a grip of twice its weight,
+    part3 slipped at a_z = 5 by 0.7 mm down and 2 mm under the tilts, at 2.5 by up to 0.7 and
+    2.8 mm."""
     n_force_directions: int = 8
     """Directions of the in-plane forces, evenly spaced from the table's +x (>= 4)."""
     settle_time: float = 0.2

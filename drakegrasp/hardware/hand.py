@@ -73,8 +73,10 @@ FINGERTIP_LENGTH = 16 * MM
 GROOVE_DEPTH = 1.0 * MM
 GROOVE_LIP_HEIGHT = 1.0 * MM
 GROOVE_CENTER_HEIGHT = GROOVE_LIP_HEIGHT + GROOVE_DEPTH
-#: Sides of the polygonal frustum meshes of the groove flanks.
-FRUSTUM_SIDES = 48
+#: Sides of the polygonal frustum meshes of the groove flanks. 24 sides sag 0.03 mm from the
+#: circle (against a 0.8 mm grasp push); 48 gave part1's grasp 40 % more contact polygons and
+#: cost 1.7 times the simulation time per step while it is held (13.8 against 8.2 ms).
+FRUSTUM_SIDES = 24
 #: Hydroelastic properties of the fingertips: modulus (Pa), Hunt-Crossley
 #: dissipation (s/m), mesh resolution hint (m) and Coulomb friction.
 FINGERTIP_HYDROELASTIC_MODULUS = 5.0e7

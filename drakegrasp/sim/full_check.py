@@ -5,7 +5,9 @@ plan, probing, grasp, lift) with the fingertips' friction of
 :class:`~drakegrasp.verification.full.FullCheckParams` (none for a sheet part: its grooves alone
 must hold it out of the plane), and once the part is held up:
 
-1. settles it for ``settle_time`` and measures its drift relative to the palm H;
+1. settles it and measures its drift relative to the palm H (every phase's duration is in
+   T_n, the period of the part on the fingers' servos; see
+   :class:`~drakegrasp.verification.full.FullCheckParams`);
 2. applies, each ramped, held, released and followed by a rest, in-plane forces m a in
    ``n_force_directions`` directions and torques m a r_g both ways about the vertical through
    the centre of mass, then a vertical force m a_z up and down and tilting moments m a_z r_g
@@ -84,7 +86,7 @@ def full_check(scenario, params: Optional[FullCheckParams] = None, execution_par
         reason = f"not lifted: {execution.message}" if verdict_name == MOBILE else execution.message
         verdict = FullVerdict(verdict_name, (reason,), scenario.fingertip_friction, lifted,
                               execution.lift_height_m, execution.slip_m, 0.0, (), (), None, None,
-                              *_scales(None, p), None, sim_time, wall)
+                              *_scales(None, p, 0, 0.0), None, sim_time, wall)
         return FullCheckResult(execution, verdict, p)
     m = measured
     verdict_name, reasons = judge_full(m["settle_displacement"], m["phases"], p, m["n_expected"], m["residual"])
@@ -96,18 +98,20 @@ def full_check(scenario, params: Optional[FullCheckParams] = None, execution_par
     return FullCheckResult(execution, verdict, p)
 
 
-def _scales(body, p: FullCheckParams) -> tuple:
-    """(mass kg, r_g m, force N, torque N m, vertical force N, tilt moment N m, shake's peak
-    acceleration m/s^2) of the part ``body`` (zeros without one)."""
+def _scales(body, p: FullCheckParams, n_fingers: int, servo_stiffness: float) -> tuple:
+    """(mass kg, r_g m, T_n s, force N, torque N m, vertical force N, tilt moment N m, shake's
+    peak acceleration m/s^2) of the part ``body`` held by ``n_fingers`` servos of
+    ``servo_stiffness`` (N/m) (zeros without a body)."""
     shake = (2 * math.pi * p.shake_frequency) ** 2 * p.shake_amplitude
     if body is None:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, shake
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, shake
     M = body.default_spatial_inertia()
     mass = float(M.get_mass())
     I_cm = M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
     r_g = math.sqrt(float(I_cm[2, 2]) / mass)
+    period = 2 * math.pi * math.sqrt(mass / (n_fingers * servo_stiffness))
     force, vertical = mass * p.disturbance_acceleration, mass * p.out_of_plane_acceleration
-    return mass, r_g, force, force * r_g, vertical, vertical * r_g, shake
+    return mass, r_g, period, force, force * r_g, vertical, vertical * r_g, shake
 
 
 class _Holding:
@@ -127,7 +131,7 @@ class _Holding:
         #: mass) and its centre of mass.
         self.points_P = np.array([[c[0], c[1], com[2]] for c in contacts_P] + [list(com)], float)
         self.tips, self.part = held.watch.tips, held.watch.part
-        self.scales = _scales(cell.part_body, params)
+        self.scales = _scales(cell.part_body, params, len(held.plan.fingers), cell.scenario.finger_servo.p)
 
     # -- measurements --------------------------------------------------------------------------
 
@@ -191,20 +195,20 @@ class _Holding:
 
     def run(self) -> dict:
         p = self.p
+        mass, r_g, T_n, force, torque, vertical, tilt, shake = self.scales
         X_start, _ = self.poses()
         drift = [0.0]
         now = self.context.get_time()
-        escaped = self.advance(now + p.settle_time, X_start,
+        escaped = self.advance(now + p.settle_time * T_n, X_start,
                                lambda m: drift.__setitem__(0, max(drift[0], m["displacement"])))
         X_ref, _ = self.poses()
         settled = self.forces()
         out = {"settle_displacement": drift[0], "settle_forces": tuple(float(f) for f in settled), "phases": [],
                "residual": None, "escaped_during": "settling" if escaped else None, "scales": self.scales}
-        mass, r_g, force, torque, vertical, tilt, shake = self.scales
         start = self.context.get_time()
-        schedule = disturbance_schedule(start, force, torque, p.n_force_directions, p.load_ramp, p.load_hold,
-                                        p.rest_time)
-        schedule += out_of_plane_schedule(schedule[-1].end, vertical, tilt, p.load_ramp, p.load_hold, p.rest_time)
+        timing = (p.load_ramp * T_n, p.load_hold * T_n, p.rest_time * T_n)
+        schedule = disturbance_schedule(start, force, torque, p.n_force_directions, *timing)
+        schedule += out_of_plane_schedule(schedule[-1].end, vertical, tilt, *timing)
         out["n_expected"] = len(schedule) + 1
         if escaped:
             return out
@@ -216,7 +220,7 @@ class _Holding:
                 out["escaped_during"] = d.name
                 return out
         self.held.loads.set_schedule(())
-        metrics = self._shake(X_ref, settled, mass * shake)
+        metrics = self._shake(X_ref, settled, mass * shake, p.rest_time * T_n)
         out["phases"].append(metrics)
         if metrics.escaped:
             out["escaped_during"] = "shake"
@@ -267,7 +271,7 @@ class _Holding:
         stiffness = d.magnitude / along if along > 0 and not escaped else 0.0
         return self._metrics(d.name, d.kind, d.direction, d.magnitude, peak, least, escaped, end, slip, stiffness)
 
-    def _shake(self, X_ref, settled, peak_force: float) -> PhaseMetrics:
+    def _shake(self, X_ref, settled, peak_force: float, rest: float) -> PhaseMetrics:
         p, held = self.p, self.held
         n = p.shake_waypoints_per_cycle
         total = n * p.shake_cycles
@@ -283,8 +287,7 @@ class _Holding:
         start = self.context.get_time()
         held.commands.set_arm(through(start, [1.0 / (p.shake_frequency * n)] * total, q))
         end_of_shake = held.commands.arm.end_time()
-        peak, least, escaped, _, end, slip = self._phase(end_of_shake, end_of_shake + 2 * p.rest_time, X_ref,
-                                                         settled)
+        peak, least, escaped, _, end, slip = self._phase(end_of_shake, end_of_shake + 2 * rest, X_ref, settled)
         return self._metrics("shake", "shake", 0.0, peak_force, peak, least, escaped, end, slip, 0.0)
 
 

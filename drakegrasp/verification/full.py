@@ -37,8 +37,8 @@ class FullCheckParams:
 
     disturbance_acceleration: float = 2.5
     """a, m/s^2: in-plane forces of m a (N) and torques of m a r_g (N m) about the vertical through
-    the centre of mass. A quarter g, the handling load of the cell: five times the peak
-    acceleration of the execution's own lift and about the shake's. The planar check's 1 g is
+    the centre of mass. A quarter g, the handling load of the cell: about the peak acceleration
+    of the execution's own 80 mm lift (2.2 m/s^2, at its start and end) and the shake's. The planar check's 1 g is
     sized against its own preload (ten times the load); here the grip is the execution's, a
     0.8 mm push for a sheet and three times the weight in friction for a solid, and at 1 g part2's
     best grasp, one of whose fingers carries a sixth of the squeeze, loses that finger."""
@@ -50,14 +50,17 @@ class FullCheckParams:
     2.8 mm."""
     n_force_directions: int = 8
     """Directions of the in-plane forces, evenly spaced from the table's +x (>= 4)."""
-    settle_time: float = 0.2
-    """s: the part held still before the first load; its drift over this time is measured."""
-    load_ramp: float = 0.04
-    """s: ramp up and ramp down (release) of each load (smooth, no step)."""
-    load_hold: float = 0.06
-    """s: each load held at its full value."""
-    rest_time: float = 0.06
-    """s: rest after each release, before what is left of the motion is read."""
+    settle_time: float = 10.0
+    """The part held still before the first load, in T_n (its drift over this time is measured).
+    T_n = 2 pi sqrt(m / (n k)) is the period of the part on its n fingers' position servos of
+    stiffness k (the station's ``finger_servo.p``): 9 ms for part1 and part2, 25 ms for the
+    4.9 kg part3. In T_n, every part's loads are equally slow against its own dynamics."""
+    load_ramp: float = 3.0
+    """Ramp up and ramp down (release) of each load, in T_n (smooth, no step: quasi-static)."""
+    load_hold: float = 4.0
+    """Each load held at its full value, in T_n."""
+    rest_time: float = 4.0
+    """Rest after each release, in T_n, before what is left of the motion is read."""
     shake_amplitude: float = 0.01
     """m: radius of the palm's horizontal circle in the shake."""
     shake_frequency: float = 2.5
@@ -188,6 +191,8 @@ class FullVerdict:
     residual_angle: Optional[float]
     mass: float
     radius_of_gyration: float
+    time_unit: float
+    """T_n (s), the unit of the phases' durations (see ``FullCheckParams.settle_time``)."""
     force: float
     torque: float
     vertical_force: float
@@ -223,7 +228,8 @@ class FullVerdict:
                 "fingers_kept_contact": self.fingers_kept_contact,
                 "residual_displacement": self.residual_displacement, "residual_angle": self.residual_angle,
                 "escaped_during": self.escaped_during,
-                "scales": {"mass": self.mass, "radius_of_gyration": self.radius_of_gyration, "force": self.force,
+                "scales": {"mass": self.mass, "radius_of_gyration": self.radius_of_gyration,
+                           "time_unit": self.time_unit, "force": self.force,
                            "torque": self.torque, "vertical_force": self.vertical_force,
                            "tilt_moment": self.tilt_moment, "shake_peak_acceleration": self.shake_peak_acceleration},
                 "sim_time_s": self.sim_time_s, "wall_time_s": self.wall_time_s}

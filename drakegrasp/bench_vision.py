@@ -88,22 +88,29 @@ def compare_models(a, b) -> dict:
             "summary": a.summary()}
 
 
-def time_image(meta: dict, repeats: int) -> dict:
-    """Median seconds of the readable and the fast vision on one stored image, side by side."""
+def _rounds(image, scale, params, repeats: int) -> tuple[list[float], list[float], dict]:
+    """``repeats`` rounds side by side, each one readable vision then FAST_RUNS_PER_ROUND fast
+    ones (the first of which is not timed: it warms the caches the readable run evicted): the
+    readable and fast seconds, and the last edge model of each."""
     from drakegrasp.vision import edge_model_from_image
 
-    grey, scale, params = _vision_inputs(meta)
-    readable, fast = [], []
-    models = {}
+    readable, fast, models = [], [], {}
     for _ in range(repeats):
         t = time.perf_counter()
-        models["readable"] = edge_model_from_image(grey, scale, params, implementation="readable")
+        models["readable"] = edge_model_from_image(image, scale, params, implementation="readable")
         readable.append(time.perf_counter() - t)
         for run in range(FAST_RUNS_PER_ROUND):
             t = time.perf_counter()
-            models["fast"] = edge_model_from_image(grey, scale, params, implementation="fast")
+            models["fast"] = edge_model_from_image(image, scale, params, implementation="fast")
             if run:
                 fast.append(time.perf_counter() - t)
+    return readable, fast, models
+
+
+def time_image(meta: dict, repeats: int) -> dict:
+    """Median seconds of the readable and the fast vision on one stored image, side by side."""
+    grey, scale, params = _vision_inputs(meta)
+    readable, fast, models = _rounds(grey, scale, params, repeats)
     r, f = statistics.median(readable), statistics.median(fast)
     return {"name": meta["name"], "part": meta["part"], "held_out": meta["held_out"],
             "image_shape": list(grey.shape), "readable_s": r, "fast_s": f, "ratio": r / f,
@@ -139,18 +146,9 @@ def time_sizes(meta: dict, repeats: int, factors: tuple[float, ...] = SIZE_FACTO
     out = []
     for factor in factors:
         image, scale = resampled(meta, factor)
-        readable, fast, models = [], [], {}
         for implementation in ("readable", "fast"):  # warm-up: lazy imports, caches at this size
             edge_model_from_image(image, scale, params, implementation=implementation)
-        for _ in range(repeats):
-            t = time.perf_counter()
-            models["readable"] = edge_model_from_image(image, scale, params, implementation="readable")
-            readable.append(time.perf_counter() - t)
-            for run in range(FAST_RUNS_PER_ROUND):
-                t = time.perf_counter()
-                models["fast"] = edge_model_from_image(image, scale, params, implementation="fast")
-                if run:
-                    fast.append(time.perf_counter() - t)
+        readable, fast, models = _rounds(image, scale, params, repeats)
         r, f = statistics.median(readable), statistics.median(fast)
         out.append({"name": f"{meta['name']} x{factor:g}", "factor": factor, "image_shape": list(image.shape),
                     "pixels": int(image.size), "readable_s": r, "fast_s": f, "ratio": r / f,

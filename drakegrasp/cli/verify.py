@@ -23,7 +23,7 @@ import os
 import time
 
 from drakegrasp.cli.common import (add_planner_flags, base_params, check_outputs, count, finite_float,
-                                   positive_float, seed, write_atomically)
+                                   positive_float, seed)
 from drakegrasp.errors import DrakeGraspError, InvalidParameterError
 from drakegrasp.geometry.outline_dxf import UNITS
 

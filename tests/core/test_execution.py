@@ -122,8 +122,7 @@ def test_fingertips_stay_apart_at_the_grasp(executed):
 def test_a_grasp_that_cannot_be_executed_gives_way_to_the_next_and_says_why():
     grasps, material, height_at = planned("part1")
     tip, facts = tip_for("part1"), facts_for("part1")
-    # a contact deep inside a 2 mm hole: no room for the tip beside it
-    hole_contact = np.array([[0.0, 0.0]])
+    # a contact on the edge of a hole narrower than the tip: no room for the tip beside it
     for hole in get_example("part1").shape.holes:
         radius = hole[0].radius
         if radius < tip.radius:

@@ -14,8 +14,8 @@ must hold it out of the plane), and once the part is held up:
    both ways about x and y (the table's axes, through the centre of mass;
    :mod:`drakegrasp.sim.disturbance`), and measures each (:class:`PhaseMetrics`);
 3. shakes it: the palm runs ``shake_cycles`` turns of a horizontal circle of radius
-   ``shake_amplitude`` at ``shake_frequency`` (the radius ramping up over the first turn and
-   down over the last), each waypoint placed by the closed-form arm IK;
+   ``shake_amplitude`` at ``shake_frequency`` (the radius ramping up over the first half turn
+   and down over the last), each waypoint placed by the closed-form arm IK;
 4. reads what is left after a last rest, and judges (:func:`~drakegrasp.verification.full.judge_full`).
 
 Every pose is the part's relative to the palm; a displacement is the largest over the grasp's
@@ -199,14 +199,15 @@ class _Holding:
         X_start, _ = self.poses()
         drift = [0.0]
         now = self.context.get_time()
-        escaped = self.advance(now + p.settle_time * T_n, X_start,
+        settle, ramp, hold, rest = p.durations(T_n)
+        escaped = self.advance(now + settle, X_start,
                                lambda m: drift.__setitem__(0, max(drift[0], m["displacement"])))
         X_ref, _ = self.poses()
         settled = self.forces()
         out = {"settle_displacement": drift[0], "settle_forces": tuple(float(f) for f in settled), "phases": [],
                "residual": None, "escaped_during": "settling" if escaped else None, "scales": self.scales}
         start = self.context.get_time()
-        timing = (p.load_ramp * T_n, p.load_hold * T_n, p.rest_time * T_n)
+        timing = (ramp, hold, rest)
         schedule = disturbance_schedule(start, force, torque, p.n_force_directions, *timing)
         schedule += out_of_plane_schedule(schedule[-1].end, vertical, tilt, *timing)
         out["n_expected"] = len(schedule) + 1
@@ -220,7 +221,7 @@ class _Holding:
                 out["escaped_during"] = d.name
                 return out
         self.held.loads.set_schedule(())
-        metrics = self._shake(X_ref, settled, mass * shake, p.rest_time * T_n)
+        metrics = self._shake(X_ref, settled, mass * shake, rest)
         out["phases"].append(metrics)
         if metrics.escaped:
             out["escaped_during"] = "shake"
@@ -278,7 +279,7 @@ class _Holding:
         q, X = [held.commands.arm_at(self.context.get_time())], held.X_TH
         for k in range(1, total + 1):
             s = k / n  # turns done
-            envelope = min(1.0, s, p.shake_cycles - s)
+            envelope = min(1.0, 2.0 * s, 2.0 * (p.shake_cycles - s))
             theta = 2 * math.pi * s
             X_k = X.copy()
             X_k[:2, 3] += p.shake_amplitude * envelope * np.array([math.cos(theta), math.sin(theta)])

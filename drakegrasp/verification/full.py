@@ -54,20 +54,33 @@ class FullCheckParams:
     """The part held still before the first load, in T_n (its drift over this time is measured).
     T_n = 2 pi sqrt(m / (n k)) is the period of the part on its n fingers' position servos of
     stiffness k (the station's ``finger_servo.p``): 9 ms for part1 and part2, 25 ms for the
-    4.9 kg part3. In T_n, every part's loads are equally slow against its own dynamics."""
+    4.9 kg part3. In T_n, a heavy part's loads are as slow against its own dynamics as a light
+    one's; the ``min_*`` durations below keep a light part's loads long enough to show an
+    escape that takes its time."""
     load_ramp: float = 3.0
     """Ramp up and ramp down (release) of each load, in T_n (smooth, no step: quasi-static)."""
     load_hold: float = 4.0
     """Each load held at its full value, in T_n."""
     rest_time: float = 4.0
     """Rest after each release, in T_n, before what is left of the motion is read."""
+    min_settle_time: float = 0.1
+    """s: the least settling time."""
+    min_load_ramp: float = 0.04
+    """s: the least ramp. With ramps of 27 ms and holds of 36 ms (3 and 4 T_n of a sheet part)
+    part2's best grasp held 1 g in the plane; with 40 and 60 ms it lost a finger and left its
+    grooves: an escape takes tens of milliseconds to start."""
+    min_load_hold: float = 0.06
+    """s: the least hold."""
+    min_rest_time: float = 0.06
+    """s: the least rest."""
     shake_amplitude: float = 0.01
     """m: radius of the palm's horizontal circle in the shake."""
     shake_frequency: float = 2.5
     """Hz: turns per second of the shake: its peak acceleration is (2 pi f)^2 A (2.5 m/s^2 by
-    default, as the loads), reached after the amplitude has ramped up over the first turn."""
-    shake_cycles: int = 3
-    """Turns of the shake; the first ramps the radius up, the last down (>= 2)."""
+    default, as the loads), reached once the amplitude has ramped up over the first half turn."""
+    shake_cycles: int = 2
+    """Turns of the shake; over the first half turn the radius ramps up, over the last half down
+    (>= 2)."""
     shake_waypoints_per_cycle: int = 16
     """Palm poses per turn, each placed by the closed-form arm IK; the arm's command is a smooth
     spline through them."""
@@ -108,7 +121,8 @@ class FullCheckParams:
 
     def __post_init__(self):
         positive = ("disturbance_acceleration", "out_of_plane_acceleration", "settle_time", "load_ramp",
-                    "load_hold", "rest_time", "shake_amplitude", "shake_frequency", "sample_period",
+                    "load_hold", "rest_time", "min_settle_time", "min_load_ramp", "min_load_hold", "min_rest_time",
+                    "shake_amplitude", "shake_frequency", "sample_period",
                     "max_settle_displacement", "max_displacement", "max_rotation", "max_tilt",
                     "max_release_displacement", "max_release_angle", "max_residual_displacement",
                     "max_residual_angle", "escape_displacement")
@@ -128,6 +142,11 @@ class FullCheckParams:
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
                                       or not (math.isfinite(value) and value >= 0)):
                 raise InvalidParameterError(f"{name} must be a number >= 0 or None, got {value!r}")
+
+    def durations(self, T_n: float) -> tuple[float, float, float, float]:
+        """(settle, ramp, hold, rest) in s for a part of period ``T_n`` (s)."""
+        return (max(self.settle_time * T_n, self.min_settle_time), max(self.load_ramp * T_n, self.min_load_ramp),
+                max(self.load_hold * T_n, self.min_load_hold), max(self.rest_time * T_n, self.min_rest_time))
 
     def fingertip_friction(self, kind: str) -> Optional[float]:
         """The fingertip friction the check runs a part of ``kind`` (``"sheet"`` or ``"solid"``) with."""

@@ -61,3 +61,11 @@ def test_the_fingertip_friction_follows_the_parts_kind():
     p = FullCheckParams(sheet_fingertip_friction=0.0, solid_fingertip_friction=0.4)
     assert p.fingertip_friction("sheet") == 0.0 and p.fingertip_friction("solid") == 0.4
     assert FullCheckParams().fingertip_friction("solid") is None
+
+
+def test_phase_durations_scale_with_the_parts_period_above_their_floors():
+    p = FullCheckParams()
+    light = p.durations(0.009)  # a sheet part on the finger servos
+    heavy = p.durations(0.025)  # part3
+    assert light == (p.min_settle_time, p.min_load_ramp, p.min_load_hold, p.min_rest_time)
+    assert heavy == pytest.approx((0.25, 0.075, 0.1, 0.1))

@@ -572,6 +572,17 @@ static void metrics_batch(const int64_t *rows, Py_ssize_t nb, Py_ssize_t fingers
     }
 }
 
+/* 0, or -1 with a ValueError set when a point row of rows[0 .. count) is outside [0, n_points). */
+static int check_rows(const int64_t *rows, Py_ssize_t count, Py_ssize_t n_points)
+{
+    for (Py_ssize_t i = 0; i < count; i++)
+        if (rows[i] < 0 || rows[i] >= n_points) {
+            PyErr_SetString(PyExc_ValueError, "point row out of range");
+            return -1;
+        }
+    return 0;
+}
+
 static PyObject *metrics(PyObject *self, PyObject *args) {
     Py_ssize_t n, fingers, n_points, sigma;
     double dg;
@@ -592,11 +603,8 @@ static PyObject *metrics(PyObject *self, PyObject *args) {
         goto done;
     {
         const int64_t *rows = rows_b.buf;
-        for (Py_ssize_t i = 0; i < fingers * n; i++)
-            if (rows[i] < 0 || rows[i] >= n_points) {
-                PyErr_SetString(PyExc_ValueError, "point row out of range");
-                goto done;
-            }
+        if (check_rows(rows, fingers * n, n_points) < 0)
+            goto done;
         const double *moved_x[2] = {px_b.buf, mx_b.buf}, *moved_y[2] = {py_b.buf, my_b.buf};
         double *lam = lam_b.buf, *area = area_b.buf;
         for (Py_ssize_t m = 0; m < n; m += LANES)
@@ -821,11 +829,8 @@ static PyObject *friction(PyObject *self, PyObject *args) {
         goto done;
     {
         const int64_t *rows = rows_b.buf;
-        for (Py_ssize_t i = 0; i < fingers * n; i++)
-            if (rows[i] < 0 || rows[i] >= n_points) {
-                PyErr_SetString(PyExc_ValueError, "point row out of range");
-                goto done;
-            }
+        if (check_rows(rows, fingers * n, n_points) < 0)
+            goto done;
         if (friction_rows(rows, n, &tb, cx_b.buf, cy_b.buf, tx_b.buf, ty_b.buf, nx_b.buf, ny_b.buf, out_b.buf) < 0)
             goto done;
         Py_INCREF(Py_None);
@@ -955,11 +960,8 @@ static PyObject *cyclic_orders(PyObject *self, PyObject *args) {
     {
         const int64_t *rows = rows_b.buf;
         int64_t *out = perm_b.buf;
-        for (Py_ssize_t i = 0; i < n * fingers; i++)
-            if (rows[i] < 0 || rows[i] >= n_points) {
-                PyErr_SetString(PyExc_ValueError, "point row out of range");
-                goto done;
-            }
+        if (check_rows(rows, n * fingers, n_points) < 0)
+            goto done;
         int perm[MAX_STEP_FINGERS];
         for (Py_ssize_t m = 0; m < n; m++) {
             for (Py_ssize_t q = 0; q < fingers; q++)

@@ -12,24 +12,14 @@ from drakegrasp.cli.common import write_atomically
 from drakegrasp.errors import InvalidParameterError
 
 
-def _scenario(args):
-    from drakegrasp.cli.scene import scenario_from_args
-
-    args.scale = None
-    return scenario_from_args(args)
-
-
 def run_scene(args) -> int:
-    from drakegrasp.cli.scene import drake_log_deferred
     from drakegrasp.cli.common import base_params
+    from drakegrasp.cli.scene import drake_log_deferred, scenario_from_args
 
     t_start = time.perf_counter()
     with drake_log_deferred(min_level=logging.WARNING):
-        scenario = _scenario(args)
-        if args.depth == "full":
-            out, verified = _full(args, scenario, base_params(args))
-        else:
-            out, verified = _planar(args, scenario, base_params(args))
+        scenario = scenario_from_args(args)
+        out = (_full if args.depth == "full" else _planar)(args, scenario, base_params(args))
     out["timings_s"]["total"] = time.perf_counter() - t_start
     if args.json:
         print(json.dumps(out))
@@ -61,7 +51,7 @@ def _planar(args, scenario, planner_params):
            "body": {"source": body.source, "density": body.density, "mass": check.mass,
                     "radius_of_gyration": check.radius_of_gyration},
            "check_params": check_params.to_dict(), "verdicts": [v.to_dict() for v in verified], "timings_s": timings}
-    return out, verified
+    return out
 
 
 def _contact_radius(scenario) -> float:
@@ -112,7 +102,7 @@ def _full(args, scenario, planner_params):
         out["not_executed"] = {"verdict": verdict.verdict, "reasons": list(verdict.reasons)}
     if args.html is not None:
         out["html"] = args.html
-    return out, verdicts
+    return out
 
 
 def _summary(out: dict) -> str:

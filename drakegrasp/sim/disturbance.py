@@ -137,15 +137,10 @@ def _clean(x: float) -> float:
 
 
 def wrench_at(schedule: tuple[Disturbance, ...], t: float) -> tuple[float, float, float]:
-    """The load (fx N, fy N, tau_z N m) of ``schedule`` at time ``t`` (s)."""
-    fx = fy = tau = 0.0
-    for d in schedule:
-        s = d.level(t)
-        if s:
-            fx += s * d.force[0]
-            fy += s * d.force[1]
-            tau += s * d.torque
-    return fx, fy, tau
+    """The in-plane load (fx N, fy N, tau_z N m) of ``schedule`` at time ``t`` (s): the planar part
+    of :func:`spatial_wrench_at`."""
+    w = spatial_wrench_at(schedule, t)
+    return float(w[3]), float(w[4]), float(w[2])
 
 
 def spatial_wrench_at(schedule: tuple[Disturbance, ...], t: float) -> np.ndarray:

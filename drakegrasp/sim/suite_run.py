@@ -11,8 +11,7 @@ is removed by the runner into its own file), so the rows of a pool and of a Dask
 the same. With ``verification: full`` a ``part`` or ``example`` run is instead executed in the
 cell (:mod:`drakegrasp.sim.full_check`): the first image with the case's camera errors, the
 plan, probing, grasp and lift, then the loads and the shake; its row adds the execution's
-outcome, and its ``simulation`` is the full check's verdict (its phases as ``disturbances``,
-as the report reads them). A part run's row also records the camera errors it drew (``camera_errors``, see
+outcome, and its ``simulation`` is the full check's verdict as ``verify --depth full`` gives it. A part run's row also records the camera errors it drew (``camera_errors``, see
 :data:`drakegrasp.suites.spec.CAMERA_ERRORS`), so that the report can set success against each.
 
 :func:`capture_media` repeats one run with media on (never during the suite itself): the image
@@ -226,8 +225,7 @@ def _full_run(spec, rng, row: dict, media=None) -> None:
                         "probe_errors": [p.to_dict()["error"] for p in execution.probes],
                         "message": execution.message}
     if camera_plan.camera.best is not None:
-        row["simulation"] = {k: v for k, v in checked.verdict.to_dict().items()}
-        row["simulation"]["disturbances"] = row["simulation"].pop("phases")
+        row["simulation"] = checked.verdict.to_dict()
     if meshcat is not None:
         media["recording.html"] = meshcat.StaticHtml()
 

@@ -62,7 +62,8 @@ def _held(row) -> bool | None:
 
 def _largest_displacement(row) -> float:
     sim = row.get("simulation") or {}
-    values = [d.get("peak_displacement") for d in sim.get("disturbances", []) if d.get("peak_displacement") is not None]
+    loads = sim.get("disturbances", sim.get("phases", []))  # the planar check's, or the full check's
+    values = [d.get("peak_displacement") for d in loads if d.get("peak_displacement") is not None]
     settle = (sim.get("settle") or {}).get("displacement")
     return max(values + ([settle] if settle is not None else []), default=float("inf") if sim.get("escaped_during") else 0.0)
 

@@ -211,5 +211,5 @@ def test_a_full_run_executes_the_grasp_in_the_cell(tmp_path):
     assert row["execution"]["executable"] and row["camera_errors"]["x_error"] != 0.0
     sim = row["simulation"]
     assert sim["verdict"] in ("immobilized", "mobile") and sim["lift"]["lifted"] is True
-    assert {d["kind"] for d in sim["disturbances"]} == {"force", "torque", "vertical force", "tilt", "shake"}
+    assert {d["kind"] for d in sim["phases"]} == {"force", "torque", "vertical force", "tilt", "shake"}
     assert "wall_time_s" not in sim and row["timings_s"]["simulation_wall_time_s"] > 0

@@ -14,8 +14,10 @@ from drakegrasp.errors import InvalidParameterError
 
 #: Segment selection modes (method.md section 3).
 SEGMENT_MODES = ("concave-first", "all")
-#: Equilibrium tests of step 4 (method.md section 4).
-EQUILIBRIUM_TESTS = ("ceva", "friction", "none")
+#: Equilibrium tests of step 4 (method.md section 4): "settled" (the default: the part settles into a
+#: stable equilibrium within tolerance, :mod:`drakegrasp.planning.settling`), "ceva" (the paper's
+#: relative residual at the planned pose), "friction" (Coulomb cones) or "none".
+EQUILIBRIUM_TESTS = ("settled", "ceva", "friction", "none")
 #: Planner implementations, all with the same results: "fast" runs the compiled kernel where it
 #: was built (drakegrasp.planning.kernel), "fast-numpy" the same algorithm in numpy only.
 PLANNER_NAMES = ("fast", "fast-numpy", "vectorized", "reference")
@@ -52,6 +54,10 @@ MAX_SCALE = 1e6
 MAX_FRICTION_COEFFICIENT = 100.0
 #: Most fingers a grasp may have (the enumeration allocates per finger; the hand has three).
 MAX_FINGERS = 100
+#: Most perturbed copies per grasp, grasps evaluated and seed of the robust choice.
+MAX_ROBUST_COUNT = 1_000_000
+#: Largest finger gap (in R_f) and segment end margin (in dg) of the feasibility steps.
+MAX_FEASIBILITY_RATIO = 1e3
 #: Largest focal length and principal point offset of image intrinsics (pixels, absolute value).
 MAX_INTRINSICS_PX = 1e7
 
@@ -189,17 +195,51 @@ class PlannerParams:
     Relative to s because a polygonized edge lies inside the true one."""
     false_minimum_offset: Optional[float] = None
     """Step 3 test-point offset, metres. None = 2 pixels for image input, 2 s for analytic."""
-    equilibrium_test: str = "ceva"
-    """Step 4: 'ceva' (three fingers, frictionless: concurrent normals that positively span),
-    'friction' (any number of fingers: pushing forces inside Coulomb cones of coefficient
-    ``friction_coefficient`` with zero net force and moment), or 'none'."""
+    equilibrium_test: str = "settled"
+    """Step 4: 'settled' (three fingers, frictionless; the default, an extension): the pushes
+    positively span the plane and the squeezed part settles, by the quasi-static model of
+    :mod:`drakegrasp.planning.settling`, into a stable equilibrium within ``settle_displacement``
+    and ``settle_rotation`` with every finger still pushing; 'ceva' (three fingers, frictionless,
+    the paper's): concurrent normals within ``ceva_tolerance`` at the planned pose that positively
+    span; 'friction' (any number of fingers: pushing forces inside Coulomb cones of coefficient
+    ``friction_coefficient`` with zero net force and moment), or 'none'. Over 383 grasps of 47
+    random outlines checked in the planar contact simulation, Ceva's relative residual told held
+    from mobile badly both ways (grasps with residuals of 0.4 to 1.5 held after settling 0.1 to
+    0.8 mm; one of 0.12 settled 3.6 mm before it escaped), the settled model in 97 % of them."""
     friction_coefficient: float = 0.3
     """mu of the 'friction' equilibrium test (> 0; use 'ceva' for frictionless fingers)."""
     min_push_fraction: float = 0.05
     """'friction' test: every finger must push with at least this fraction of the mean force
     (so that no finger may be idle)."""
     ceva_tolerance: float = 0.2
-    """tau: accepted relative residual of the trigonometric Ceva condition."""
+    """tau: accepted relative residual of the trigonometric Ceva condition (step 4 'ceva')."""
+    finger_compliance: float = 0.21
+    """Step 4 'settled' and the stiffness step: how far a fingertip yields under the mean squeeze,
+    as a fraction of R_f (the hand's servo and tip compliance together; the planar check's
+    fingertips yield 0.15 R_f in the servo and 0.06 R_f in the tip). Each finger is a spring of
+    that compliance in the quasi-static model."""
+    settle_displacement: float = 0.03
+    """Step 4 'settled': largest displacement of the contacts and the centre of mass while the
+    squeezed part settles into equilibrium, as a fraction of the part's radius of gyration r_g
+    (what the planar check accepts as holding the part where it was planned)."""
+    settle_rotation: float = 0.02
+    """Step 4 'settled': largest rotation while the part settles, rad."""
+    min_force_share: float = 0.1
+    """Step 4 'settled': every finger still pushes with at least this share of the mean squeeze
+    once the part has settled (a finger that carries almost nothing lets go under a small load)."""
+    disturbance_ratio: float = 0.1
+    """Stiffness step (an extension; 0 = off): the disturbance the settled grasp must hold, as a
+    fraction of the mean squeeze: a force of that size in any direction, and a torque of that
+    times r_g (the planar check squeezes with ten times its loads)."""
+    disturbance_displacement: float = 0.25
+    """Stiffness step: largest displacement of the contacts and the centre of mass under the
+    disturbance, as a fraction of r_g. Rejects very soft grasps (a hole's inside-out grasp whose
+    stiffness comes from second-order curvature alone)."""
+    disturbance_rotation: float = 0.1
+    """Stiffness step: largest rotation under the disturbance, rad."""
+    disturbance_force_share: float = 0.02
+    """Stiffness step: under the disturbance every finger keeps at least this fraction of its
+    settled force (it does not lift off)."""
     ceva_margin: float = 0.0
     """Ranking only (an extension; 0 = the paper): the optimum is chosen among the immobilizing
     grasps whose Ceva residual is at most tau - ceva_margin, when there are any. The Q_g
@@ -230,6 +270,46 @@ class PlannerParams:
     """Grasps whose Q_g is within this of the maximum tie; the first in enumeration order wins."""
     inside_out: bool = True
     """Also try grasps with every contact on a hole edge as inside-out."""
+    finger_gap: float = 0.3
+    """Feasibility (an extension; 0 = off), as a fraction of R_f: the finger discs of every two
+    fingers of a grasp stay at least this far apart, grasp point to grasp point at least
+    (2 + finger_gap) R_f. Discs that overlap or touch cannot be placed by any hand, and two
+    tips that close collide as they approach along their normals (0.3 R_f is 1 mm for the
+    3.3 mm grooved tip). Checked after step 4, and counted as ``rejected["finger_gap"]``."""
+    segment_end_margin: float = 1.0
+    """Feasibility (an extension; 0 = off), in units of dg: every contact lies at least this far
+    along its segment from the segment's ends (an analytic side's or arc's vertices; an image
+    segment's first and last points, plus half the spacing). The second-order test moves each
+    grasp point by dg along its path: a contact closer than that to its segment's end is moved
+    past it by the test itself, where the segment's model no longer holds. In the planar contact
+    check of 47 random outlines (3.3 mm tip, s 0.8 mm, dg 1.6 mm), 11 of 27 immobilizing grasps
+    with a contact 0.8 mm from a corner escaped, 1 of 22 at 1.6 mm, 2 of 21 at 2.4 mm. Checked
+    after step 4, and counted as ``rejected["segment_end"]``."""
+    segment_end_slide: float = 1.0
+    """Feasibility (an extension; 0 = off): with the settled step 4, the margin to a segment's ends
+    grows by this multiple of the slide the model predicts under its disturbance (the largest
+    displacement of the contacts and the centre of mass, ``disturbance_displacement``'s measure,
+    in metres), so that a contact stays on its segment while the part is loaded. Measured on 33
+    random outlines with straight sides only: all 8 sampled immobilizing grasps that escaped had a
+    contact within margin + slide of a corner (they turned 0.12 to 0.22 rad, where the model
+    predicted 0.02 to 0.03: the contact ran off its side), against 26 of the 97 that held."""
+    robust_samples: int = 64
+    """The robust choice (an extension; 0 = off, the paper's optimum by Q_g alone): perturbed copies
+    of a grasp whose share accepted by the planner's own tests is its robustness
+    (:mod:`drakegrasp.planning.robustness`)."""
+    robustness_threshold: float = 0.9
+    """The robust choice: the optimum is the best grasp by Q_g whose robustness is at least this."""
+    robust_candidates: int = 256
+    """The robust choice: immobilizing grasps evaluated, best Q_g first, at most (bounds the work);
+    when none of them reaches the threshold the most robust of them is chosen, and the result says so."""
+    contact_position_error: Optional[float] = None
+    """The robust choice's error model: standard deviation (m) of each contact's slide along its
+    edge. None: one pixel footprint for an image, 0.1 mm (a drawing tolerance) for analytic input."""
+    contact_normal_error: Optional[float] = None
+    """The robust choice's error model: standard deviation (rad) of each contact's normal direction.
+    None: 0.5 degrees for an image (the palm camera's tangent errors), 0.25 degrees for analytic input."""
+    robust_seed: int = 0
+    """Seed of the robust choice's draws (with each grasp's enumeration key)."""
     sampling: str = "paper"
     """Edge point rule of analytic sides and arcs (``SAMPLING_RULES``): "paper" (the default,
     from each primitive's first end) or "centred" (about each primitive's middle: independent of
@@ -246,6 +326,36 @@ class PlannerParams:
         if not (isinstance(self.ceva_tangent_error, (int, float)) and 0 <= self.ceva_tangent_error < math.pi / 4):
             raise InvalidParameterError(
                 f"ceva_tangent_error must be in [0, pi/4) rad, got {self.ceva_tangent_error!r}")
+        for name in ("finger_compliance", "settle_displacement", "settle_rotation", "disturbance_displacement",
+                     "disturbance_rotation"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InvalidParameterError(f"{name} must be a positive number, got {value!r}")
+        for name in ("min_force_share", "disturbance_force_share"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value < 1):
+                raise InvalidParameterError(f"{name} must be a number in [0, 1), got {value!r}")
+        if isinstance(self.disturbance_ratio, bool) or not (isinstance(self.disturbance_ratio, (int, float))
+                                                           and 0 <= self.disturbance_ratio <= MAX_FEASIBILITY_RATIO):
+            raise InvalidParameterError(f"disturbance_ratio must be a number from 0 to {MAX_FEASIBILITY_RATIO:g}, "
+                                        f"got {self.disturbance_ratio!r}")
+        for name in ("finger_gap", "segment_end_margin", "segment_end_slide"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and 0 <= value <= MAX_FEASIBILITY_RATIO):
+                raise InvalidParameterError(f"{name} must be a number from 0 to {MAX_FEASIBILITY_RATIO:g}, got {value!r}")
+        for name in ("robust_samples", "robust_candidates", "robust_seed"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_ROBUST_COUNT:
+                raise InvalidParameterError(f"{name} must be a whole number from 0 to {MAX_ROBUST_COUNT}, got {value!r}")
+        if isinstance(self.robustness_threshold, bool) or not (isinstance(self.robustness_threshold, (int, float))
+                                                              and 0 <= self.robustness_threshold <= 1):
+            raise InvalidParameterError(f"robustness_threshold must be a number in [0, 1], "
+                                        f"got {self.robustness_threshold!r}")
+        for name in ("contact_position_error", "contact_normal_error"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not (isinstance(value, (int, float))
+                                                                      and math.isfinite(value) and 0 <= value <= 1)):
+                raise InvalidParameterError(f"{name} must be None or a number from 0 to 1, got {value!r}")
         if not 0 <= self.min_push_fraction < 1:
             raise InvalidParameterError(f"min_push_fraction must be in [0, 1), got {self.min_push_fraction!r}")
         if self.false_minimum_offset is not None:

@@ -10,6 +10,7 @@ OBJ text.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -148,3 +149,28 @@ def mesh_mass_properties(mesh: TriangleMesh, density: float) -> MassProperties:
     d = center
     inertia_com = inertia_origin - mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
     return MassProperties(float(mass), center, inertia_com)
+
+
+def area_moments(polygon) -> tuple[float, tuple[float, float], float]:
+    """(area m^2, centroid (x, y) m, radius of gyration about the centroid m) of a planar region of
+    uniform density: a shapely Polygon or MultiPolygon, holes subtracted (Green's theorem over every
+    ring, holes wound the other way)."""
+    import shapely
+
+    area = sx = sy = sxx = syy = 0.0
+    for part in shapely.get_parts(polygon):
+        part = shapely.geometry.polygon.orient(part, 1.0)  # exterior counter-clockwise, holes clockwise
+        for ring in [part.exterior, *part.interiors]:
+            xy = np.asarray(ring.coords)
+            x0, y0, x1, y1 = xy[:-1, 0], xy[:-1, 1], xy[1:, 0], xy[1:, 1]
+            cross = x0 * y1 - x1 * y0
+            area += 0.5 * float(cross.sum())
+            sx += float(((x0 + x1) * cross).sum()) / 6.0
+            sy += float(((y0 + y1) * cross).sum()) / 6.0
+            sxx += float(((x0 * x0 + x0 * x1 + x1 * x1) * cross).sum()) / 12.0
+            syy += float(((y0 * y0 + y0 * y1 + y1 * y1) * cross).sum()) / 12.0
+    if not area > 0:
+        return 0.0, (0.0, 0.0), 0.0
+    cx, cy = sx / area, sy / area
+    polar = (sxx + syy) / area - (cx * cx + cy * cy)
+    return area, (cx, cy), math.sqrt(max(polar, 0.0))

@@ -18,6 +18,8 @@
  *                      eight grasps at a time
  *   friction       <-> friction_fast.equilibrium (step 4 with friction: a tetrahedron of the shrunk
  *                      edge wrenches that holds the origin), eight grasps at a time
+ *   settle         <-> settling.settle_arrays (step 4 "settled" and the stiffness step: Newton steps to
+ *                      the squeezed part's rest, and the disturbances resisted there)
  *   segment_distance <-> grasp_points.point_segment_distance and the minimum over a point's nearby
  *                      segments (BoundarySegments.distance)
  *   steps_n        <-> fast_fingers._steps_numpy (n fingers: cyclic order, steps 1 and 2 on the side
@@ -1225,6 +1227,197 @@ done:
     return result;
 }
 
+
+/* ---- step 4 "settled" and the stiffness step (settling.settle_arrays) ------------------------ */
+
+/* One grasp's energy state at pose (qx, qy, qt): per finger its depth phi and gradient, and the
+ * energy's gradient e[0..2] and Hessian e[3..8] (11 12 13 22 23 33); settling.settle_arrays' state(). */
+typedef struct {
+    double nx[3], ny[3], h[3], wa[3], vb[3], kp[3], k;
+} SettleGrasp;
+
+static void settle_state(const SettleGrasp *G, double qx, double qy, double qt, double phis[3], double grads[3][3],
+                         double e[9]) {
+    for (int j = 0; j < 9; j++)
+        e[j] = 0.0;
+    const double k = G->k;
+    for (int i = 0; i < 3; i++) {
+        const double nx = G->nx[i], ny = G->ny[i], vb = G->vb[i], kp = G->kp[i];
+        double u = (-ny) * qx + nx * qy + vb * qt;
+        double phi = (G->h[i] + (nx * qx + ny * qy + G->wa[i] * qt) + 0.5 * (kp * (u * u)) + 0.5 * (vb * (qt * qt))
+                      + ((-ny) * (qx * qt) + nx * (qy * qt)));
+        double gx = nx + kp * u * (-ny) + (-ny) * qt;
+        double gy = ny + kp * u * nx + nx * qt;
+        double gt = G->wa[i] + kp * u * vb + vb * qt + ((-ny) * qx + nx * qy);
+        double force = phi > 0 ? k * phi : 0.0;
+        double on = phi > 0 ? k : 0.0;
+        e[0] = e[0] + force * gx;
+        e[1] = e[1] + force * gy;
+        e[2] = e[2] + force * gt;
+        double fk = force * kp;
+        e[3] = e[3] + (on * (gx * gx) + fk * (ny * ny));
+        e[4] = e[4] + (on * (gx * gy) - fk * (nx * ny));
+        e[5] = e[5] + (on * (gx * gt) + (fk * (-ny) * vb - force * ny));
+        e[6] = e[6] + (on * (gy * gy) + fk * (nx * nx));
+        e[7] = e[7] + (on * (gy * gt) + (fk * nx * vb + force * nx));
+        e[8] = e[8] + (on * (gt * gt) + (fk * (vb * vb) + force * vb));
+        phis[i] = phi;
+        grads[i][0] = gx;
+        grads[i][1] = gy;
+        grads[i][2] = gt;
+    }
+}
+
+/* settling._solve: cofactors c[6] (11 12 13 22 23 33), the determinant, and whether K is positive definite. */
+static int settle_cofactors(const double *e, double c[6], double *det) {
+    const double k11 = e[3], k12 = e[4], k13 = e[5], k22 = e[6], k23 = e[7], k33 = e[8];
+    c[0] = k22 * k33 - k23 * k23;
+    c[1] = k13 * k23 - k12 * k33;
+    c[2] = k12 * k23 - k13 * k22;
+    c[3] = k11 * k33 - k13 * k13;
+    c[4] = k12 * k13 - k11 * k23;
+    c[5] = k11 * k22 - k12 * k12;
+    *det = k11 * c[0] + k12 * c[1] + k13 * c[2];
+    return k11 > 0 && c[5] > 0 && *det > 0;
+}
+
+#define SETTLE_MAX_STEPS 16
+
+static PyObject *settle(PyObject *self, PyObject *args) {
+    Py_ssize_t n, n_points, steps;
+    double R, compliance, L, r_g, com_x, com_y, span_tol;
+    Py_buffer rows_b, gx_b, gy_b, nx_b, ny_b, kappa_b, spans_b, stable_b, disp_b, rot_b, least_b, ddisp_b, drot_b,
+        dforce_b;
+    if (!PyArg_ParseTuple(args, "y*ny*y*y*y*y*nddddddndw*w*w*w*w*w*w*w*", &rows_b, &n, &gx_b, &gy_b, &nx_b, &ny_b,
+                          &kappa_b, &n_points, &R, &compliance, &L, &r_g, &com_x, &com_y, &steps, &span_tol, &spans_b,
+                          &stable_b,
+                          &disp_b, &rot_b, &least_b, &ddisp_b, &drot_b, &dforce_b))
+        return NULL;
+    PyObject *result = NULL;
+    if (steps < 0 || steps > SETTLE_MAX_STEPS) {
+        PyErr_SetString(PyExc_ValueError, "Newton steps out of range");
+        goto done;
+    }
+    if (check_size(&rows_b, 3 * n, 8, "rows") || check_size(&gx_b, n_points, 8, "gx") || check_size(&gy_b, n_points, 8, "gy")
+        || check_size(&nx_b, n_points, 8, "nx") || check_size(&ny_b, n_points, 8, "ny")
+        || check_size(&kappa_b, n_points, 8, "kappa") || check_size(&spans_b, n, 1, "spans")
+        || check_size(&stable_b, n, 1, "stable") || check_size(&disp_b, n, 8, "displacement")
+        || check_size(&rot_b, n, 8, "rotation") || check_size(&least_b, n, 8, "least_force")
+        || check_size(&ddisp_b, n, 8, "disturbance_displacement") || check_size(&drot_b, n, 8, "disturbance_rotation")
+        || check_size(&dforce_b, n, 8, "disturbance_force"))
+        goto done;
+    {
+        const int64_t *rows = rows_b.buf;
+        if (check_rows(rows, 3 * n, n_points) < 0)
+            goto done;
+        const double *gx = gx_b.buf, *gy = gy_b.buf, *nxs = nx_b.buf, *nys = ny_b.buf, *kappa = kappa_b.buf;
+        uint8_t *spans = spans_b.buf, *stable = stable_b.buf;
+        double *disp = disp_b.buf, *rot = rot_b.buf, *least = least_b.buf, *ddisp = ddisp_b.buf, *drot = drot_b.buf,
+               *dforce = dforce_b.buf;
+        const double k = 1.0 / (compliance * R);
+        for (Py_ssize_t m = 0; m < n; m++) {
+            const int64_t *r = rows + 3 * m;
+            SettleGrasp G;
+            G.k = k;
+            for (int i = 0; i < 3; i++) {
+                G.nx[i] = nxs[r[i]];
+                G.ny[i] = nys[r[i]];
+            }
+            double F[3] = {G.nx[1] * G.ny[2] - G.ny[1] * G.nx[2], G.nx[2] * G.ny[0] - G.ny[2] * G.nx[0],
+                           G.nx[0] * G.ny[1] - G.ny[0] * G.nx[1]};
+            int span = (F[0] > span_tol && F[1] > span_tol && F[2] > span_tol)
+                       || (F[0] < -span_tol && F[1] < -span_tol && F[2] < -span_tol);
+            spans[m] = (uint8_t)span;
+            stable[m] = 0;
+            disp[m] = rot[m] = ddisp[m] = drot[m] = HUGE_VAL; /* settling.NOT_SETTLED */
+            least[m] = dforce[m] = 0.0;
+            if (!span)
+                continue;
+            double total = F[0] + F[1] + F[2];
+            double arms[4][2];
+            for (int i = 0; i < 3; i++) {
+                double f = 3.0 * F[i] / total;
+                G.h[i] = f / k;
+                double ax = gx[r[i]] - G.h[i] * G.nx[i] - com_x, ay = gy[r[i]] - G.h[i] * G.ny[i] - com_y;
+                G.wa[i] = ax * G.ny[i] - ay * G.nx[i];
+                G.vb[i] = ax * G.nx[i] + ay * G.ny[i];
+                double kg = kappa[r[i]] / (1.0 - kappa[r[i]] * R);
+                G.kp[i] = kg / (1.0 + kg * G.h[i]);
+                arms[i][0] = gx[r[i]] - R * G.nx[i] - com_x;
+                arms[i][1] = gy[r[i]] - R * G.ny[i] - com_y;
+            }
+            arms[3][0] = arms[3][1] = 0.0;
+            double qx = 0.0, qy = 0.0, qt = 0.0, phis[3], grads[3][3], e[9], c[6], det;
+            int ok = 1;
+            for (Py_ssize_t step = 0; step < steps && ok; step++) {
+                settle_state(&G, qx, qy, qt, phis, grads, e);
+                ok = settle_cofactors(e, c, &det);
+                double sx = (c[0] * e[0] + c[1] * e[1] + c[2] * e[2]) / det;
+                double sy = (c[1] * e[0] + c[3] * e[1] + c[4] * e[2]) / det;
+                double st = (c[2] * e[0] + c[4] * e[1] + c[5] * e[2]) / det;
+                qx = qx - sx;
+                qy = qy - sy;
+                qt = qt - st;
+            }
+            if (!ok)
+                continue;
+            settle_state(&G, qx, qy, qt, phis, grads, e);
+            if (!settle_cofactors(e, c, &det))
+                continue;
+            double i11 = c[0] / det, i12 = c[1] / det, i13 = c[2] / det, i22 = c[3] / det, i23 = c[4] / det,
+                   i33 = c[5] / det;
+            double forces[3];
+            for (int i = 0; i < 3; i++)
+                forces[i] = phis[i] > 0 ? k * phis[i] : 0.0;
+            double moved = 0.0, worst = 0.0;
+            for (int a = 0; a < 4; a++) {
+                double px = arms[a][0], py = arms[a][1];
+                double ex = qx - qt * py, ey = qy + qt * px;
+                double d2 = ex * ex + ey * ey;
+                moved = d2 > moved ? d2 : moved;
+            }
+            for (int a = 0; a < 4; a++) {
+                double px = arms[a][0], py = arms[a][1];
+                double m11 = i11 - py * i13, m12 = i12 - py * i23, m21 = i12 + px * i13, m22 = i22 + px * i23;
+                double frob = m11 * m11 + m12 * m12 + m21 * m21 + m22 * m22;
+                double dm = m11 * m22 - m12 * m21;
+                double under = frob * frob - 4.0 * dm * dm;
+                double largest = 0.5 * (frob + sqrt(under > 0.0 ? under : 0.0));
+                double tx = i13 - py * i33, ty = i23 + px * i33;
+                double by_force = (L * L) * largest, by_torque = (L * r_g) * (L * r_g) * (tx * tx + ty * ty);
+                double both = by_force > by_torque ? by_force : by_torque;
+                worst = both > worst ? both : worst;
+            }
+            double turn_f = L * sqrt(i13 * i13 + i23 * i23), turn_t = (L * r_g) * fabs(i33);
+            double kept = HUGE_VAL;
+            for (int i = 0; i < 3; i++) {
+                double gxi = grads[i][0], gyi = grads[i][1], gti = grads[i][2];
+                double u0 = gxi * i11 + gyi * i12 + gti * i13;
+                double u1 = gxi * i12 + gyi * i22 + gti * i23;
+                double u2 = gxi * i13 + gyi * i23 + gti * i33;
+                double a1 = L * sqrt(u0 * u0 + u1 * u1), a2 = (L * r_g) * fabs(u2);
+                double drop = k * (a1 > a2 ? a1 : a2);
+                double share = forces[i] > 0 ? (forces[i] - drop) / forces[i] : -HUGE_VAL;
+                kept = share < kept ? share : kept;
+            }
+            double f01 = forces[0] < forces[1] ? forces[0] : forces[1];
+            stable[m] = 1;
+            disp[m] = sqrt(moved) / r_g;
+            rot[m] = fabs(qt);
+            least[m] = f01 < forces[2] ? f01 : forces[2];
+            ddisp[m] = sqrt(worst) / r_g;
+            drot[m] = turn_f > turn_t ? turn_f : turn_t;
+            dforce[m] = kept;
+        }
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+done:
+    RELEASE(&rows_b, &gx_b, &gy_b, &nx_b, &ny_b, &kappa_b, &spans_b, &stable_b, &disp_b, &rot_b, &least_b, &ddisp_b,
+            &drot_b, &dforce_b);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"steps_1_2", steps_1_2, METH_VARARGS,
      "steps_1_2(lo, hi, comb, n_comb, stretch, n_entries, packed, n_packed, words, out_k, out_a, out_b, "
@@ -1258,6 +1451,10 @@ static PyMethodDef methods[] = {
      "n_points, io, angle_tie, rows, keys, lambda_mean, area, friction_args) -> (n_out, passed1, passed2, passed3): "
      "steps 1 to 3 of candidates lo..hi-1 of a group of n-finger combinations, the survivors' metrics, and with "
      "friction_args (a tuple, see _kernel.c) step 4 with friction."},
+    {"settle", settle, METH_VARARGS,
+     "settle(rows, n, gx, gy, nx, ny, kappa, n_points, R, compliance, L, r_g, com_x, com_y, steps, span_tol, spans, stable, "
+     "displacement, rotation, least_force, disturbance_displacement, disturbance_rotation, disturbance_force): "
+     "the quasi-static squeeze of three-finger grasps (settling.settle_arrays)."},
     {"segment_distance", segment_distance, METH_VARARGS,
      "segment_distance(px, py, n, start, count, order, n_order, ax, ay, bx, by, n_segments, out): out[i] the "
      "distance from point i to the nearest of its segments order[start[i]:start[i] + count[i]] (+inf for none)."},

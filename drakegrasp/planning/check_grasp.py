@@ -19,7 +19,8 @@ import numpy as np
 from drakegrasp.geometry.edges import CONCAVE, HOLE, EdgeModel, outward_normals
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.planning.context import PlanningContext
-from drakegrasp.planning.grasp_points import GraspPointSet, segment_grasp_points
+from drakegrasp.planning.grasp_points import GraspPointSet, segment_end_distances, segment_grasp_points
+from drakegrasp.planning.result import STEP_NAMES
 from drakegrasp.geometry.shapes import Line, Primitive
 
 
@@ -28,7 +29,8 @@ class GraspCheck:
     """Steps 1 to 4 of one grasp at given contacts, and its metrics."""
 
     failed_step: Optional[str]
-    """The first test it fails ("feasibility", "step1" .. "step4"), or None: immobilizing."""
+    """The first test it fails ("feasibility": a finger there would overlap the part; "step1" ..
+    "step4"; "finger_gap", "segment_end"), or None: immobilizing."""
     offsets: np.ndarray
     """Distance (m) from each given contact to the outline point it was carried to."""
     segments: tuple[int, ...]
@@ -81,7 +83,8 @@ def check_grasp(ctx: PlanningContext, contacts: np.ndarray, inside_out: bool) ->
     if len(contacts) != params.n_fingers:
         raise InvalidParameterError(f"a grasp of {params.n_fingers} fingers needs as many contacts, "
                                     f"got {len(contacts)}")
-    rows = {name: [] for name in ("contacts", "tangents", "normals", "g", "g_plus", "g_minus")}
+    rows = {name: [] for name in ("contacts", "tangents", "normals", "g", "g_plus", "g_minus", "end_distance",
+                                  "curvature")}
     segments, offsets = [], []
     for p in contacts:
         index, s, distance = _carried(model, p)
@@ -90,7 +93,9 @@ def check_grasp(ctx: PlanningContext, contacts: np.ndarray, inside_out: bool) ->
         one = replace(seg, contacts=point, tangents=tangent, normals=outward_normals(tangent),
                       curvature=seg.curvature[:1], arc_lengths=np.array([s]))
         g, g_plus, g_minus = segment_grasp_points(model, one, params)
-        for name, value in zip(rows, (one.contacts, one.tangents, one.normals, g, g_plus, g_minus)):
+        ends = segment_end_distances(model, one)
+        for name, value in zip(rows, (one.contacts, one.tangents, one.normals, g, g_plus, g_minus, ends,
+                                             np.asarray(one.curvature, float))):
             rows[name].append(value)
         segments.append(index)
         offsets.append(distance)
@@ -106,7 +111,7 @@ def check_grasp(ctx: PlanningContext, contacts: np.ndarray, inside_out: bool) ->
     if not np.all(ctx.grown.fits(points.g)):
         failed = "feasibility"
     else:
-        for name in ("step1", "step2", "step3", "step4"):
+        for name in STEP_NAMES:
             if not getattr(trial, name)():
                 failed = name
                 break

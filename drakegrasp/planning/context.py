@@ -26,6 +26,11 @@ class PlanningContext:
     """Step 3 test-point offset, metres (resolved from the params and the model)."""
     length_tolerance: float
     """Absolute length change (m) that counts as a stretch or shrink."""
+    centre_of_mass: tuple = (0.0, 0.0)
+    """Centroid (m, the model's frame) of the part's material, uniform density (step 4 "settled")."""
+    radius_of_gyration: float = 0.0
+    """Radius of gyration (m) of the material about its centroid: the length the settled model's
+    tolerances and disturbances are measured in."""
 
     def n_potential(self) -> int:
         counts = self.points.counts()

@@ -193,7 +193,7 @@ def evaluate_fingers(ctx: PlanningContext, compiled: bool | None = None) -> Eval
         for batch in _batches(ctx, tables, sigma, segs, firsts, passed, compiled):
             if len(batch) == 5:  # step 4 done in the kernel: immobilizing grasps, kept as they are
                 rows, keys, lam, area, _ = batch
-                out.finish_after_step4(ctx, rows, keys, np.full(len(rows), np.nan), sigma, lambda *_: (lam, area))
+                out.finish_after_step4(ctx, rows, keys, np.full(len(rows), np.nan), sigma, known=(lam, area))
                 continue
             pending.append(batch)
             size += len(batch[1])
@@ -283,6 +283,7 @@ def _finish(ctx, out: FoundCollector, pending: list, sigma: int) -> None:
     immobilizing grasps with their metrics."""
     if pending:
         rows, keys, lam, area = (np.concatenate([p[i] for p in pending]) for i in range(4))
-        ok, residual = step4_rows(ctx, rows, out.compiled)
+        ok, residual, firm, slide = step4_rows(ctx, rows, out.compiled)
         out.rejected["step4"] += int(np.count_nonzero(~ok))
-        out.finish_after_step4(ctx, rows[ok], keys[ok], residual[ok], sigma, lambda *_: (lam[ok], area[ok]))
+        out.finish_after_step4(ctx, rows[ok], keys[ok], residual[ok], sigma, known=(lam[ok], area[ok]), firm=firm[ok],
+                               slide=None if slide is None else slide[ok])

@@ -51,6 +51,13 @@ class GraspPointSet:
     is_concave: np.ndarray
     is_hole: np.ndarray
     n_infeasible: int
+    curvature: np.ndarray = None
+    """Signed curvature (1/m, concave > 0) of the part's edge at each contact (step 4 "settled")."""
+    end_distance: np.ndarray = None
+    """(n, 2): distance (m) along its segment from each contact back to the segment's start and on
+    to its end, in the direction of its tangent (+inf on a closed segment, which has none: a full
+    circle, or a hole's edge traced as one run); see :func:`segment_end_distances`. None:
+    unknown (no segment end margin applies)."""
     by_axis: dict = field(init=False)
     """name -> (x, y): the arrays g, g_plus, g_minus, tangents and normals axis by axis, and
     "motions": one (6, n) array, the x of g moved by -dg, 0, +dg, then their y."""
@@ -316,6 +323,35 @@ def _moved_on_edge_path(model: EdgeModel, seg: Segment, g_edge: np.ndarray, d: f
     return np.stack([np.interp(target, s, closed[:, 0]), np.interp(target, s, closed[:, 1])], axis=1)
 
 
+def segment_end_distances(model: EdgeModel, seg: Segment) -> np.ndarray:
+    """(n, 2): distance (m) along ``seg`` from each of its contacts back to its start and on to its
+    end, in the direction of travel (the contacts' tangents).
+
+    An analytic side or arc ends at its vertices (arc lengths 0 and L): (s, L - s); a full circle
+    has no end (+inf). An image segment is a run of edge points: its ends are taken half a
+    spacing beyond its first and last points (where the run meets the next one, or the dropped
+    points of a corner), distances measured along the edge's polyline; a run that covers its
+    whole closed edge has no end (+inf).
+    """
+    if seg.primitive is not None:
+        if _is_full_circle(seg.primitive):
+            return np.full((seg.n_points, 2), np.inf)
+        s = np.asarray(seg.arc_lengths, float)
+        return np.stack([s, seg.primitive.length - s], axis=1)
+    edge = model.edges[seg.edge_index]
+    idx = np.asarray(seg.point_indices)
+    n = len(edge.points)
+    if len(idx) >= n:
+        return np.full((len(idx), 2), np.inf)
+    steps = np.linalg.norm(edge.points[(idx[1:]) % n] - edge.points[idx[:-1] % n], axis=1)
+    along = np.concatenate([[0.0], np.cumsum(steps)])
+    return np.stack([along, along[-1] - along], axis=1) + 0.5 * model.spacing
+
+
+def _is_full_circle(prim) -> bool:
+    return not isinstance(prim, Line) and abs(abs(prim.sweep) - 2 * np.pi) < 1e-12
+
+
 def segment_grasp_points(model: EdgeModel, seg: Segment, params: PlannerParams):
     """(g, g_plus, g_minus) of every contact of one segment, before feasibility."""
     r, dg = params.finger_radius, params.path_displacement
@@ -337,18 +373,19 @@ def grasp_point_set(model: EdgeModel, params: PlannerParams, grown: GrownObject)
         ok = grown.fits(g)
         n_infeasible += int(np.count_nonzero(~ok))
         if ok.any():
-            keep_rows.append((seg, g[ok], gp[ok], gm[ok], ok))
+            keep_rows.append((seg, g[ok], gp[ok], gm[ok], ok, segment_end_distances(model, seg)[ok],
+                              np.asarray(seg.curvature, float)[ok]))
             kept.append(index)
-    counts = [int(np.count_nonzero(ok)) for *_, ok in keep_rows]
+    counts = [int(np.count_nonzero(row[4])) for row in keep_rows]
     starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
 
     def cat(values, width=2):
         return np.concatenate(values) if values else np.zeros((0, width))
 
     return GraspPointSet(
-        contacts=cat([seg.contacts[ok] for seg, *_, ok in keep_rows]),
-        tangents=cat([seg.tangents[ok] for seg, *_, ok in keep_rows]),
-        normals=cat([seg.normals[ok] for seg, *_, ok in keep_rows]),
+        contacts=cat([row[0].contacts[row[4]] for row in keep_rows]),
+        tangents=cat([row[0].tangents[row[4]] for row in keep_rows]),
+        normals=cat([row[0].normals[row[4]] for row in keep_rows]),
         g=cat([row[1] for row in keep_rows]),
         g_plus=cat([row[2] for row in keep_rows]),
         g_minus=cat([row[3] for row in keep_rows]),
@@ -358,6 +395,8 @@ def grasp_point_set(model: EdgeModel, params: PlannerParams, grown: GrownObject)
         is_concave=np.array([model.segments[i].kind == CONCAVE for i in kept], dtype=bool),
         is_hole=np.array([model.segments[i].edge_kind == HOLE for i in kept], dtype=bool),
         n_infeasible=n_infeasible,
+        end_distance=np.concatenate([row[5] for row in keep_rows]) if keep_rows else np.zeros((0, 2)),
+        curvature=np.concatenate([row[6] for row in keep_rows]) if keep_rows else np.zeros(0),
     )
 
 

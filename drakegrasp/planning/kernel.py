@@ -184,3 +184,25 @@ def cyclic_orders(rows: np.ndarray, gx: np.ndarray, gy: np.ndarray, angle_tie: f
     _kernel.cyclic_orders(rows, len(rows), rows.shape[1], np.ascontiguousarray(gx, dtype=float),
                           np.ascontiguousarray(gy, dtype=float), len(gx), float(angle_tie), perm)
     return perm
+
+
+def settle(ctx, rows: np.ndarray, points=None) -> dict:
+    """:func:`.settling.settle_arrays` of three-finger grasps given as point rows of ``points`` (default
+    ``ctx.points``), compiled: the same figures to the bit."""
+    from drakegrasp.planning.settling import SETTLE_NEWTON_STEPS, SPAN_TOLERANCE
+
+    pts, p = points if points is not None else ctx.points, ctx.params
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    n = len(rows)
+    out = {name: np.empty(n, dtype=np.uint8) for name in ("spans", "stable")}
+    out.update({name: np.empty(n) for name in ("displacement", "rotation", "least_force", "disturbance_displacement",
+                                                 "disturbance_rotation", "disturbance_force")})
+    (gx, gy), (nx, ny) = pts.by_axis["g"], pts.by_axis["normals"]
+    kappa = np.ascontiguousarray(pts.curvature, dtype=float)
+    _kernel.settle(rows, n, gx, gy, nx, ny, kappa, len(gx), float(p.finger_radius), float(p.finger_compliance),
+                   float(p.disturbance_ratio), float(ctx.radius_of_gyration), float(ctx.centre_of_mass[0]),
+                   float(ctx.centre_of_mass[1]), SETTLE_NEWTON_STEPS, SPAN_TOLERANCE, out["spans"], out["stable"],
+                   out["displacement"], out["rotation"], out["least_force"], out["disturbance_displacement"],
+                   out["disturbance_rotation"], out["disturbance_force"])
+    out["spans"], out["stable"] = out["spans"].view(bool), out["stable"].view(bool)
+    return out

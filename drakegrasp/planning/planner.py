@@ -10,6 +10,7 @@ import numpy as np
 
 from drakegrasp.config import PLANNER_NAMES, PlannerParams
 from drakegrasp.geometry.edges import EdgeModel
+from drakegrasp.geometry.mesh import area_moments
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.planning.context import PlanningContext
 from drakegrasp.planning.evaluation import Evaluation, rank, resolve_false_minimum_offset
@@ -31,9 +32,11 @@ def prepare(model: EdgeModel, params: PlannerParams) -> PlanningContext:
     grown = GrownObject(model, params)
     points = grasp_point_set(model, params, grown)
     combos = segment_combinations(points, params.n_fingers, params.segment_mode)
+    _, com, r_g = area_moments(model.material)
     return PlanningContext(model=model, params=params, points=points, combinations=combos, grown=grown,
                            false_minimum_offset=resolve_false_minimum_offset(model, params),
-                           length_tolerance=params.length_change_tolerance * params.path_displacement)
+                           length_tolerance=params.length_change_tolerance * params.path_displacement,
+                           centre_of_mass=com, radius_of_gyration=r_g)
 
 
 def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "fast") -> PlanResult:
@@ -57,6 +60,9 @@ def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "
 
         found.ceva_worst_residual = ceva_worst_residual(ctx.points, found.points, params.ceva_tangent_error)
     best_index = rank(found, params)
+    robust = {}
+    if best_index is not None and params.robust_samples > 0:
+        best_index, robust = _robust_best(ctx, found, best_index)
     t3 = time.perf_counter()
     best = None if best_index is None else _grasp(ctx, evaluation, best_index)
     return PlanResult(
@@ -75,7 +81,35 @@ def plan(model: EdgeModel, params: PlannerParams | None = None, planner: str = "
         planner=planner,
         segments_used={"concave": int(ctx.points.is_concave.sum()),
                        "non-concave": int((~ctx.points.is_concave).sum())},
+        robust_choice=robust,
     )
+
+
+def ranking_order(found, params, best_index: int) -> np.ndarray:
+    """The immobilizing grasps in the order the robust choice tries them: the paper's optimum
+    (``best_index``, :func:`~drakegrasp.planning.evaluation.rank`), then every other grasp eligible
+    under the ranking options by decreasing Q_g, ties in enumeration order."""
+    order = np.lexsort((found.key, -found.quality))
+    eligible = np.ones(len(found), dtype=bool)
+    if params.ceva_margin > 0 and len(found.ceva_residual) == len(found):
+        eligible = ~(found.ceva_residual > params.ceva_tolerance - params.ceva_margin)
+    if params.ceva_tangent_error > 0 and len(found.ceva_worst_residual) == len(found):
+        eligible &= ~(found.ceva_worst_residual > params.ceva_tolerance)
+    if not eligible[best_index]:
+        eligible[:] = True
+    rest = order[(order != best_index) & eligible[order]]
+    return np.concatenate([[best_index], rest]).astype(np.int64)
+
+
+def _robust_best(ctx: PlanningContext, found, best_index: int) -> tuple[int, dict]:
+    from drakegrasp.planning.robustness import error_model, robust_choice
+
+    params = ctx.params
+    chosen, passed = robust_choice(ctx, found, ranking_order(found, params, best_index))
+    position, normal = error_model(ctx)
+    return chosen, {"threshold": params.robustness_threshold, "samples": params.robust_samples,
+                    "position_error": position, "normal_error": normal,
+                    "evaluated": int(np.count_nonzero(np.isfinite(found.robustness))), "passed": passed}
 
 
 def _grasp(ctx: PlanningContext, evaluation: Evaluation, index: int) -> Grasp:
@@ -94,28 +128,54 @@ def _grasp(ctx: PlanningContext, evaluation: Evaluation, index: int) -> Grasp:
                  lambda_mean=float(found.lambda_mean[index]), area=float(found.area[index]),
                  quality=float(found.quality[index]), fingers=tuple(fingers),
                  ceva_residual=_finite_or_none(found.ceva_residual, index),
-                 ceva_worst_residual=_finite_or_none(found.ceva_worst_residual, index))
+                 ceva_worst_residual=_finite_or_none(found.ceva_worst_residual, index),
+                 robustness=_finite_or_none(found.robustness, index))
 
 
 def _finite_or_none(values, index: int):
     return float(values[index]) if len(values) > index and np.isfinite(values[index]) else None
 
 
+def best_index(result: PlanResult) -> int:
+    """Index into ``result.immobilizing`` of the planner's optimum (``result.best``)."""
+    found, ctx = result.immobilizing, result.context
+    if result.best is not None:
+        g = np.array([f.grasp_point for f in result.best.fingers])
+        frame_matches = np.flatnonzero(np.all(np.isclose(ctx.points.g[found.points], g[None]), axis=(1, 2)))
+        if len(frame_matches):
+            return int(frame_matches[0])
+    return int(rank(found, ctx.params))
+
+
+def fill_robustness(ctx: PlanningContext, found, indices) -> None:
+    """Evaluate the robustness of the grasps ``indices`` of ``found`` that have none yet."""
+    if ctx.params.robust_samples <= 0 or not len(indices):
+        return
+    from drakegrasp.planning.robustness import robustness
+
+    if len(found.robustness) != len(found):
+        found.robustness = np.full(len(found), np.nan)
+    indices = np.asarray(indices, dtype=np.int64)
+    todo = indices[np.isnan(found.robustness[indices])]
+    if len(todo):
+        found.robustness[todo] = robustness(ctx, found, todo)
+
+
 def ranked_grasps(result: PlanResult, count: Optional[int] = None) -> list[Grasp]:
     """The immobilizing grasps of ``result`` best first, as Grasps in the model's frame.
 
-    The first is the planner's optimum (``result.best``, before any move to another frame);
-    the others follow by decreasing Q_g, ties broken by enumeration order as in ranking.
-    ``count`` limits how many are built.
+    The first is the planner's optimum (``result.best``, the robust choice where on; matched by
+    its grasp points, so in the model's frame); the others follow by decreasing Q_g, ties broken
+    by enumeration order as in ranking, each with its robustness. ``count`` limits how many are built.
     """
     found, ctx = result.immobilizing, result.context
     if found is None or ctx is None or len(found) == 0:
         return []
-    best = rank(found, ctx.params)
-    order = [i for i in np.lexsort((found.key, -found.quality)) if i != best]
-    order = [best] + order
+    best = best_index(result)
+    order = [best] + [int(i) for i in np.lexsort((found.key, -found.quality)) if i != best]
     if count is not None:
         order = order[:count]
+    fill_robustness(ctx, found, order)
     holder = Evaluation(n_potential=result.n_potential, n_trials=result.n_trials, rejected=result.rejected,
                         found=found)
     return [_grasp(ctx, holder, int(i)) for i in order]

@@ -13,7 +13,8 @@ import numpy as np
 
 from drakegrasp.planning.context import PlanningContext
 from drakegrasp.planning.evaluation import Evaluation
-from drakegrasp.planning.result import ImmobilizingSet
+from drakegrasp.planning.feasibility import FEASIBILITY_SLACK
+from drakegrasp.planning.result import STEP_NAMES, ImmobilizingSet
 
 
 def length(p, q) -> float:
@@ -93,7 +94,7 @@ class Trial:
     def ceva_residual(self) -> float:
         """|p1 - p2| / max(|p1|, |p2|) of the trigonometric Ceva condition (three fingers), or
         NaN where step 4 is not Ceva's test."""
-        if self.n != 3 or self.ctx.params.equilibrium_test != "ceva":
+        if self.n != 3 or self.ctx.params.equilibrium_test not in ("ceva", "settled"):
             return math.nan
         g, t = self.g, self.tangents
         l1 = (g[1][0] - g[0][0], g[1][1] - g[0][1])
@@ -105,11 +106,24 @@ class Trial:
         scale = max(abs(p1), abs(p2))
         return abs(p1 - p2) / scale if scale > 0 else 0.0
 
+    def settling(self):
+        """The quasi-static squeeze of this grasp (:func:`~drakegrasp.planning.settling.settle_one`)."""
+        from drakegrasp.planning.settling import settle_one
+
+        pts = self.ctx.points
+        return settle_one(self.g, self.normals, [float(pts.curvature[r]) for r in self.rows],
+                          self.ctx.centre_of_mass, self.ctx.radius_of_gyration, self.ctx.params)
+
     def step4(self) -> bool:
-        if self.ctx.params.equilibrium_test == "friction":
+        test = self.ctx.params.equilibrium_test
+        if test == "friction":
             return self.friction_equilibrium()
-        if self.n != 3 or self.ctx.params.equilibrium_test == "none":
+        if self.n != 3 or test == "none":
             return True
+        if test == "settled":
+            from drakegrasp.planning.settling import settles
+
+            return settles(self.settling(), self.ctx.params)
         if self.ceva_residual() > self.ctx.params.ceva_tolerance:
             return False
         nrm = self.normals
@@ -140,6 +154,36 @@ class Trial:
                       bounds=[(delta, None)] * (2 * n), method="highs")
         return res.status == 0
 
+    def stiffness(self) -> bool:
+        """The settled grasp holds the model's disturbance (step 4 "settled" with three fingers only)."""
+        p = self.ctx.params
+        if self.n != 3 or p.equilibrium_test != "settled" or p.disturbance_ratio <= 0:
+            return True
+        from drakegrasp.planning.settling import stiff
+
+        return stiff(self.settling(), p)
+
+    def finger_gap(self) -> bool:
+        """Every two grasp points at least (2 + finger_gap) R_f apart (0: no such step)."""
+        p = self.ctx.params
+        if p.finger_gap <= 0:
+            return True
+        limit = (2.0 + p.finger_gap) * p.finger_radius * (1.0 - FEASIBILITY_SLACK)
+        return all(length(self.g[a], self.g[b]) >= limit for a in range(self.n) for b in range(a + 1, self.n))
+
+    def segment_end(self) -> bool:
+        """Every contact at least segment_end_margin dg from the ends of its segment, plus
+        segment_end_slide times the settled model's slide under its disturbance (0: no such step)."""
+        p, ends = self.ctx.params, self.ctx.points.end_distance
+        if p.segment_end_margin <= 0 or ends is None:
+            return True
+        limit = p.segment_end_margin * p.path_displacement
+        if self.n == 3 and p.equilibrium_test == "settled" and p.disturbance_ratio > 0 and p.segment_end_slide > 0:
+            slide = self.settling().disturbance_displacement * self.ctx.radius_of_gyration
+            limit = limit + p.segment_end_slide * slide
+        limit = limit * (1.0 - FEASIBILITY_SLACK)
+        return all(float(ends[r][0]) >= limit and float(ends[r][1]) >= limit for r in self.rows)
+
     def lambda_mean(self) -> float:
         n, g, dg = self.n, self.g, self.ctx.params.path_displacement
         total = 0.0
@@ -161,7 +205,7 @@ class Trial:
 def evaluate_reference(ctx: PlanningContext) -> Evaluation:
     """Try every potential grasp with plain loops."""
     pts = ctx.points
-    rejected = {"step1": 0, "step2": 0, "step3": 0, "step4": 0}
+    rejected = {name: 0 for name in STEP_NAMES}
     found_rows, found_key, found_io, found_lambda, found_area, found_residual = [], [], [], [], [], []
     n_trials = 0
     candidate = 0
@@ -175,9 +219,7 @@ def evaluate_reference(ctx: PlanningContext) -> Evaluation:
             for sigma in sigmas:
                 n_trials += 1
                 trial = Trial(ctx, ordered, sigma)
-                failed = next((name for name, step in (("step1", trial.step1), ("step2", trial.step2),
-                                                        ("step3", trial.step3), ("step4", trial.step4))
-                               if not step()), None)
+                failed = next((name for name in STEP_NAMES if not getattr(trial, name)()), None)
                 if failed:
                     rejected[failed] += 1
                     continue

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import functools
 import itertools
+from typing import Optional
 
 import numpy as np
 
 from drakegrasp.planning.context import PlanningContext
 from drakegrasp.planning.evaluation import Evaluation
-from drakegrasp.planning.result import ImmobilizingSet
+from drakegrasp.planning.feasibility import feasibility_masks
+from drakegrasp.planning.result import STEP_NAMES, ImmobilizingSet
 
 #: Candidates per block; about 1 KB of temporaries per candidate for 3 fingers.
 CHUNK_CANDIDATES = 1 << 16
@@ -112,23 +114,40 @@ def step4_mask(ctx: PlanningContext, g: np.ndarray, t: np.ndarray, nrm: np.ndarr
     return (ceva_residual(G, T) <= ctx.params.ceva_tolerance) & positively_spanning(N)
 
 
-def step4_rows(ctx: PlanningContext, rows: np.ndarray, compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`step4_mask` of grasps given as point rows, and each grasp's Ceva residual (NaN
-    where step 4 is not Ceva's test). For three frictionless fingers the coordinates are
+def step4_rows(ctx: PlanningContext, rows: np.ndarray, compiled: bool = False) -> tuple[np.ndarray, np.ndarray,
+                                                                                     np.ndarray, Optional[np.ndarray]]:
+    """:func:`step4_mask` of grasps given as point rows, each grasp's Ceva residual (NaN where
+    step 4 is neither Ceva's test nor the settled one), whether it passes the stiffness step
+    (True where that does not apply) and the slide (m) the settled model predicts under its
+    disturbance (None where it predicts none: the segment-end step then keeps its fixed margin). For three frictionless fingers the coordinates are
     gathered as (finger, grasp) arrays per axis, without (M, 3, 2) arrays; the friction test
     reads the point rows (in the compiled kernel with ``compiled``, the same verdicts)."""
-    pts = ctx.points
-    if ctx.params.equilibrium_test == "friction":
+    pts, test = ctx.points, ctx.params.equilibrium_test
+    every = np.ones(len(rows), dtype=bool)
+    if test == "friction":
         from drakegrasp.planning.friction_fast import equilibrium_rows
 
-        return equilibrium_rows(pts, rows, ctx.params, compiled), np.full(len(rows), np.nan)
-    if rows.shape[1] != 3 or ctx.params.equilibrium_test != "ceva":
+        return equilibrium_rows(pts, rows, ctx.params, compiled), np.full(len(rows), np.nan), every, None
+    if rows.shape[1] != 3 or test not in ("ceva", "settled"):
         return (step4_mask(ctx, pts.g[rows], pts.tangents[rows], pts.normals[rows]),
-                np.full(len(rows), np.nan))
+                np.full(len(rows), np.nan), every, None)
     by_finger = rows.T
     G, T, N = ([c[by_finger] for c in pts.by_axis[name]] for name in ("g", "tangents", "normals"))
     residual = ceva_residual(G, T)
-    return (residual <= ctx.params.ceva_tolerance) & positively_spanning(N), residual
+    if test == "ceva":
+        return (residual <= ctx.params.ceva_tolerance) & positively_spanning(N), residual, every, None
+    from drakegrasp.planning.settling import settle_arrays, settle_masks
+
+    if compiled:
+        from drakegrasp.planning.kernel import settle
+
+        out = settle(ctx, rows)
+    else:
+        out = settle_arrays(G, N, pts.curvature[by_finger], ctx.centre_of_mass, ctx.radius_of_gyration, ctx.params)
+    settled, firm = settle_masks(out, ctx.params)
+    if ctx.params.disturbance_ratio <= 0:
+        return settled, residual, every, None
+    return settled, residual, firm, out["disturbance_displacement"] * ctx.radius_of_gyration
 
 
 def ceva_residual(G, T) -> np.ndarray:
@@ -231,7 +250,7 @@ class FoundCollector:
     def __init__(self, n_fingers: int, compiled: bool = False):
         self.n_fingers = n_fingers
         self.compiled = compiled
-        self.rejected = {"step1": 0, "step2": 0, "step3": 0, "step4": 0}
+        self.rejected = {name: 0 for name in STEP_NAMES}
         self.parts: list[tuple] = []
         self.n_trials = 0
 
@@ -243,17 +262,35 @@ class FoundCollector:
 
     def finish_after_step3(self, ctx, rows, keys, sigma):
         """Step 4 and the metrics on the survivors of steps 1 to 3."""
-        ok4, residual = step4_rows(ctx, rows, self.compiled)
+        ok4, residual, firm, slide = step4_rows(ctx, rows, self.compiled)
         self.rejected["step4"] += int(np.count_nonzero(~ok4))
-        self.finish_after_step4(ctx, rows[ok4], keys[ok4], residual[ok4], sigma)
+        self.finish_after_step4(ctx, rows[ok4], keys[ok4], residual[ok4], sigma, firm=firm[ok4],
+                                slide=None if slide is None else slide[ok4])
 
-    def finish_after_step4(self, ctx, rows, keys, residual, sigma, metrics=None):
-        """The metrics of the immobilizing grasps (the survivors of steps 1 to 4), by
-        ``metrics`` (same signature as :func:`grasp_metrics`, its default)."""
+    def finish_after_step4(self, ctx, rows, keys, residual, sigma, metrics=None, known=None, firm=None,
+                           slide=None):
+        """The stiffness step (``firm``: the rows that pass it; None: all) and the feasibility steps
+        (with each row's predicted ``slide`` under load, m, or None) on the survivors of steps 1 to 4, then the metrics of the immobilizing grasps, by ``metrics``
+        (same signature as :func:`grasp_metrics`, its default), or ``known`` (lambda_mean, area) of
+        every row where they were computed already."""
+        if not len(rows):
+            return
+        firm = np.ones(len(rows), dtype=bool) if firm is None else firm
+        apart, clear = feasibility_masks(ctx, rows, slide)
+        self.rejected["stiffness"] += int(np.count_nonzero(~firm))
+        self.rejected["finger_gap"] += int(np.count_nonzero(firm & ~apart))
+        self.rejected["segment_end"] += int(np.count_nonzero(firm & apart & ~clear))
+        ok = firm & apart & clear
+        if not ok.all():
+            rows, keys, residual = rows[ok], keys[ok], residual[ok]
+            known = None if known is None else (known[0][ok], known[1][ok])
         if len(rows):
-            if metrics is None and self.compiled:
-                from drakegrasp.planning.kernel import grasp_metrics as metrics
-            lam, area = (metrics or grasp_metrics)(ctx, rows, sigma)
+            if known is not None:
+                lam, area = known
+            else:
+                if metrics is None and self.compiled:
+                    from drakegrasp.planning.kernel import grasp_metrics as metrics
+                lam, area = (metrics or grasp_metrics)(ctx, rows, sigma)
             self.parts.append((rows, keys, np.full(len(rows), sigma < 0), lam, area, residual))
 
     def immobilizing_set(self) -> ImmobilizingSet:

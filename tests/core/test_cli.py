@@ -23,9 +23,10 @@ def test_plan_example_json_has_the_documented_fields(capsys):
     code, out, err = run(capsys, "plan", "--example", "square-1", "--json")
     assert code == 0 and err == ""
     d = json.loads(out)  # exactly one JSON object
-    for key in ("n_potential", "n_immobilizing", "rejected", "params", "timings_s", "frame", "best"):
+    for key in ("n_potential", "n_immobilizing", "rejected", "params", "timings_s", "frame", "best", "robust_choice"):
         assert key in d
-    assert set(d["rejected"]) == {"step1", "step2", "step3", "step4"}
+    assert set(d["rejected"]) == {"step1", "step2", "step3", "step4", "stiffness", "finger_gap", "segment_end"}
+    assert 0.9 <= d["best"]["robustness"] <= 1 and d["robust_choice"]["threshold"] == 0.9
     assert d["frame"] == "P" and d["n_potential"] == 20215
     best = d["best"]
     assert best["type"] in ("outside-in", "inside-out") and len(best["fingers"]) == 3

@@ -359,7 +359,10 @@ VARIANTS = {
     "square hole re-started": (Shape("s", _bay_rectangle(), (polygon_loop(SQUARE_HOLE),)),
                                Shape("s", _bay_rectangle(), (polygon_loop(SQUARE_HOLE[2:] + SQUARE_HOLE[:2]),))),
 }
-PARAMS = PlannerParams(finger_radius=1.5 * MM, path_displacement=1 * MM)
+#: The robust choice is off here: its figure is a seeded Monte Carlo estimate whose draws follow
+#: the points' order, so a mirrored or re-started drawing may pick another grasp of the same
+#: immobilizing set (the set, its counts and every step's verdict are what must not change).
+PARAMS = PlannerParams(finger_radius=1.5 * MM, path_displacement=1 * MM, robust_samples=0)
 
 
 def _plans(variant, sampling):

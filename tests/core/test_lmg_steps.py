@@ -27,7 +27,9 @@ LEFT = lambda y: ((-R_F, y), (0, -1), (-1, 0))
 
 
 def make_context(fingers, example="square-plain", sigma_offset=None):
-    params = PlannerParams(finger_radius=R_F, path_displacement=DG)
+    """A context of these fingers only; step 4 is Ceva's test of the paper (the settled test has
+    its own tests, on whole planned parts, in test_settling.py)."""
+    params = PlannerParams(finger_radius=R_F, path_displacement=DG, equilibrium_test="ceva")
     model = edge_model_from_shape(get_example(example).shape, 1 * MM)
     g = np.array([f[0] for f in fingers], float)
     t = np.array([f[1] for f in fingers], float)

@@ -21,10 +21,6 @@ from drakegrasp.planning import plan
 
 MM, IN = 1e-3, 0.0254
 WRITERS = {"dxf": write_dxf, "svg": write_svg}
-#: One grasp of part1 sits on a knife edge: its two bays are point-symmetric, and a
-#: one-ulp change of the top bay's start angle or radius (which the SVG arc, stored
-#: as end points and radius, cannot avoid) adds or removes an immobilizing grasp.
-KNIFE_EDGE = {("part1", "svg")}
 
 
 def _params(ex) -> PlannerParams:
@@ -101,8 +97,7 @@ def test_written_outline_plans_like_the_analytic_shape(round_trip, name, fmt):
     assert_same_plan(got, ref, counts=False)
 
 
-@pytest.mark.parametrize("name, fmt", [pytest.param(*case, marks=pytest.mark.xfail(
-    strict=True, reason="planner knife edge (KNIFE_EDGE)")) if case in KNIFE_EDGE else case for case in CASES])
+@pytest.mark.parametrize("name, fmt", CASES)
 def test_written_outline_finds_as_many_immobilizing_grasps(round_trip, name, fmt):
     _, _, got, ref = round_trip(name, fmt)
     assert got.n_immobilizing == ref.n_immobilizing

@@ -47,8 +47,14 @@ def test_notched_squares_and_triangle_have_immobilizing_grasps(example_plans):
     for name in ("square-1", "square-2", "square-3", "triangle", "plate-holes"):
         result = example_plans[name][2]
         assert result.n_immobilizing > 0, name
-        assert result.best.quality == pytest.approx(result.immobilizing.quality.max())
         assert 0 < result.best.quality <= 1
+        found, threshold = result.immobilizing, result.robust_choice["threshold"]
+        better = found.quality > result.best.quality
+        if result.robust_choice["passed"]:  # every better grasp was tried and failed the threshold
+            assert result.best.robustness >= threshold
+            assert np.all(found.robustness[better] < threshold), name
+        else:  # none passed: the paper's optimum
+            assert not better.any()
 
 
 def test_four_fingers_and_all_segments_mode_agree():
@@ -77,7 +83,9 @@ def test_scale_invariance(k, example_plans):
     for name in ("square-1", "triangle", "plate-holes"):
         base = example_plans[name][2]
         _, model, params = example_model(name, scale=k)
-        scaled = plan(model, params)
+        # the robust choice's error model is in metres (a drawing's tolerance): scaled with the part
+        position, normal = base.robust_choice["position_error"], base.robust_choice["normal_error"]
+        scaled = plan(model, replace(params, contact_position_error=position * k, contact_normal_error=normal))
         assert (scaled.n_potential, scaled.n_immobilizing) == (base.n_potential, base.n_immobilizing), name
         assert scaled.best.lambda_mean == pytest.approx(base.best.lambda_mean, rel=1e-9)
         assert scaled.best.area == pytest.approx(base.best.area * k * k, rel=1e-9)
@@ -116,7 +124,9 @@ def test_friction_equilibrium_agrees_with_a_linear_program_and_grows_with_mu(nam
 def test_a_ceva_margin_chooses_the_best_grasp_clear_of_the_tolerance(example_plans):
     """Ranking with a margin picks the best grasp whose Ceva residual is at most tau - margin;
     the immobilizing set is unchanged, and the three planners still agree."""
-    model, params, plain = example_plans["square-1"]
+    model, params, _ = example_plans["square-1"]
+    params = replace(params, equilibrium_test="ceva", robust_samples=0)
+    plain = plan(model, params)
     residual = plain.immobilizing.ceva_residual
     assert np.all((residual >= 0) & (residual <= params.ceva_tolerance))
     assert plain.best.ceva_residual == pytest.approx(residual[np.argmax(plain.immobilizing.quality)])
@@ -138,7 +148,9 @@ def test_a_tangent_error_chooses_the_best_grasp_that_passes_ceva_with_turned_tan
     and the three planners agree."""
     from drakegrasp.planning.vectorized import ceva_worst_residual
 
-    model, params, plain = example_plans["square-1"]
+    model, params, _ = example_plans["square-1"]
+    params = replace(params, equilibrium_test="ceva", robust_samples=0)
+    plain = plan(model, params)
     ctx = prepare(model, params)
     found = plain.immobilizing
     no_turn = ceva_worst_residual(ctx.points, found.points, 0.0)

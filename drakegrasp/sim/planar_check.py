@@ -48,12 +48,12 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from drakegrasp.catalog import CATALOG, PARTS, get_example
 from drakegrasp.catalog.bodies import EXAMPLE_DENSITY, part_prisms
 from drakegrasp.catalog.parts import BODY_CHORD_ERROR_FRACTION, prisms_of
-from drakegrasp.errors import DrakeGraspError, InvalidParameterError
+from drakegrasp.errors import InvalidParameterError
 from drakegrasp.geometry.mesh import MassProperties, mesh_mass_properties, obj_text, prisms_mesh
 from drakegrasp.hardware import package
 from drakegrasp.sim.disturbance import DisturbanceSource, disturbance_schedule
-from drakegrasp.verification.verdict import (MOBILE, DisturbanceMetrics, GraspGeometry, LoadScales, PlanarCheckParams,
-                                             PlanarVerdict, SettleMetrics, judge)
+from drakegrasp.verification.verdict import (MOBILE, PART_FRICTION, DisturbanceMetrics, GraspGeometry, LoadScales,
+                                             NotSimulated, PlanarCheckParams, PlanarVerdict, SettleMetrics, judge)
 
 #: The part's collision geometry that meets the fingertips in a catalog part's SDF (its other
 #: collision geometry, the coarse foot, is for the table).
@@ -131,8 +131,11 @@ def _catalog_scale(example) -> Optional[float]:
 
 def preload_fractions(grasp: GraspGeometry, length: float) -> tuple[np.ndarray, float]:
     """Each finger's share of the preload (mean 1) and how far the push forces -f_i n_i miss
-    balancing (|net wrench| / sum f, moments over ``length`` m): the least-squares equilibrium,
-    every finger at least MIN_PRELOAD_FRACTION."""
+    balancing (|net wrench| / sum f, moments over ``length`` m). Three fingers whose pushes
+    positively span the plane squeeze with the forces that balance as forces (f_i proportional
+    to n_{i+1} x n_{i+2}: only the moment is left for the part's settling to balance), as the
+    planner's settled model (:mod:`drakegrasp.planning.settling`) squeezes; other grasps with the
+    least-squares equilibrium. Every finger gets at least MIN_PRELOAD_FRACTION."""
     from scipy.optimize import lsq_linear
 
     c, nrm = np.asarray(grasp.contacts), np.asarray(grasp.normals)
@@ -140,6 +143,13 @@ def preload_fractions(grasp: GraspGeometry, length: float) -> tuple[np.ndarray, 
     moments = ((c[:, 0] - centre[0]) * nrm[:, 1] - (c[:, 1] - centre[1]) * nrm[:, 0]) / length
     W = np.vstack([nrm[:, 0], nrm[:, 1], moments])
     n = len(c)
+    if n == 3:
+        F = np.array([nrm[(i + 1) % 3, 0] * nrm[(i + 2) % 3, 1] - nrm[(i + 1) % 3, 1] * nrm[(i + 2) % 3, 0]
+                      for i in range(3)])
+        if np.all(F > 0) or np.all(F < 0):
+            f = np.maximum(F / F.mean(), MIN_PRELOAD_FRACTION)
+            f /= f.mean()
+            return f, float(np.linalg.norm(W @ f) / f.sum())
     reg = 1e-3
     A = np.vstack([W, math.sqrt(reg) * np.eye(n)])
     b = np.concatenate([np.zeros(3), math.sqrt(reg) * np.ones(n)])
@@ -212,7 +222,7 @@ class PlanarCheck:
         self.settle_end = p.settle_time * T
         self.schedule = disturbance_schedule(self.settle_end, self.force, self.torque, p.n_force_directions,
                                              p.load_ramp * T, p.load_hold * T, p.rest_time * T)
-        self._fallback: Optional[PlanarCheck] = None
+        self._fallbacks: list[PlanarCheck] = []
         self._build()
         self.build_time_s = time.perf_counter() - t0
 
@@ -241,7 +251,8 @@ class PlanarCheck:
         length = (z1 - z0) + 2.0 * R
         props = ProximityProperties()
         AddCompliantHydroelasticProperties(p.fingertip_resolution * R, self.modulus, props)
-        AddContactMaterial(dissipation=p.hunt_crossley_dissipation, friction=CoulombFriction(0.0, 0.0),
+        mu = p.fingertip_friction
+        AddContactMaterial(dissipation=p.hunt_crossley_dissipation, friction=CoulombFriction(mu, mu),
                            properties=props)
         props.AddProperty("material", "relaxation_time", p.contact_relaxation_time * self.time_unit)
         m_f = self.finger_mass
@@ -298,7 +309,7 @@ class PlanarCheck:
             mp.mass, mp.p_PScm, _rotational_inertia(mp.I_SScm_P)))
         props = ProximityProperties()
         AddRigidHydroelasticProperties(props)
-        AddContactMaterial(friction=CoulombFriction(0.0, 0.0), properties=props)
+        AddContactMaterial(friction=CoulombFriction(PART_FRICTION, PART_FRICTION), properties=props)
         mesh = Mesh(InMemoryMesh(mesh_file=MemoryFile(body.obj, ".obj", f"{body.name}.obj")))
         self._part_geometry = [plant.RegisterCollisionGeometry(part, RigidTransform(), mesh, PART_MESH_COLLISION,
                                                                props)]
@@ -310,9 +321,9 @@ class PlanarCheck:
         """Simulate ``grasp`` (in the model's frame, which is the world's here) and judge it.
 
         Where SAP fails to converge, the grasp is simulated again with the parameters'
-        ``fallback_approximation`` (a second plant, built on first need); the verdict says which
-        contact model it comes from. Raises :class:`~drakegrasp.errors.DrakeGraspError` if that
-        fails too. A check built with a ``meshcat`` also records the simulation there (replacing
+        ``fallback_approximation``, then at the time step divided by ``retry_step_divisor`` (each a
+        plant of its own, built on first need); the verdict says which contact model and step it
+        comes from. Raises :class:`NotSimulated` if every try fails. A check built with a ``meshcat`` also records the simulation there (replacing
         any earlier recording) and publishes it, so that ``meshcat.StaticHtml()`` holds it."""
         if self.meshcat is None:
             return self._simulate(grasp)
@@ -326,19 +337,34 @@ class PlanarCheck:
 
     def _simulate(self, grasp: GraspGeometry) -> PlanarVerdict:
         t_wall, t_cpu = time.perf_counter(), time.process_time()
-        try:
-            return self._check(grasp, t_wall, t_cpu)
-        except RuntimeError as error:
-            fallback = self.params.fallback_approximation
-            if "failed to converge" not in str(error) or fallback in (None, self.params.contact_approximation):
-                raise DrakeGraspError(f"the contact simulation of {self.body.name} did not converge: "
-                                      f"{str(error).splitlines()[0]}") from None
-        if self._fallback is None:
-            self._fallback = PlanarCheck(self.body, self.finger_radius, self.n_fingers,
-                                         replace(self.params, contact_approximation=fallback,
-                                                 fallback_approximation=None), self.meshcat)
-        verdict = self._fallback.check(grasp)
-        return replace(verdict, wall_time_s=time.perf_counter() - t_wall, cpu_time_s=time.process_time() - t_cpu)
+        failures = []
+        for attempt in self._attempts():
+            try:
+                verdict = attempt._check(grasp, t_wall, t_cpu)
+            except RuntimeError as error:
+                if "failed to converge" not in str(error):
+                    raise
+                failures.append(f"{attempt.params.contact_approximation} at {attempt.params.time_step:g} T0: "
+                                f"{str(error).splitlines()[0]}")
+                continue
+            return replace(verdict, wall_time_s=time.perf_counter() - t_wall, cpu_time_s=time.process_time() - t_cpu)
+        raise NotSimulated(f"the contact simulation of {self.body.name} did not converge ({'; '.join(failures)})")
+
+    def _attempts(self):
+        """This check, then (built on first need) the fallback contact model's and the smaller step's."""
+        yield self
+        p = self.params
+        tries = []
+        if p.fallback_approximation not in (None, p.contact_approximation):
+            tries.append(replace(p, contact_approximation=p.fallback_approximation))
+        if p.retry_step_divisor > 1:
+            tries.append(replace(p, time_step=p.time_step / p.retry_step_divisor))
+        for k, params in enumerate(tries):
+            if k == len(self._fallbacks):
+                self._fallbacks.append(PlanarCheck(self.body, self.finger_radius, self.n_fingers,
+                                                   replace(params, fallback_approximation=None,
+                                                           retry_step_divisor=1), self.meshcat))
+            yield self._fallbacks[k]
 
     def _check(self, grasp: GraspGeometry, t_wall: float, t_cpu: float) -> PlanarVerdict:
         if len(grasp.grasp_points) != self.n_fingers:

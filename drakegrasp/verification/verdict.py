@@ -18,16 +18,29 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from drakegrasp.errors import InvalidParameterError
+from drakegrasp.errors import DrakeGraspError, InvalidParameterError
 
 IMMOBILIZED = "immobilized"
 MOBILE = "mobile"
+#: Friction coefficient of the fingertips' material in the hand's model files, and of the parts'
+#: sides in the catalog's SDF files (the part bodies the planar check builds in memory get it too).
+FINGERTIP_FRICTION = 0.3
+PART_FRICTION = 0.4
+#: Largest fingertip friction coefficient of a check (rubber on metal is about 1).
+MAX_FINGERTIP_FRICTION = 2.0
+#: Largest ``retry_step_divisor`` (a last try at a 16 times smaller step is 16 times the work).
+MAX_RETRY_STEP_DIVISOR = 16
 #: The planner's verdicts on one grasp.
 PLANNER_IMMOBILIZING = "immobilizing"
 PLANNER_REJECTED = "rejected"
 PLANNER_NOT_A_CANDIDATE = "not a candidate"
 #: Drake's discrete contact approximations that SAP solves.
 CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap")
+
+
+class NotSimulated(DrakeGraspError):
+    """No contact model or step of a check's tries converged on a grasp: the grasp has no verdict
+    (its reason is the message), which is a result of the check, not bad input."""
 
 
 @dataclass(frozen=True)
@@ -69,7 +82,19 @@ class PlanarCheckParams:
     fallback_approximation: Optional[str] = "sap"
     """Contact model a grasp is simulated again with when SAP fails to converge with the first
     (the lagged model does on the sheet parts part1 and part2 at rest under preload); None: no
-    second try (the check then raises)."""
+    second try with another contact model."""
+    fingertip_friction: float = 0.0
+    """Coulomb friction coefficient (static and dynamic) of the fingertips. 0, the default, is the
+    theory's frictionless fingers: a grasp held then is held by geometry. The fingertips' own
+    friction (the hand model's 0.3, :data:`FINGERTIP_FRICTION`) gives the "held with friction"
+    verdict reported beside it; Drake combines it with the part's :data:`PART_FRICTION` as
+    2 mu_a mu_b / (mu_a + mu_b)."""
+    retry_step_divisor: int = 4
+    """Last try where both contact models fail to converge: the first model again at the time step
+    divided by this (measured: the sliding grasp of part1 that diverges at 0.125 T0 with both
+    models runs at 0.03 T0 and comes out mobile); 1: no such try. Where that fails too the grasp
+    is not simulated (:class:`~drakegrasp.sim.planar_check.NotSimulated`), which is a verdict of
+    its own, not an error of the input."""
     contact_relaxation_time: float = 0.1
     """Relaxation time of the ``"sap"`` contact, in T0 (about one time step): the contact's
     damping over its stiffness (Drake's default, 0.1 s, would be 4 T0 for the examples)."""
@@ -99,18 +124,22 @@ class PlanarCheckParams:
     third of r_g under one load (the plain square's sliding grasp: 2.9 mm)."""
     time_step: float = 0.125
     """Discrete time step of the plant, in T0 (3.5 ms for the 20 mm squares, 12 ms for the real
-    parts): 8 steps per T0, 208 per check."""
+    parts): 8 steps per T0, 276 per check."""
     settle_time: float = 2.5
     """Length of the settling phase without load, in T0 (the preload ramps up over its first third)."""
     load_ramp: float = 0.375
     """Ramp up and ramp down (release) of each disturbance, in T0."""
     load_hold: float = 0.75
     """Time each disturbance is held at full load, in T0."""
-    rest_time: float = 0.75
+    rest_time: float = 1.5
     """Rest after each release, in T0, before what is left of the motion is read
-    (``max_release_*``)."""
-    final_rest_time: float = 1.0
-    """Rest after the last disturbance, in T0, before the residual from the settled pose is judged."""
+    (``max_release_*``). A soft grasp returns with the time constant of the part's damping over
+    its stiffness, up to about 0.4 T0 for a grasp that passes ``max_rotation``: after 0.75 T0,
+    grasps of random outlines still stood 0.02 to 0.03 rad off and were judged mobile, after
+    1.5 T0 they had returned, and 3 T0 changed no verdict of those tried."""
+    final_rest_time: float = 2.0
+    """Rest after the last disturbance, in T0, before the residual from the settled pose is judged
+    (longer than ``rest_time``: the residual's threshold is tighter)."""
     max_settle_displacement: float = 0.03
     """Largest displacement (fraction of r_g) of the part, at its contacts and its centre of mass,
     from the planned pose at the end of settling: the grasp holds the part where it was planned
@@ -166,6 +195,12 @@ class PlanarCheckParams:
             value = getattr(self, name)
             if value not in CONTACT_APPROXIMATIONS and not (name == "fallback_approximation" and value is None):
                 raise InvalidParameterError(f"{name} must be one of {CONTACT_APPROXIMATIONS}, got {value!r}")
+        mu = self.fingertip_friction
+        if not (isinstance(mu, (int, float)) and math.isfinite(mu) and 0 <= mu <= MAX_FINGERTIP_FRICTION):
+            raise InvalidParameterError(f"fingertip_friction must be from 0 to {MAX_FINGERTIP_FRICTION}, got {mu!r}")
+        if not isinstance(self.retry_step_divisor, int) or not 1 <= self.retry_step_divisor <= MAX_RETRY_STEP_DIVISOR:
+            raise InvalidParameterError(f"retry_step_divisor must be an integer from 1 to {MAX_RETRY_STEP_DIVISOR}, "
+                                        f"got {self.retry_step_divisor!r}")
         if not isinstance(self.n_force_directions, int) or self.n_force_directions < 4:
             raise InvalidParameterError(f"n_force_directions must be an integer >= 4, got {self.n_force_directions!r}")
         if self.time_step > min(self.load_ramp, self.settle_time / 3):
@@ -411,6 +446,20 @@ class VerifiedGrasp:
     grasp: GraspGeometry
     planner: PlannerVerdict
     simulation: Optional[PlanarVerdict]
+    #: The same check with the fingertips' friction (None where it was not run).
+    with_friction: Optional[PlanarVerdict] = None
+
+    @property
+    def held_by(self) -> Optional[str]:
+        """"geometry" (held frictionless), "friction" (held only with the fingertips' friction),
+        "nothing", or None where the frictionless check was not run."""
+        if self.simulation is None:
+            return None
+        if self.simulation.held:
+            return "geometry"
+        if self.with_friction is not None and self.with_friction.held:
+            return "friction"
+        return "nothing" if self.with_friction is not None else None
 
     @property
     def agrees(self) -> Optional[bool]:
@@ -420,7 +469,8 @@ class VerifiedGrasp:
     def to_dict(self) -> dict:
         return {"label": self.label, "grasp": self.grasp.to_dict(), "planner": self.planner.to_dict(),
                 "simulation": None if self.simulation is None else self.simulation.to_dict(),
-                "agrees": self.agrees}
+                "with_friction": None if self.with_friction is None else self.with_friction.to_dict(),
+                "held_by": self.held_by, "agrees": self.agrees}
 
 
 @dataclass(frozen=True)

@@ -21,14 +21,20 @@ from __future__ import annotations
 import json
 import os
 import time
+from dataclasses import replace
 
 from drakegrasp.cli.common import (add_planner_flags, base_params, check_outputs, count, finite_float,
                                    positive_float, seed)
-from drakegrasp.errors import DrakeGraspError, InvalidParameterError
+from drakegrasp.errors import InvalidParameterError
 from drakegrasp.geometry.outline_dxf import UNITS
+from drakegrasp.verification.verdict import FINGERTIP_FRICTION, MAX_FINGERTIP_FRICTION
 
 #: Verification depths: the planar check, and the full check of the executed grasp in the cell.
 DEPTHS = ("planar", "full")
+#: Largest ``--sample K``: 2 K planar checks of a few seconds each (and as many with friction).
+MAX_SAMPLE = 200
+#: Largest ``--density`` (kg/m^3); the densest metal, osmium, is 22,590.
+MAX_DENSITY = 1.0e5
 
 
 def add_parser(sub) -> None:
@@ -69,7 +75,11 @@ def add_parser(sub) -> None:
     p.add_argument("--html", metavar="FILE", help="with --depth full: write the simulation as a Meshcat "
                    "recording in one HTML file")
     p.add_argument("--density", type=positive_float, metavar="KG_M3",
-                   help="density of the part (default: the catalog's)")
+                   help=f"density of the part (default: the catalog's; at most {MAX_DENSITY:g})")
+    p.add_argument("--with-friction", type=finite_float, default=FINGERTIP_FRICTION, metavar="MU",
+                   help="with --depth planar: check each grasp again with this fingertip friction, beside the "
+                   f"frictionless verdict (default {FINGERTIP_FRICTION:g}, the hand's; 0: only the frictionless "
+                   "check)")
     p.set_defaults(run=run)
 
 
@@ -115,6 +125,13 @@ def _check_flags(args) -> None:
         raise InvalidParameterError(f"--plot {args.plot!r}: verify draws no figure")
     if args.seed is not None and args.sample is None and not _is_scene(args):
         raise InvalidParameterError(f"--seed {args.seed} goes with --sample K or --scene NAME")
+    if args.sample is not None and args.sample > MAX_SAMPLE:
+        raise InvalidParameterError(f"--sample {args.sample}: at most {MAX_SAMPLE} (each is two contact simulations)")
+    if args.density is not None and args.density > MAX_DENSITY:
+        raise InvalidParameterError(f"--density {args.density:g}: at most {MAX_DENSITY:g} kg/m^3")
+    if not 0 <= args.with_friction <= MAX_FINGERTIP_FRICTION:
+        raise InvalidParameterError(f"--with-friction {args.with_friction:g}: must be from 0 to "
+                                    f"{MAX_FINGERTIP_FRICTION:g}")
     if args.contacts is not None and len(args.contacts) % 2:
         raise InvalidParameterError(f"--contacts needs X Y pairs, got {len(args.contacts)} numbers")
 
@@ -159,22 +176,26 @@ def run(args) -> int:
     chosen = _selection(args, result)
     timings["selection"] = time.perf_counter() - t
     from drakegrasp.sim.planar_check import PlanarCheck, part_body
-    from drakegrasp.verification.verdict import Agreement, PlanarCheckParams, VerifiedGrasp
+    from drakegrasp.verification.verdict import Agreement, NotSimulated, PlanarCheckParams, VerifiedGrasp
 
     t = time.perf_counter()
     check_params = PlanarCheckParams(density=args.density)
     params = inp.planner_params
     body = part_body(inp.model, inp.example, check_params)
     check = PlanarCheck(body, params.finger_radius, params.n_fingers, check_params)
+    rough = None
+    if args.with_friction > 0:
+        rough = PlanarCheck(body, params.finger_radius, params.n_fingers,
+                            replace(check_params, fingertip_friction=args.with_friction))
     timings["build"] = time.perf_counter() - t
     verified, failures = [], []
     for label, geometry, verdict in chosen:
         try:
-            verified.append(VerifiedGrasp(label, geometry, verdict, check.check(geometry)))
-        except DrakeGraspError as error:  # the contact solver gave up on this one: say so, go on
-            if args.sample is None:
-                raise
-            failures.append({"label": label, "error": str(error)})
+            frictionless = check.check(geometry)
+            verified.append(VerifiedGrasp(label, geometry, verdict, frictionless,
+                                          None if rough is None else rough.check(geometry)))
+        except NotSimulated as error:  # every try of the contact solver gave up on it: say so, go on
+            failures.append({"label": label, "verdict": "not simulated", "reason": str(error)})
     timings["checks"] = [v.simulation.wall_time_s for v in verified]
     timings["total"] = time.perf_counter() - t_start
     name = args.example or os.path.basename(args.image)
@@ -202,8 +223,10 @@ def _summary(out: dict, verified) -> str:
     lines = [f"{out['part']}: {out['plan']['message']}",
              f"planar check of a {out['body']['mass'] * 1e3:.4g} g body ({out['body']['source']}), "
              f"r_g {out['body']['radius_of_gyration'] * 1e3:.3g} mm"]
-    if not verified:
+    if not verified and not out.get("not_simulated"):
         lines.append("  nothing to verify")
+    for f in out.get("not_simulated", ()):
+        lines.append(f"  {f['label']}: not simulated: {f['reason']}")
     for v in verified:
         s, p = v.simulation, v.planner
         planner = p.verdict + (f" ({p.failed_step})" if p.failed_step else "") + \
@@ -212,7 +235,9 @@ def _summary(out: dict, verified) -> str:
         turned = max((d.peak_rotation for d in s.disturbances), default=0.0)
         detail = "" if worst is None else (f"; largest displacement {worst.peak_displacement * 1e3:.3g} mm "
                                            f"({worst.name}), rotation {turned:.3g} rad")
-        lines.append(f"  {v.label}: planner {planner}; simulation {s.verdict}{detail}; "
+        rough = "" if v.with_friction is None else f"; with friction {v.with_friction.verdict}"
+        rough += " (held only with friction)" if v.held_by == "friction" else ""
+        lines.append(f"  {v.label}: planner {planner}; simulation {s.verdict}{detail}{rough}; "
                      f"{s.wall_time_s:.2f} s")
         if s.reasons:
             lines.append(f"    why: {'; '.join(s.reasons[:3])}")

@@ -21,7 +21,7 @@ import numpy as np
 
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.geometry.edges import HOLE, outward_normals
-from drakegrasp.planning.result import INSIDE_OUT, OUTSIDE_IN, STEP_NAMES, PlanResult
+from drakegrasp.planning.result import IMMOBILIZATION_STEPS, INSIDE_OUT, OUTSIDE_IN, STEP_NAMES, PlanResult
 from drakegrasp.verification.verdict import (PLANNER_IMMOBILIZING, PLANNER_NOT_A_CANDIDATE, PLANNER_REJECTED,
                                              Agreement, GraspGeometry, PlanarCheckParams, PlannerVerdict,
                                              PlanarVerdict, VerifiedGrasp, judge)
@@ -192,8 +192,11 @@ def _try_candidate(ctx, rows: list[int]):
 
 def sample(result: PlanResult, k: int, seed: int = 0) -> list[tuple[str, GraspGeometry, PlannerVerdict]]:
     """``k`` immobilizing grasps drawn at random and ``k`` rejected candidates, the rejected
-    spread evenly over the steps that rejected any (a step with too few among the draws gives
-    its share to the others), each as (label, geometry, planner verdict)."""
+    spread evenly over the immobilization steps that rejected any (steps 1 to 4 and the
+    stiffness step; a step with too few among the draws gives its share to the others), each as
+    (label, geometry, planner verdict). Candidates of the feasibility steps are not drawn: those
+    steps say that no hand can place the grasp or that the second-order model does not hold at
+    a contact so near its segment's end, not that the part moves."""
     _need_context(result)
     if not isinstance(k, int) or k < 1:
         raise InvalidParameterError(f"--sample must be a positive integer, got {k!r}")
@@ -203,7 +206,7 @@ def sample(result: PlanResult, k: int, seed: int = 0) -> list[tuple[str, GraspGe
     picks = rng.choice(len(found), size=min(k, len(found)), replace=False) if len(found) else []
     for j, i in enumerate(sorted(int(x) for x in picks)):
         out.append((f"immobilizing {j + 1}", _geometry(result, found.points[i]), _immobilizing_verdict(result, i)))
-    steps = [s for s in STEP_NAMES if result.rejected.get(s, 0) > 0]
+    steps = [s for s in IMMOBILIZATION_STEPS if result.rejected.get(s, 0) > 0]
     if not steps or not ctx.combinations:
         return out
     quota = {s: k // len(steps) for s in steps}

@@ -29,11 +29,22 @@ from pathlib import Path
 
 import numpy as np
 
+from drakegrasp.verification.verdict import PlanarCheckParams
+
 #: Fields of a planar verdict measured by the wall clock: kept out of the rows (into the timings).
 WALL_CLOCK_FIELDS = ("wall_time_s", "cpu_time_s")
 #: Digits kept of every float in a row (m, rad): far below any tolerance, and the same on every
 #: worker.
 ROW_DIGITS = 12
+#: The planar check of a camera run (``part``): the fingers close on the true part along their
+#: approach (:mod:`drakegrasp.verification.closing`), so the part moves into the grasp's own
+#: equilibrium while they close, as it does in the cell; settling may then move it as far as a
+#: disturbance may (``max_displacement``, ``max_rotation``), not only the planned pose's tolerance.
+#: What follows (loads, releases, the residual) is judged as in every check.
+CAMERA_RUN_CHECK = replace(PlanarCheckParams(), max_settle_displacement=PlanarCheckParams.max_displacement,
+                           max_settle_rotation=PlanarCheckParams.max_rotation)
+
+
 #: Resolution (dots per inch) of the media's figures (plan plot, outline drawing).
 MEDIA_DPI = 80
 #: The recording's viewpoint: at this multiple of the grasp's extent (the grasp points' largest
@@ -109,7 +120,7 @@ def _best_geometry(result):
     return found[0] if found else (None, None)
 
 
-def _check(verification: str, body, geometry, finger_radius: float, n_fingers: int, media=None):
+def _check(verification: str, body, geometry, finger_radius: float, n_fingers: int, media=None, params=None):
     """The verdict of the suite's ``verification`` on ``geometry`` (None for ``none``), and with
     ``media`` its recording. The one place a run's check is chosen: a 3D check after the
     execution (``verification: full``) is one more branch here, a name in
@@ -119,11 +130,11 @@ def _check(verification: str, body, geometry, finger_radius: float, n_fingers: i
     from drakegrasp.sim.planar_check import PlanarCheck
 
     if media is None:
-        return PlanarCheck(body, finger_radius, n_fingers).check(geometry)
+        return PlanarCheck(body, finger_radius, n_fingers, params).check(geometry)
     from pydrake.geometry import Meshcat
 
     meshcat = Meshcat()  # a server on a free port, closed when it is no longer referenced
-    verdict = PlanarCheck(body, finger_radius, n_fingers, meshcat=meshcat).check(geometry)
+    verdict = PlanarCheck(body, finger_radius, n_fingers, params, meshcat=meshcat).check(geometry)
     _frame_recording(meshcat, body, geometry, finger_radius)
     media["recording.html"] = meshcat.StaticHtml()
     return verdict
@@ -242,6 +253,7 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     from drakegrasp.geometry.edges import edge_model_from_shape
     from drakegrasp.sim.planar_check import part_body
     from drakegrasp.verification import GraspGeometry
+    from drakegrasp.verification.closing import close_on_part
 
     station = make_station(Scenario(part=spec.target, seed=spec.seed % (2 ** 31)))
     view = view_of(station)
@@ -267,14 +279,16 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     to_P = lambda p: X_PT[:2, :2] @ (np.asarray(p) + shift) + X_PT[:2, 3]  # noqa: E731
     contacts = np.array([to_P(c) for c in geometry.contacts])
     normals = np.array([X_PT[:2, :2] @ np.asarray(n) for n in geometry.normals])
-    carried = GraspGeometry.of(contacts, contacts + params.finger_radius * normals, normals)
+    believed = GraspGeometry.of(contacts, contacts + params.finger_radius * normals, normals)
     example = get_example(spec.target)
     truth = edge_model_from_shape(example.shape, spacing)
     on_outline = check_grasp(prepare(truth, params), contacts, result.best.type == INSIDE_OUT)
     row["planner_on_true_outline"] = "immobilizing" if on_outline.immobilizing else on_outline.failed_step
-    verdict = _check(spec.verification, part_body(example=example), carried, params.finger_radius,
-                     params.n_fingers, media)
-    row["grasp"] = carried.to_dict()
+    closed, touched = close_on_part(truth.material, believed, params.finger_radius)
+    row["fingers_touched"] = list(touched)
+    verdict = _check(spec.verification, part_body(example=example), closed, params.finger_radius,
+                     params.n_fingers, media, CAMERA_RUN_CHECK)
+    row["grasp"] = closed.to_dict()
     row["simulation"] = None if verdict is None else verdict.to_dict()
 
 

@@ -41,6 +41,8 @@ RUNS_PER_ROUND = 5
 REFERENCE_SWEEP_LIMIT = 30_000
 #: Largest n_potential on which the vectorized planner is still run in the sweep.
 VECTORIZED_SWEEP_LIMIT = 3_000_000
+#: Parts whose whole ``plan`` is timed with the robust choice and without it (``robust_samples=0``).
+ROBUST_CASES = ("part1",)
 
 
 def seconds_key(planner: str) -> str:
@@ -111,6 +113,29 @@ def time_case(ctx, planners: list[str], repeats: dict, runs_per_round: dict | No
             "identical": identical, "evaluation": results[planners[0]][0]}
 
 
+def time_robust_choice(name: str, repeats: int) -> dict:
+    """The whole ``plan`` of a built-in part (grasp points to ranking) with the robust choice and
+    without it, alternating in each round; medians, their ratio, and both optima."""
+    from dataclasses import replace
+
+    from drakegrasp.inputs import load_planning_input
+    from drakegrasp.planning import plan
+
+    inp = load_planning_input(example=name)
+    variants = {"robust": inp.planner_params, "paper": replace(inp.planner_params, robust_samples=0)}
+    times = {k: [] for k in variants}
+    best = {}
+    for _ in range(repeats):
+        for key, params in variants.items():
+            t = time.perf_counter()
+            result = plan(inp.model, params)
+            times[key].append(time.perf_counter() - t)
+            best[key] = None if result.best is None else result.best.quality
+    m = {k: statistics.median(v) for k, v in times.items()}
+    return {"name": name, "robust_s": m["robust"], "paper_s": m["paper"], "ratio": m["robust"] / m["paper"],
+            "robust_best_quality": best["robust"], "paper_best_quality": best["paper"], "repeats": repeats}
+
+
 def run_bench(repeats: int = 7, quick: bool = False, progress=None, freed_memory_kept: bool = False) -> dict:
     """Time the planners side by side on the cases and the sweep; the report as a dict.
 
@@ -153,7 +178,14 @@ def run_bench(repeats: int = 7, quick: bool = False, progress=None, freed_memory
         if progress is not None:
             times = "  ".join(f"{p} {s * 1e3:9.2f} ms" for p, s in r["medians"].items())
             progress(f"sweep s={k * 1e3:<6.3f}mm n_pg {n:>12,d}  {times}  peak RSS {point['peak_rss_mb']:.0f} MB")
-    report = {"cases": cases, "sweep": sweep,
+    robust = []
+    for name in () if quick else ROBUST_CASES:
+        r = time_robust_choice(name, repeats)
+        robust.append(r)
+        if progress is not None:
+            progress(f"robust choice {name}: plan {r['robust_s'] * 1e3:.0f} ms with it, {r['paper_s'] * 1e3:.0f} ms "
+                     f"without (ratio {r['ratio']:.3f}, medians of {repeats})")
+    report = {"cases": cases, "sweep": sweep, "robust_choice": robust,
               "machine": {"python": platform.python_version(), "processor": platform.machine(),
                           "numpy": np.__version__},
               "compiled_kernel": kernel.available(),

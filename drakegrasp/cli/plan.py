@@ -17,6 +17,10 @@ from drakegrasp.cli.common import (add_planner_flags, add_scene_flags, base_para
                                    pixel_coordinate, save_figure, write_atomically)
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.geometry.outline_dxf import UNITS
+from drakegrasp.verification.loop import MAX_VERIFY_TOP
+
+#: Grasps ``--verify`` tries by default.
+DEFAULT_VERIFY_TOP = 5
 
 
 def add_parser(sub) -> None:
@@ -48,6 +52,11 @@ def add_parser(sub) -> None:
     plan.add_argument("--depth", action="store_true", help="the image is a depth image (.npy metres or 16-bit mm)")
     plan.add_argument("--threshold", type=grey_level, metavar="LEVEL", help="fixed grey threshold (default Otsu)")
     add_planner_flags(plan, outline_defaults=outline)
+    plan.add_argument("--verify", choices=("planar",), help="check the best grasps in the planar contact check "
+                      "(Drake) and return the best one that holds, with why each better one was passed over")
+    plan.add_argument("--verify-top", type=int, default=None, metavar="K",
+                      help=f"with --verify: how many of the planner's best grasps to try (default "
+                      f"{DEFAULT_VERIFY_TOP}, at most {MAX_VERIFY_TOP})")
     plan.set_defaults(run=run)
 
 
@@ -73,8 +82,8 @@ def summary(result, name: str) -> str:
     return "\n".join(lines)
 
 
-def emit_plan(args, model, result, name: str, extra_timings: dict) -> None:
-    """Print (summary or JSON) and plot a plan result."""
+def emit_plan(args, model, result, name: str, extra_timings: dict, loop=None) -> None:
+    """Print (summary or JSON) and plot a plan result (with ``loop``, the verification in the loop)."""
     result.timings_s = {**extra_timings, **result.timings_s}
     if args.plot:
         from drakegrasp.viz.plot import plan_figure
@@ -83,9 +92,11 @@ def emit_plan(args, model, result, name: str, extra_timings: dict) -> None:
         save_figure(args.plot, plan_figure(model, result, title=name), "--plot")
         result.timings_s["plot"] = time.perf_counter() - t
     if args.json:
-        print(json.dumps(result.to_dict()))
+        print(json.dumps({**result.to_dict(), **({"verification": loop.to_dict()} if loop else {})}))
     else:
         print(summary(result, name))
+        if loop is not None:
+            print(f"verified: {loop.message}")
         if args.plot:
             print(f"plot: {args.plot}")
 
@@ -113,7 +124,15 @@ def run(args) -> int:
     if args.scene is None and args.scenario_name is None and scene_flags:
         raise InvalidParameterError("--pose, --seed, --fingertip, --scenario, --scenario-name, --save-image and "
                                     "--edges-at-depth (or --no-edges-at-depth) go with --scene")
+    if args.verify_top is not None and args.verify is None:
+        raise InvalidParameterError(f"--verify-top {args.verify_top} goes with --verify planar")
+    top = DEFAULT_VERIFY_TOP if args.verify_top is None else args.verify_top
+    if not 1 <= top <= MAX_VERIFY_TOP:
+        raise InvalidParameterError(f"--verify-top {top}: must be from 1 to {MAX_VERIFY_TOP}")
     if args.scene is not None or args.scenario_name is not None:
+        if args.verify:
+            raise InvalidParameterError("--verify goes with a FILE or --example; a scene's grasp is checked by "
+                                        "drakegrasp verify --scene NAME")
         given = [flag for flag, key in NOT_FOR_SCENES if getattr(args, key) not in (None, False)]
         given += ["--sampling centred"] if args.sampling == "centred" else []
         if given:
@@ -134,8 +153,22 @@ def run(args) -> int:
     result = plan(inp.model, inp.planner_params, planner=args.planner)
     name = args.example or os.path.basename(args.image)
     stage = "vision" if image is not None else "edge_model"
-    emit_plan(args, inp.model, result, name, {stage: inp.seconds})
+    loop = _verify_in_loop(inp, result, top) if args.verify else None
+    emit_plan(args, inp.model, result, name, {stage: inp.seconds}, loop)
     return 0
+
+
+def _verify_in_loop(inp, result, top: int):
+    """The planner's ``top`` best grasps in the planar check until one holds (Drake)."""
+    from drakegrasp.sim.planar_check import PlanarCheck, part_body
+    from drakegrasp.verification.loop import first_that_holds
+
+    t = time.perf_counter()
+    params = inp.planner_params
+    check = PlanarCheck(part_body(inp.model, inp.example), params.finger_radius, params.n_fingers)
+    loop = first_that_holds(result, check, top)
+    result.timings_s["verification"] = time.perf_counter() - t
+    return loop
 
 
 def _scene_overrides(args) -> dict:

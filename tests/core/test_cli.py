@@ -182,3 +182,15 @@ def test_help_says_the_outline_defaults_and_the_limits(capsys):
     text = " ".join(capsys.readouterr().out.split())
     for needle in ("0.8 mm", "1.6 mm", "3.3 mm", "--units", "--max-candidates", str(MAX_CANDIDATES), "centred"):
         assert needle in text, needle
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["plan", "--example", "square-1", "--verify-top", "3"], "--verify-top 3 goes with --verify"),
+    (["plan", "--example", "square-1", "--verify", "planar", "--verify-top", "0"], "--verify-top 0"),
+    (["plan", "--example", "square-1", "--verify", "planar", "--verify-top", "51"], "--verify-top 51"),
+    (["plan", "--scene", "part1", "--verify", "planar"], "verify --scene"),
+])
+def test_verification_in_the_loop_flags_are_checked_before_any_work(capsys, argv, needle):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and needle in err, err

@@ -38,6 +38,8 @@ def test_verify_contacts_and_sample(capsys):
     (v,) = json.loads(capsys.readouterr().out)["verdicts"]
     assert v["planner"]["verdict"] == "not a candidate" and v["simulation"]["verdict"] == "mobile"
     assert v["agrees"] is True
+    # the sliding pair is held only by the fingertips' friction, and the result says so
+    assert v["with_friction"]["verdict"] == "immobilized" and v["held_by"] == "friction"
     assert run(["--example", "triangle", "--sample", "1", "--seed", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     a = out["agreement"]
@@ -51,6 +53,30 @@ def test_verify_contacts_and_sample(capsys):
     assert run(["--example", "square-plain", "--json"]) == 0  # no immobilizing grasp is a result
     out = json.loads(capsys.readouterr().out)
     assert out["verdicts"] == [] and "No immobilizing grasp" in out["plan"]["message"]
+
+
+def test_a_grasp_the_first_solver_tries_cannot_simulate_gets_a_verdict_and_status_0(capsys):
+    """part1's sliding grasp diverges with both contact models at the default step; the retry at
+    a smaller step runs it, and it is mobile."""
+    argv = ["--example", "part1", "--contacts", "0.04", "-0.09", "0.10", "-0.09", "0.07", "0.09", "--with-friction",
+            "0", "--json"]
+    assert run(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    (v,) = out["verdicts"]
+    assert v["simulation"]["verdict"] == "mobile" and v["with_friction"] is None
+    assert v["simulation"]["scales"]["time_step"] < 0.5 * out["check_params"]["time_step"] * \
+        v["simulation"]["scales"]["time_unit"]
+
+
+def test_plan_verify_returns_the_first_grasp_that_holds(capsys):
+    assert main(["plan", "--example", "square-2", "--verify", "planar", "--verify-top", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    loop = out["verification"]
+    assert loop["top"] == 2 and loop["chosen"]["verdict"] == "immobilized"
+    assert [c["rank"] for c in loop["passed_over"]] == list(range(1, loop["chosen"]["rank"]))
+    chosen = sorted(map(tuple, loop["chosen"]["grasp"]["contacts"]))
+    if loop["chosen"]["rank"] == 1:  # the planner's optimum held
+        assert chosen == sorted(tuple(f["contact"]) for f in out["best"]["fingers"])
 
 
 @pytest.mark.parametrize("argv, needle", [
@@ -72,6 +98,10 @@ def test_verify_contacts_and_sample(capsys):
     (["--example", "nope"], "'nope'"),
     (["--example", "square-1", "--density", "-1"], "'-1'"),
     (["--example", "square-1", "--grasp", "best", "--rank", "2"], "--rank"),
+    (["--example", "square-1", "--sample", "1000000000"], "--sample 1000000000"),
+    (["--example", "square-1", "--density", "1e300"], "--density 1e+300"),
+    (["--example", "square-1", "--with-friction", "5"], "--with-friction 5"),
+    (["--example", "square-1", "--with-friction", "-0.1"], "--with-friction -0.1"),
     ([], "IMAGE"),
 ])
 def test_bad_input_is_one_line_and_status_2(capsys, argv, needle):

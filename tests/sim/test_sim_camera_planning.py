@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -113,15 +115,19 @@ def test_segment_matching_finds_a_split_bay_and_a_concave_run_on_a_side():
 
 @pytest.mark.parametrize("name", ["part3"])
 def test_a_ceva_margin_makes_the_camera_choice_hold_on_the_outline(name):
-    """Without a margin the camera's optimum for part3 is a grasp at Ceva's limit (residual
-    0.163) that fails the test on the true outline (0.217); ranking with a 0.05 margin picks
-    one that holds there, within 1 % of the outline's best Q_g (measured 0.999)."""
+    """With the paper's step 4 (Ceva, no robust choice) the camera's optimum for part3 is a grasp
+    at Ceva's limit (residual 0.163) that fails the test on the true outline (0.217); ranking with
+    a 0.05 margin picks one that holds there, within 1 % of the outline's best Q_g (measured
+    0.999). The defaults (settled step 4, robust choice) choose one that holds there as it is."""
     from drakegrasp.config import PlannerParams
     from drakegrasp.cell.camera_planning import plan_through_camera
 
-    plain = plan_through_camera(Scenario(part=name, seed=1)).comparison["camera_best_on_outline"]
+    paper = PlannerParams(equilibrium_test="ceva", robust_samples=0)
+    plain = plan_through_camera(Scenario(part=name, seed=1), paper).comparison["camera_best_on_outline"]
     assert not plain["immobilizing"]
-    robust = plan_through_camera(Scenario(part=name, seed=1), PlannerParams(ceva_margin=0.05))
+    default = plan_through_camera(Scenario(part=name, seed=1)).comparison["camera_best_on_outline"]
+    assert default["immobilizing"]
+    robust = plan_through_camera(Scenario(part=name, seed=1), replace(paper, ceva_margin=0.05))
     on_outline = robust.comparison["camera_best_on_outline"]
     assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.99
     assert robust.camera.best.ceva_residual <= 0.15
@@ -139,10 +145,10 @@ def test_a_tangent_error_makes_the_camera_choice_hold_on_the_outline(name, degre
     from drakegrasp.config import PlannerParams
     from drakegrasp.cell.camera_planning import plan_through_camera
 
-    plain = plan_through_camera(Scenario(part=name, seed=1)).comparison["camera_best_on_outline"]
+    paper = PlannerParams(equilibrium_test="ceva", robust_samples=0)
+    plain = plan_through_camera(Scenario(part=name, seed=1), paper).comparison["camera_best_on_outline"]
     assert not plain["immobilizing"] and plain["failed_step"] == "step4"
-    robust = plan_through_camera(Scenario(part=name, seed=1),
-                                 PlannerParams(ceva_tangent_error=math.radians(degrees)))
+    robust = plan_through_camera(Scenario(part=name, seed=1), replace(paper, ceva_tangent_error=math.radians(degrees)))
     on_outline = robust.comparison["camera_best_on_outline"]
     assert on_outline["immobilizing"] and on_outline["quality_ratio"] > 0.98
     assert robust.camera.best.ceva_worst_residual <= 0.2

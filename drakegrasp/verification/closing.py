@@ -8,10 +8,11 @@ grasp the part then feels: :func:`close_on_part` returns it, with the true conta
 boundary point nearest the fingertip's centre) and the finger's approach direction as the
 direction the finger pushes along (its servo knows only the believed normal).
 
-A finger that would start inside the grown part (the believed point lies too deep) is backed off
-along +n first, as the cell's fingers start ``START_DISTANCE`` R_f out; one that passes the part by
-within ``TRAVEL`` R_f ends its travel there without a contact (the check then finds the grasp
-mobile).
+A finger believed inside the grown part (its believed point lies too deep) is backed off along
++n, at most ``BACK_OFF`` R_f, to where its disc just touches the part; one believed outside closes
+from its believed point (so a finger believed in a hole or bay starts there, not across it); one
+that passes the part by within ``TRAVEL`` R_f ends its travel there without a contact (the check
+then finds the grasp mobile).
 """
 
 from __future__ import annotations
@@ -23,8 +24,11 @@ from shapely.ops import nearest_points
 
 from drakegrasp.verification.verdict import GraspGeometry
 
-#: Where each finger starts its approach: this many R_f out from its believed grasp point, along +n.
-START_DISTANCE = 4.0
+#: How far (in R_f, along +n) a finger believed inside the grown part may back off to its touching point.
+BACK_OFF = 4.0
+#: Length (m) of the first step along a finger's approach used to tell whether it presses into the
+#: part where it stands (far below any tolerance of the check).
+PROBE_STEP = 1e-9
 #: How far (in R_f, past the believed grasp point) a finger travels before it stops without a contact.
 TRAVEL = 4.0
 #: Segments per quarter circle of the grown part's round corners (the touching point's error is
@@ -42,26 +46,42 @@ def close_on_part(material, grasp: GraspGeometry, finger_radius: float) -> tuple
     contacts, centres, touched = [], [], []
     for g, n in zip(np.asarray(grasp.grasp_points, float), np.asarray(grasp.normals, float)):
         n = n / np.linalg.norm(n)
-        start, end = g + START_DISTANCE * r * n, g - TRAVEL * r * n
-        centre = _first_touch(grown, start, end)
+        start = _backed_off(grown, g, n, BACK_OFF * r)
+        centre = None if start is None else _first_touch(grown, start, -n, TRAVEL * r + float(np.dot(start - g, n)))
         touched.append(centre is not None)
-        centre = end if centre is None else centre
+        centre = g - TRAVEL * r * n if centre is None else centre
         contact = np.array(nearest_points(boundary, Point(centre))[0].coords[0])
         centres.append(centre)
         contacts.append(contact)
     return GraspGeometry.of(contacts, centres, grasp.normals, grasp.segments), tuple(touched)
 
 
-def _first_touch(grown, start: np.ndarray, end: np.ndarray):
-    """The first point of the segment start -> end on the grown part's boundary (None if the
-    segment misses it; ``start`` itself if it is already inside)."""
-    if grown.contains(Point(start)):
+def _backed_off(grown, g: np.ndarray, n: np.ndarray, limit: float):
+    """Where the finger starts: ``g`` if it is outside the grown part, else the first point along +n
+    (within ``limit``) where it leaves it (None if it does not)."""
+    if not grown.contains(Point(g)):
+        return g
+    hit = _crossings(grown, g, g + limit * n)
+    return None if hit is None else hit[np.argmin(np.linalg.norm(hit - g, axis=1))]
+
+
+def _first_touch(grown, start: np.ndarray, d: np.ndarray, travel: float):
+    """The first point of start + t d, 0 <= t <= travel, where the disc presses into the part
+    (``start`` itself if it does there), or None."""
+    if grown.contains(Point(start + PROBE_STEP * d)):
         return start
-    hit = LineString([start, end]).intersection(grown.boundary)
+    hit = _crossings(grown, start, start + travel * d)
+    if hit is None:
+        return None
+    return hit[np.argmin(np.linalg.norm(hit - start, axis=1))]
+
+
+def _crossings(grown, a: np.ndarray, b: np.ndarray):
+    """The points (k, 2) where the segment a -> b meets the grown part's boundary, or None."""
+    hit = LineString([a, b]).intersection(grown.boundary)
     if hit.is_empty:
         return None
-    points = np.array([q.coords[0] for part in getattr(hit, "geoms", [hit]) for q in _points(part)])
-    return points[np.argmin(np.linalg.norm(points - start, axis=1))]
+    return np.array([q.coords[0] for part in getattr(hit, "geoms", [hit]) for q in _points(part)])
 
 
 def _points(geometry):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from shapely.geometry import Point, box
 
-from drakegrasp.verification.closing import START_DISTANCE, close_on_part
+from drakegrasp.verification.closing import close_on_part
 from drakegrasp.verification.verdict import GraspGeometry
 
 R = 3e-3
@@ -31,14 +31,12 @@ def test_a_finger_believed_outside_closes_until_it_touches_and_one_believed_insi
 
 def test_an_approach_at_an_angle_meets_the_side_where_the_disc_first_touches_it():
     n = np.array([-1.0, -1.0]) / np.sqrt(2)  # believed normal 45 degrees off the left side's
-    believed = _believed([(-R, 0.02)], [n])
-    closed, touched = close_on_part(SQUARE, believed, R)
+    g = np.array([-R, 0.02]) + 1e-3 * n  # believed 1 mm out along it
+    closed, touched = close_on_part(SQUARE, _believed([g], [n]), R)
     centre = np.array(closed.grasp_points[0])
-    assert touched == (True,) and centre[0] == pytest.approx(-R, abs=1e-9)
-    # it moved along -n from where it started (START_DISTANCE R_f out along +n)
-    start = np.array([-R, 0.02]) + START_DISTANCE * R * n
-    along = centre - start
-    assert abs(along[0] * n[1] - along[1] * n[0]) < 1e-9 and along @ n < 0
+    assert touched == (True,)
+    np.testing.assert_allclose(centre, (-R, 0.02), atol=1e-9)  # 1 mm along -n: where the disc meets the side
+    np.testing.assert_allclose(closed.contacts[0], (0.0, 0.02), atol=1e-9)
 
 
 def test_a_finger_that_passes_the_part_by_ends_its_travel_without_a_contact():
@@ -46,3 +44,18 @@ def test_a_finger_that_passes_the_part_by_ends_its_travel_without_a_contact():
     closed, touched = close_on_part(SQUARE, believed, R)
     assert touched == (False,)
     assert SQUARE.distance(Point(closed.grasp_points[0])) > R
+
+
+def test_a_finger_believed_in_a_hole_closes_on_the_hole_and_not_across_it():
+    ring = box(0.0, 0.0, 0.04, 0.04).difference(Point(0.02, 0.02).buffer(0.008, quad_segs=256))
+    # inside-out: the material's outward normal at the hole's edge points to the hole's centre
+    believed = _believed([(0.02 - 0.008 + R + 0.5e-3, 0.02)], [(1.0, 0.0)])  # 0.5 mm short of the edge
+    closed, touched = close_on_part(ring, believed, R)
+    assert touched == (True,)
+    # within the polygons' approximation of the round hole
+    np.testing.assert_allclose(closed.grasp_points[0], (0.012 + R, 0.02), atol=2e-5)
+    np.testing.assert_allclose(closed.contacts[0], (0.012, 0.02), atol=2e-5)
+    too_deep = _believed([(0.012 + R - 1e-3, 0.02)], [(1.0, 0.0)])  # 1 mm into the grown part
+    closed, touched = close_on_part(ring, too_deep, R)
+    assert touched == (True,)
+    np.testing.assert_allclose(closed.grasp_points[0], (0.012 + R, 0.02), atol=2e-5)

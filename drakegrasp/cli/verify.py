@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import json
 import os
-import time
-from dataclasses import replace
 
 from drakegrasp.cli.common import (add_planner_flags, base_params, check_outputs, count, finite_float,
                                    positive_float, seed)
@@ -136,13 +134,6 @@ def _check_flags(args) -> None:
         raise InvalidParameterError(f"--contacts needs X Y pairs, got {len(args.contacts)} numbers")
 
 
-def _selection(args, result):
-    """(label, geometry, planner verdict) of each grasp to check."""
-    from drakegrasp.verification import select_grasps
-
-    return select_grasps(result, contacts=args.contacts, n_sample=args.sample, rank=args.rank, seed=args.seed or 0)
-
-
 def _limits(args) -> dict:
     """The work limits of the planner flags that have them (``--max-candidates``, ``--max-edge-points``)."""
     return {key: getattr(args, key) for key in ("max_candidates", "max_edge_points")
@@ -157,9 +148,8 @@ def run(args) -> int:
 
         return run_scene(args)
     from drakegrasp.inputs import is_outline_file, load_planning_input
-    from drakegrasp.planning import plan
+    from drakegrasp.sim.verify_planar import verify_planar
 
-    t_start = time.perf_counter()
     outline = args.image if args.image is not None and is_outline_file(args.image) else None
     inp = load_planning_input(
         image=None if outline else args.image, outline=outline, units=args.units, example=args.example,
@@ -168,50 +158,10 @@ def run(args) -> int:
         depth=args.depth_image, finger_radius=args.finger_radius, spacing=args.spacing,
         path_displacement=args.delta_g, n_fingers=args.fingers, scale=args.scale, threshold_level=args.threshold,
         planner_params=base_params(args), **_limits(args))
-    t = time.perf_counter()
-    result = plan(inp.model, inp.planner_params, planner=args.planner)
-    timings = {"vision" if args.image and not outline else "edge_model": inp.seconds,
-               "planning": time.perf_counter() - t}
-    t = time.perf_counter()
-    chosen = _selection(args, result)
-    timings["selection"] = time.perf_counter() - t
-    from drakegrasp.sim.planar_check import PlanarCheck, part_body
-    from drakegrasp.verification.verdict import Agreement, NotSimulated, PlanarCheckParams, VerifiedGrasp
-
-    t = time.perf_counter()
-    check_params = PlanarCheckParams(density=args.density)
-    params = inp.planner_params
-    body = part_body(inp.model, inp.example, check_params)
-    check = PlanarCheck(body, params.finger_radius, params.n_fingers, check_params)
-    rough = None
-    if args.with_friction > 0:
-        rough = PlanarCheck(body, params.finger_radius, params.n_fingers,
-                            replace(check_params, fingertip_friction=args.with_friction))
-    timings["build"] = time.perf_counter() - t
-    verified, failures = [], []
-    for label, geometry, verdict in chosen:
-        try:
-            frictionless = check.check(geometry)
-            verified.append(VerifiedGrasp(label, geometry, verdict, frictionless,
-                                          None if rough is None else rough.check(geometry)))
-        except NotSimulated as error:  # every try of the contact solver gave up on it: say so, go on
-            failures.append({"label": label, "verdict": "not simulated", "reason": str(error)})
-    timings["checks"] = [v.simulation.wall_time_s for v in verified]
-    timings["total"] = time.perf_counter() - t_start
-    name = args.example or os.path.basename(args.image)
-    out = {"part": name, "frame": inp.model.frame, "depth": args.depth,
-           "plan": {"n_potential": result.n_potential, "n_immobilizing": result.n_immobilizing,
-                    "rejected": dict(result.rejected), "message": result.message},
-           "body": {"source": body.source, "density": body.density, "mass": check.mass,
-                    "radius_of_gyration": check.radius_of_gyration},
-           "check_params": check_params.to_dict(),
-           "verdicts": [v.to_dict() for v in verified]}
-    if failures:
-        out["not_simulated"] = failures
-    if args.sample is not None:
-        agreement = Agreement.of(verified, check_params, params.ceva_tolerance)
-        out["agreement"] = agreement.to_dict()
-    out["timings_s"] = timings
+    report = verify_planar(inp, args.example or os.path.basename(args.image), contacts=args.contacts,
+                           sample=args.sample, rank=args.rank, seed=args.seed or 0, density=args.density,
+                           with_friction=args.with_friction, planner=args.planner)
+    out, verified = report.to_dict(), report.verified
     if args.json:
         print(json.dumps(out))
     else:

@@ -20,3 +20,23 @@ Units are SI throughout: metres, radians, seconds, newtons.
 """
 
 __version__ = "0.1.0"
+
+#: The public functions and types, each loaded from its module on first use (``import drakegrasp``
+#: stays light and imports no Drake): see :mod:`drakegrasp.api`.
+_PUBLIC = {"plan": "drakegrasp.api", "verify": "drakegrasp.api", "plan_scene": "drakegrasp.api",
+           "execute": "drakegrasp.api", "load_scenario": "drakegrasp.cell.scenario",
+           "Scenario": "drakegrasp.cell.scenario", "make_station": "drakegrasp.cell.station",
+           "PlannerParams": "drakegrasp.config"}
+__all__ = ["__version__", *_PUBLIC]
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        import importlib
+
+        return getattr(importlib.import_module(_PUBLIC[name]), name)
+    raise AttributeError(f"module 'drakegrasp' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)

@@ -18,8 +18,9 @@ CORE = ("drakegrasp.geometry", "drakegrasp.catalog", "drakegrasp.hardware", "dra
         "drakegrasp.config", "drakegrasp.errors",
         "drakegrasp.inputs", "drakegrasp.bench", "drakegrasp.heap", "drakegrasp.viz.plot",
         "drakegrasp.bench_vision", "drakegrasp.suites", "drakegrasp.cli.plan", "drakegrasp.cli.common")
-#: Modules the core reaches only on a path that needs Drake (plan --scene): checked separately.
-DRAKE_ONLY_CALLS = {"drakegrasp.cli.plan": {"drakegrasp.cell.camera_planning", "drakegrasp.cli.scene"}}
+#: Modules the core reaches only on a path that needs Drake (plan --scene, plan --verify): checked separately.
+DRAKE_ONLY_CALLS = {"drakegrasp.cli.plan": {"drakegrasp.cell.camera_planning", "drakegrasp.cli.scene",
+                                            "drakegrasp.sim.planar_check"}}
 
 
 def module_name(path: Path) -> str:

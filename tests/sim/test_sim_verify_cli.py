@@ -108,3 +108,18 @@ def test_bad_input_is_one_line_and_status_2(capsys, argv, needle):
     assert run(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
+
+
+def test_verify_from_python_is_verify_json_of_the_command_line(capsys):
+    import drakegrasp
+
+    assert run(["--example", "square-1", "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    api = drakegrasp.verify(example="square-1").to_dict()
+    for d in (cli, api):
+        d.pop("timings_s")
+        for v in d["verdicts"]:
+            for key in ("simulation", "with_friction"):
+                for clock in ("wall_time_s", "cpu_time_s"):
+                    v[key].pop(clock)
+    assert api == cli

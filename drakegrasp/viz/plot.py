@@ -52,8 +52,21 @@ def plan_figure(model: EdgeModel, result: PlanResult, title: str = ""):
     if found is not None and len(found):
         sc = axq.scatter(found.lambda_mean, found.area * mm * mm, c=found.quality, cmap="viridis", s=12)
         fig.colorbar(sc, ax=axq, label="Q_g")
+        robustness = found.robustness if len(found.robustness) == len(found) else np.full(len(found), np.nan)
+        threshold = result.robust_choice.get("threshold") if result.robust_choice else None
+        tried = np.isfinite(robustness)
+        if threshold is not None and tried.any():
+            low = tried & (robustness < threshold)
+            axq.plot(found.lambda_mean[low], found.area[low] * mm * mm, "x", color="0.35", ms=6,
+                     label=f"robustness below {threshold:g}")
         if result.best is not None:
-            axq.plot(result.best.lambda_mean, result.best.area * mm * mm, "r*", ms=14, label="optimum")
+            label = "optimum" + ("" if result.best.robustness is None else
+                                 f" (robustness {result.best.robustness:.2f})")
+            axq.plot(result.best.lambda_mean, result.best.area * mm * mm, "r*", ms=14, label=label)
+            top = int(np.argmax(found.quality))
+            if found.quality[top] > result.best.quality and np.isfinite(robustness[top]):
+                axq.plot(found.lambda_mean[top], found.area[top] * mm * mm, "*", mfc="none", mec="r", ms=14,
+                         label=f"highest Q_g (robustness {robustness[top]:.2f})")
             axq.legend(loc="best", fontsize=8)
         axq.set_xlabel("lambda_mean (stiffness)")
         axq.set_ylabel("grasp polygon area (mm^2)")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import stat
 import tempfile
 from dataclasses import replace
@@ -31,8 +32,29 @@ class UsageError(Exception):
     """A command-line syntax error (argparse's), printed as one line."""
 
 
+#: What the command line reads as a negative number (a value, not an option): argparse's own
+#: rule knows plain decimals only (-5, -0.5), so ``--pose 0.01 -5e-3 0.4`` would take ``-5e-3``
+#: for a flag; exponents, ``-inf`` and ``-nan`` are numbers too (the flag's type then judges them).
+NEGATIVE_NUMBER = re.compile(r"^-(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf|infinity|nan)$", re.IGNORECASE)
+#: Longest text of a bad value quoted whole in a message; a longer one is shortened (its start,
+#: its length), so that a 5000-digit number is still one readable line.
+MAX_SHOWN_CHARS = 40
+
+
+def shown(text) -> str:
+    """``repr(text)``, shortened past ``MAX_SHOWN_CHARS`` characters (start and length kept)."""
+    text = str(text)
+    if len(text) <= MAX_SHOWN_CHARS:
+        return repr(text)
+    return f"{text[:MAX_SHOWN_CHARS - 10]!r}... ({len(text)} characters)"
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit status 2)."""
+    """argparse with one-line errors (exit status 2) and every number a value (``NEGATIVE_NUMBER``)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str):
         raise UsageError(f"{self.prog}: {' '.join(message.split())}")
@@ -42,21 +64,21 @@ def _number(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not a number: {shown(text)}") from None
     return value
 
 
 def positive_float(text: str) -> float:
     value = _number(text)
     if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {shown(text)}")
     return value
 
 
 def finite_float(text: str) -> float:
     value = _number(text)
     if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {shown(text)}")
     return value
 
 
@@ -65,7 +87,7 @@ def bounded_float(low: float, high: float, what: str, low_open: bool = False) ->
     def parse(text: str) -> float:
         value = _number(text)
         if not (math.isfinite(value) and (value > low if low_open else value >= low) and value <= high):
-            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be {what}, got {shown(text)}")
         return value
 
     parse.__name__ = what  # argparse names the type in some messages
@@ -82,11 +104,18 @@ pixel_coordinate = bounded_float(-MAX_INTRINSICS_PX, MAX_INTRINSICS_PX,
 grey_level = bounded_float(0.0, 255.0, "a grey level from 0 to 255")
 
 
+#: Most digits an integer flag is read with (every integer flag is far below it; Python itself
+#: refuses to read integers of more than 4300 digits).
+MAX_INTEGER_DIGITS = 30
+
+
 def _integer(text: str) -> int:
+    if len(text.strip().lstrip("+-")) > MAX_INTEGER_DIGITS:
+        raise argparse.ArgumentTypeError(f"not an integer of at most {MAX_INTEGER_DIGITS} digits: {shown(text)}")
     try:
         return int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not an integer: {shown(text)}") from None
 
 
 def fingers(text: str) -> int:
@@ -105,7 +134,7 @@ MAX_SEED = 2 ** 63 - 1
 def seed(text: str) -> int:
     value = _integer(text)
     if not 0 <= value <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f"must be an integer from 0 to {MAX_SEED}, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be an integer from 0 to {MAX_SEED}, got {shown(text)}")
     return value
 
 
@@ -113,8 +142,20 @@ def count(text: str) -> int:
     """A flag type: a whole number >= 1."""
     value = _integer(text)
     if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {shown(text)}")
     return value
+
+
+def bounded_count(high: int, what: str) -> Callable[[str], int]:
+    """A flag type: a whole number from 1 to ``high``; ``what`` says what the bound is."""
+    def parse(text: str) -> int:
+        value = count(text)
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be at most {high} ({what}), got {shown(text)}")
+        return value
+
+    parse.__name__ = "count"
+    return parse
 
 
 # --- output files -----------------------------------------------------------------------------

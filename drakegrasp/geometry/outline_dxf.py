@@ -121,10 +121,15 @@ def number_text(v: float) -> str:
 
 # --- DXF -----------------------------------------------------------------------------
 
-#: DXF curves that are not lines or circular arcs: refused (other entities, text,
-#: dimensions, hatches, points, are not outline and are ignored).
 #: Deepest nesting of INSERTed blocks read.
 MAX_BLOCK_DEPTH = 20
+#: Most entities a drawing may hold once its INSERTed blocks are expanded (each INSERT counts as
+#: its block's entities, nested ones included): counted before any block is expanded, so that a
+#: few kilobytes of nested INSERTs (fan-out 10 at depth 9: 1e9 lines) are refused at once. A
+#: part's drawing holds hundreds.
+MAX_DXF_ENTITIES = 100_000
+#: DXF curves that are not lines or circular arcs: refused (other entities, text,
+#: dimensions, hatches, points, are not outline and are ignored).
 DXF_REFUSED = {"SPLINE", "ELLIPSE", "HELIX", "MLINE", "XLINE", "RAY", "3DSOLID", "REGION", "BODY"}
 DXF_UNIT_CODES = {"in": 1, "mm": 4, "cm": 5, "m": 6}
 
@@ -175,6 +180,32 @@ def _dxf_chains(entities, parent: Optional[str], chains: list, depth: int = 0) -
                                    "convert it to arcs (or a polyline) in the CAD program")
 
 
+def _expanded_count(doc) -> int:
+    """Entities of the model space with every INSERT replaced by its block's (nested ones too),
+    counted per block once; more than ``MAX_DXF_ENTITIES`` (or blocks nested deeper than
+    ``MAX_BLOCK_DEPTH``) is an error naming the block."""
+    sizes: dict = {}
+
+    def size(entities, where: str, depth: int) -> int:
+        if depth > MAX_BLOCK_DEPTH:
+            raise OutlineFileError(f"{where}: blocks nest more than {MAX_BLOCK_DEPTH} deep")
+        total = 0
+        for e in entities:
+            total += 1
+            if e.dxftype() == "INSERT":
+                name = e.dxf.get("name")
+                if name not in sizes:
+                    block = doc.blocks.get(name)
+                    sizes[name] = 0 if block is None else size(block, f"block {name!r}", depth + 1)
+                total += sizes[name]
+            if total > MAX_DXF_ENTITIES:
+                raise OutlineFileError(f"{where} expands to more than {MAX_DXF_ENTITIES} entities through its "
+                                       "INSERTed blocks (at most that many are read)")
+        return total
+
+    return size(doc.modelspace(), "the drawing", 0)
+
+
 def read_dxf(path: Path, units: Optional[str]) -> Drawing:
     """The chains of a DXF file's model space and its unit (module docstring)."""
     import ezdxf
@@ -191,6 +222,7 @@ def read_dxf(path: Path, units: Optional[str]) -> Drawing:
         units = DXF_INSUNITS[code]
     chains: list = []
     try:
+        _expanded_count(doc)
         _dxf_chains(doc.modelspace(), None, chains)
     except ezdxf.DXFError as err:
         raise OutlineFileError(f"broken DXF entity: {err}") from None

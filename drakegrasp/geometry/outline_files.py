@@ -28,19 +28,26 @@ Reading, in four steps:
 
 Every error is an :class:`~drakegrasp.errors.OutlineFileError` (or an
 :class:`~drakegrasp.errors.InvalidShapeError` for bad geometry) whose message
-starts with the file's path; never an ezdxf or XML traceback.
+starts with the file's path; never an ezdxf or XML traceback, nor a warning.
+The file must be a regular file of at most ``MAX_OUTLINE_BYTES`` (a pipe or a
+device is refused before it is opened, so that nothing waits on it); numbers
+that overflow or underflow the arithmetic (a coordinate of 1e300, a radius of
+1e-320) are errors naming the entity.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import stat
+import warnings
 from pathlib import Path
 from typing import Optional, Sequence, Union
 
 import numpy as np
 
-from drakegrasp.config import MAX_LENGTH
-from drakegrasp.errors import InvalidShapeError, OutlineFileError
+from drakegrasp.config import MAX_LENGTH, MIN_LENGTH
+from drakegrasp.errors import DrakeGraspError, InvalidShapeError, OutlineFileError
 from drakegrasp.geometry import validate
 from drakegrasp.geometry.outline_dxf import (DXF_INSUNITS, DXF_REFUSED, UNITS, Chain, Drawing, map_primitive,
                                              metres_per_unit, read_dxf, write_dxf, fmt_point, is_full_circle)
@@ -53,6 +60,11 @@ __all__ = ["load_outline", "write_dxf", "write_svg", "UNITS", "DXF_INSUNITS", "D
 #: Largest coordinate (m, after the drawing's units; absolute value) of an outline: a drawing
 #: beyond it is taken for one in the wrong units (its arithmetic would also overflow).
 MAX_COORDINATE = MAX_LENGTH
+#: Smallest radius of an arc or circle, and smallest size of the whole drawing (m, after the
+#: drawing's units): below them the arithmetic underflows (a radius of 1e-320 has no chord).
+MIN_FEATURE = MIN_LENGTH
+#: Largest outline file read (bytes): a part's drawing is kilobytes; this bounds the parsing.
+MAX_OUTLINE_BYTES = 64 * 2 ** 20
 
 #: Chain tolerance, dimensionless (fraction of the drawing's size, the diagonal
 #: of the box around all its entities): two entity ends this close are one
@@ -140,7 +152,8 @@ def _polygon(prims: Sequence[Primitive]):
 
 
 def _check_coordinates(drawing: Drawing) -> None:
-    """Every number of every entity finite, and within ``MAX_COORDINATE`` once in metres."""
+    """Every number of every entity finite, within ``MAX_COORDINATE`` once in metres, every radius
+    and the drawing's size at least ``MIN_FEATURE``."""
     k = math.hypot(drawing.to_metres[0], drawing.to_metres[1])  # metres per drawing unit
     for chain in drawing.chains:
         for prim in chain.prims:
@@ -152,6 +165,31 @@ def _check_coordinates(drawing: Drawing) -> None:
                 metres = "" if drawing.unit == "m" else f" ({worst * k:.3g} m)"
                 raise OutlineFileError(f"{chain.label}: coordinate {worst:.6g} {drawing.unit}{metres} is beyond "
                                        f"{MAX_COORDINATE:g} m (wrong units? give --units)")
+            if not isinstance(prim, Line) and not prim.radius * k >= MIN_FEATURE:
+                raise OutlineFileError(f"{chain.label}: radius {prim.radius:.6g} {drawing.unit} is below "
+                                       f"{MIN_FEATURE:g} m")
+    size = validate.shape_size([c.prims for c in drawing.chains]) * k
+    if not size >= MIN_FEATURE:
+        raise OutlineFileError(f"the drawing is {size:.3g} m across, below {MIN_FEATURE:g} m (wrong units?)")
+
+
+def _check_file(path: Path) -> None:
+    """``path`` is a regular, readable file of at most ``MAX_OUTLINE_BYTES``: looked at, not opened."""
+    what = f"cannot read the {path.suffix[1:].upper()} file"
+    try:
+        info = os.stat(path)
+    except OSError as err:
+        raise OutlineFileError(f"{what}: {type(err).__name__}: {err.strerror or err}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise OutlineFileError(f"{what}: it is a folder")
+    if not stat.S_ISREG(info.st_mode):
+        raise OutlineFileError(f"{what}: it is not a regular file (a pipe, socket or device); save the drawing "
+                               "to a file")
+    if info.st_size > MAX_OUTLINE_BYTES:
+        raise OutlineFileError(f"{what}: it has {info.st_size} bytes, more than the {MAX_OUTLINE_BYTES} an outline "
+                               "may have")
+    if not os.access(path, os.R_OK):
+        raise OutlineFileError(f"{what}: permission denied")
 
 
 def _shape_from_drawing(drawing: Drawing, name: str) -> Shape:
@@ -215,12 +253,21 @@ def load_outline(path: Union[str, Path], units: Optional[str] = None) -> Shape:
     path = Path(path)
     ext = path.suffix.lower()
     try:
-        if ext == ".dxf":
-            drawing = read_dxf(path, units)
-        elif ext == ".svg":
-            drawing = read_svg(path, units)
-        else:
+        if ext not in (".dxf", ".svg"):
             raise OutlineFileError(f"unknown outline file type {path.suffix!r}: expected .dxf or .svg")
-        return _shape_from_drawing(drawing, path.stem)
+        _check_file(path)
+        with np.errstate(over="raise", divide="raise", invalid="raise"), warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            try:
+                drawing = read_dxf(path, units) if ext == ".dxf" else read_svg(path, units)
+                return _shape_from_drawing(drawing, path.stem)
+            except (FloatingPointError, OverflowError, ZeroDivisionError, RuntimeWarning) as err:
+                raise OutlineFileError(f"a number of the drawing is beyond what its arithmetic holds "
+                                       f"({type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''})") \
+                    from None
+            except ValueError as err:  # math's domain errors (an angle of 1e400 degrees...); ours are not
+                if isinstance(err, DrakeGraspError):
+                    raise
+                raise OutlineFileError(f"a number of the drawing is out of range ({err})") from None
     except (OutlineFileError, InvalidShapeError) as err:
         raise type(err)(f"{path}: {err}") from None

@@ -5,7 +5,11 @@
 attributes that keep circles round, become chains of the drawing model of
 :mod:`drakegrasp.geometry.outline_dxf` in the root's user units; Bezier
 curves become circular arcs (biarcs) within ``BEZIER_TOLERANCE``. SVG's y axis
-points down: the map to metres flips it (y_m = -k y).
+points down: the map to metres flips it (y_m = -k y). Every number must be
+finite (``1e400`` in a transform is an error naming it, not an overflow), the
+root's ``width`` and ``height`` positive (a negative one would mirror the
+drawing), and a Bezier's control points within ``MAX_COORDINATE`` metres of
+the origin, checked before the curve is fitted.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from pathlib import Path
 from typing import Optional, Union
 from xml.sax.saxutils import escape
 
+from drakegrasp.config import MAX_LENGTH
 from drakegrasp.errors import InvalidShapeError, OutlineFileError
 from drakegrasp.geometry.outline_dxf import (IDENTITY, UNITS, Chain, Drawing, Matrix, bulge_chain, compose,
                                              fmt_point, is_full_circle, map_primitive, metres_per_unit,
@@ -35,6 +40,11 @@ SVG_SEMICIRCLE_SNAP = 1e-12
 #: Deepest nesting of groups (``<g>``, ``<a>``, ``<switch>``) read.
 MAX_SVG_DEPTH = 100
 
+#: Largest distance from the origin (m, after units and transforms) of a Bezier's control
+#: point: the outline's own bound on coordinates, checked before the curve is fitted (whose
+#: arithmetic would otherwise overflow).
+MAX_COORDINATE = MAX_LENGTH
+
 #: Metres per SVG/CSS length unit (a user unit without a viewBox is one px).
 SVG_LENGTH_UNITS = {"px": 0.0254 / 96, "in": 0.0254, "cm": 1e-2, "mm": 1e-3, "pt": 0.0254 / 72,
                     "pc": 0.0254 / 6, "q": 0.25e-3}
@@ -49,11 +59,20 @@ _SVG_NOT_DRAWN = {"defs", "clipPath", "mask", "marker", "pattern", "symbol", "me
 _SVG_SHAPES = {"path", "line", "polyline", "polygon", "rect", "circle", "ellipse"}
 
 
+def _finite(token: str, label: str) -> float:
+    """The number ``token`` reads as; one beyond a float's range (1e400) is an error naming it."""
+    value = float(token)
+    if not math.isfinite(value):
+        shown = token if len(token) <= 40 else f"{token[:30]}... ({len(token)} characters)"
+        raise OutlineFileError(f"{label}: the number {shown!r} is not a finite number (beyond a float's range)")
+    return value
+
+
 def _numbers(text: Optional[str], label: str) -> list[float]:
     text = text or ""
     if _NUMBER.sub(" ", text).replace(",", " ").strip():
-        raise OutlineFileError(f"{label}: cannot read the numbers {text!r}")
-    return [float(x) for x in _NUMBER.findall(text)]
+        raise OutlineFileError(f"{label}: cannot read the numbers {text[:60]!r}")
+    return [_finite(x, label) for x in _NUMBER.findall(text)]
 
 
 def _length(el, name: str, label: str, default: Optional[float] = None) -> float:
@@ -66,8 +85,8 @@ def _length(el, name: str, label: str, default: Optional[float] = None) -> float
     match = _LENGTH.match(text)
     unit = match[2].lower() if match else None
     if match is None or (unit and unit not in SVG_LENGTH_UNITS):
-        raise OutlineFileError(f"{label}: {name}={text!r} is not a length in px, in, cm, mm, pt or pc")
-    return float(match[1]) * (SVG_LENGTH_UNITS[unit] / SVG_LENGTH_UNITS["px"] if unit else 1.0)
+        raise OutlineFileError(f"{label}: {name}={text[:60]!r} is not a length in px, in, cm, mm, pt or pc")
+    return _finite(match[1], f"{label} {name}") * (SVG_LENGTH_UNITS[unit] / SVG_LENGTH_UNITS["px"] if unit else 1.0)
 
 
 def _transform(text: str, label: str) -> Matrix:
@@ -131,7 +150,7 @@ class _PathScanner:
         if match is None:
             self.fail("a number")
         self.i = match.end()
-        return float(match[0])
+        return _finite(match[0], self.label)
 
     def flag(self) -> bool:
         self._skip()
@@ -155,7 +174,12 @@ def _svg_arc(p0, p1, rx: float, ry: float, large: bool, positive: bool, label: s
     return [arc_through(p0, p1, 2 * half if positive else -2 * half)]
 
 
-def _bezier(ctrl, tol: float, label: str) -> list:
+def _bezier(ctrl, tol: float, label: str, limit: float) -> list:
+    """A Bezier's arcs within ``tol``; its control points within ``limit`` (user units) first."""
+    far = max(max(abs(x), abs(y)) for x, y in ctrl)
+    if not far <= limit:
+        raise OutlineFileError(f"{label}: the Bezier curve ending at {fmt_point(ctrl[3])} has a control point at "
+                               f"{far:.6g} user units, beyond {MAX_COORDINATE:g} m (wrong units? give --units)")
     try:
         return cubic_to_primitives(ctrl, tol)
     except InvalidShapeError as err:
@@ -166,8 +190,9 @@ def _reflect(p, about):
     return (2 * about[0] - p[0], 2 * about[1] - p[1])
 
 
-def _path_chains(d: str, label: str, tol: float) -> list[Chain]:
-    """The subpaths of a path's ``d`` (user units), each a chain; ``tol`` bounds Bezier fits."""
+def _path_chains(d: str, label: str, tol: float, limit: float) -> list[Chain]:
+    """The subpaths of a path's ``d`` (user units), each a chain; ``tol`` bounds Bezier fits and
+    ``limit`` their control points."""
     scan, chains, prims = _PathScanner(d, label), [], []
     cur = start = (0.0, 0.0)
     last, ctrl = "", cur  # previous command and its last control point (for S and T)
@@ -210,13 +235,13 @@ def _path_chains(d: str, label: str, tol: float) -> list[Chain]:
             elif op in "CS":
                 c1 = point() if op == "C" else _reflect(ctrl, cur) if last in ("C", "S") else cur
                 c2, p = point(), point()
-                new, ctrl = _bezier((cur, c1, c2, p), tol, label), c2
+                new, ctrl = _bezier((cur, c1, c2, p), tol, label, limit), c2
             elif op in "QT":
                 q = point() if op == "Q" else _reflect(ctrl, cur) if last in ("Q", "T") else cur
                 p = point()
                 c1 = (cur[0] + 2 / 3 * (q[0] - cur[0]), cur[1] + 2 / 3 * (q[1] - cur[1]))
                 c2 = (p[0] + 2 / 3 * (q[0] - p[0]), p[1] + 2 / 3 * (q[1] - p[1]))
-                new, ctrl = _bezier((cur, c1, c2, p), tol, label), q
+                new, ctrl = _bezier((cur, c1, c2, p), tol, label, limit), q
             elif op == "A":
                 rx, ry, _ = abs(scan.number()), abs(scan.number()), scan.number()
                 large, positive = scan.flag(), scan.flag()
@@ -231,13 +256,13 @@ def _path_chains(d: str, label: str, tol: float) -> list[Chain]:
     return chains
 
 
-def _svg_element_chains(el, tag: str, label: str, tol: float) -> list[Chain]:
-    """The chains of one drawing element, in its own user units."""
+def _svg_element_chains(el, tag: str, label: str, metres: float) -> list[Chain]:
+    """The chains of one drawing element, in its own user units (``metres`` per user unit)."""
     def length(name: str, default: Optional[float] = None) -> float:
         return _length(el, name, label, default)
 
     if tag == "path":
-        return _path_chains(el.get("d", ""), label, tol)
+        return _path_chains(el.get("d", ""), label, BEZIER_TOLERANCE / metres, MAX_COORDINATE / metres)
     if tag == "line":
         p0, p1 = (length("x1", 0.0), length("y1", 0.0)), (length("x2", 0.0), length("y2", 0.0))
         return [Chain([Line(p0, p1)], label)] if p0 != p1 else []
@@ -276,6 +301,13 @@ def _svg_scale(root, units: Optional[str]) -> tuple[float, str]:
     """Metres per user unit of the root, and the unit's name for messages."""
     if units is not None:
         return UNITS[units], units
+    for name in ("width", "height"):  # without a viewBox they scale nothing, but a bad one is refused all the same
+        text = root.get(name)
+        if text is not None and not text.strip().endswith("%"):
+            match = _LENGTH.match(text)
+            if match is not None and not _finite(match[1], f"<svg> {name}") > 0:
+                raise OutlineFileError(f"<svg> {name}={text!r} must be positive (a negative one would mirror "
+                                       "the drawing)")
     if root.get("viewBox") is None:
         return SVG_LENGTH_UNITS["px"], "px"
     box = _numbers(root.get("viewBox"), "<svg> viewBox")
@@ -288,8 +320,12 @@ def _svg_scale(root, units: Optional[str]) -> tuple[float, str]:
             match = _LENGTH.match(text)
             unit = (match[2].lower() or "px") if match else None
             if unit not in SVG_LENGTH_UNITS:
-                raise OutlineFileError(f"<svg> {name}={text!r} is not a length in px, in, cm, mm, pt or pc")
-            scales.append(SVG_LENGTH_UNITS[unit] * (float(match[1]) / size))
+                raise OutlineFileError(f"<svg> {name}={text[:60]!r} is not a length in px, in, cm, mm, pt or pc")
+            value = _finite(match[1], f"<svg> {name}")
+            if not value > 0:
+                raise OutlineFileError(f"<svg> {name}={text!r} must be positive (a negative one would mirror "
+                                       "the drawing)")
+            scales.append(SVG_LENGTH_UNITS[unit] * (value / size))
     if len(scales) == 2 and not math.isclose(*scales, rel_tol=1e-6):
         raise OutlineFileError(f"<svg> width, height and viewBox scale x and y differently "
                                f"({scales[0]:.6g} and {scales[1]:.6g} m per user unit)")
@@ -332,9 +368,10 @@ def read_svg(path: Path, units: Optional[str]) -> Drawing:
     chains = []
     for el, tag, label, m in found:
         scale = math.sqrt(abs(m[0] * m[3] - m[1] * m[2]))
-        if not scale > 0:
-            raise OutlineFileError(f"{label}: its transform collapses it to a line or point")
-        for chain in _svg_element_chains(el, tag, label, BEZIER_TOLERANCE / (k * scale)):
+        if not (scale > 0 and math.isfinite(scale) and k * scale > 0):
+            raise OutlineFileError(f"{label}: its transform collapses it to a line or point, or scales it beyond "
+                                   "a float's range")
+        for chain in _svg_element_chains(el, tag, label, k * scale):
             chains.append(Chain([map_primitive(p, m, label) for p in chain.prims], chain.label, chain.closed))
     return Drawing(chains, (k, 0.0, 0.0, -k, 0.0, 0.0), unit)
 

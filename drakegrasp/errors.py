@@ -37,3 +37,26 @@ class InvalidShapeError(InvalidParameterError):
 
 class OutlineFileError(DrakeGraspError):
     """An outline file (DXF or SVG) cannot be read or holds no usable closed outline."""
+
+
+#: Longest text of a bad value quoted whole in a message; a longer one is shortened (its start and
+#: its length), so that a 5000-digit number is still one readable line.
+MAX_QUOTED_CHARS = 40
+#: The same for a file name (as long as a path may be on Linux, PATH_MAX).
+MAX_QUOTED_PATH = 4096
+
+
+def quoted(value, limit: int = MAX_QUOTED_CHARS) -> str:
+    """``repr`` of a bad value for a message, shortened past ``limit`` characters (an integer too
+    long for Python to print, beyond 4300 digits, is described by its size)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 3 * limit:
+        return f"an integer of about {int(abs(value).bit_length() * 0.30103) + 1} digits"
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit - 10]}... ({len(text)} characters)"
+
+
+def quoted_path(value) -> str:
+    """A file name as a message quotes it: whole, unless longer than any path can be."""
+    return quoted(value, MAX_QUOTED_PATH)

@@ -276,11 +276,17 @@ def potential_grasp_bound(counts: Sequence[tuple[int, bool]], n_fingers: int, mo
             _elementary_symmetric([1] * len(other), rest, cap))
 
 
-def _check_counts(counts, params: PlannerParams, what: str, spacing: float, max_candidates: int) -> None:
+#: How a message says the limits are raised, by limit (the command line's flags).
+RAISE_LIMITS = {"candidates": "raise it with --max-candidates N", "edge_points": "raise it with --max-edge-points N"}
+
+
+def _check_counts(counts, params: PlannerParams, what: str, spacing: float, max_candidates: int,
+                  how: Optional[dict] = None) -> None:
+    how = how or RAISE_LIMITS
     cap = max_candidates + 1
     candidates, combos = potential_grasp_bound(counts, params.n_fingers, params.segment_mode, cap)
     settings = f"spacing {spacing:g} m, {params.n_fingers} fingers, --mode {params.segment_mode}"
-    more = f"more than the limit of {max_candidates} (raise it with --max-candidates N)"
+    more = f"more than the limit of {max_candidates} ({how['candidates']})"
     if candidates > max_candidates:
         about = f"about {candidates:.3g}" if candidates < cap else f"over {max_candidates}"
         raise InvalidParameterError(f"{what} at {settings} implies {about} potential grasps, {more}")
@@ -289,20 +295,30 @@ def _check_counts(counts, params: PlannerParams, what: str, spacing: float, max_
                                     f"as {COMBINATION_WEIGHT} potential grasps: {more}")
 
 
-def check_shape_work(shape, spacing: float, params: PlannerParams, what: str,
-                     max_candidates: int = MAX_CANDIDATES, max_edge_points: int = MAX_EDGE_POINTS) -> None:
-    """Refuse a shape whose edge points (floor(L / s) - 1 per side and arc) or potential grasps
-    exceed the limits, before its edge model is built."""
-    counts = shape_point_counts(shape, spacing)
+def check_point_counts(counts: Sequence[tuple[int, bool]], spacing: float, params: PlannerParams, what: str,
+                       max_candidates: int = MAX_CANDIDATES, max_edge_points: int = MAX_EDGE_POINTS,
+                       how: Optional[dict] = None) -> None:
+    """Refuse segments of these (points, concave) counts whose edge points or potential grasps
+    exceed the limits; ``how`` (by limit, as :data:`RAISE_LIMITS`) says how to raise them."""
+    how = how or RAISE_LIMITS
     n_points = sum(n for n, _ in counts)
     if n_points > max_edge_points:
         raise InvalidParameterError(f"{what} at --spacing {spacing:g} m has {n_points:.3g} edge points, more than "
-                                    f"the limit of {max_edge_points} (raise it with --max-edge-points N)")
-    _check_counts(counts, params, what, spacing, max_candidates)
+                                    f"the limit of {max_edge_points} ({how['edge_points']})")
+    _check_counts(counts, params, what, spacing, max_candidates, how)
+
+
+def check_shape_work(shape, spacing: float, params: PlannerParams, what: str,
+                     max_candidates: int = MAX_CANDIDATES, max_edge_points: int = MAX_EDGE_POINTS,
+                     how: Optional[dict] = None) -> None:
+    """Refuse a shape whose edge points (floor(L / s) - 1 per side and arc) or potential grasps
+    exceed the limits, before its edge model is built."""
+    check_point_counts(shape_point_counts(shape, spacing), spacing, params, what, max_candidates, max_edge_points,
+                       how)
 
 
 def check_image_work(shape: tuple, scale, spacing: float, what: str,
-                     max_edge_points: int = MAX_EDGE_POINTS) -> None:
+                     max_edge_points: int = MAX_EDGE_POINTS, how: Optional[dict] = None) -> None:
     """Refuse an image whose border, in metres, over the spacing exceeds the edge point limit:
     the points a part as large as the image would carry (a pixel size typed in millimetres
     makes it a thousand times too many), before vision runs."""
@@ -315,7 +331,7 @@ def check_image_work(shape: tuple, scale, spacing: float, what: str,
         px = max(scale.pixel_size_x, scale.pixel_size_y)
         raise InvalidParameterError(f"{what}: {width}x{height} pixels of {px:g} m (--pixel-size is in metres) "
                                     f"at --spacing {spacing:g} m could carry about {n_points:.3g} edge points, "
-                                    f"more than the limit of {max_edge_points} (raise it with --max-edge-points N)")
+                                    f"more than the limit of {max_edge_points} ({(how or RAISE_LIMITS)['edge_points']})")
 
 
 def check_model_work(model: EdgeModel, params: PlannerParams, what: str,

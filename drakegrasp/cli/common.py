@@ -22,7 +22,7 @@ from typing import Callable, Mapping, Optional
 from drakegrasp.config import (EQUILIBRIUM_TESTS, MAX_CANDIDATES, MAX_EDGE_POINTS, MAX_FINGERS, MAX_FRICTION_COEFFICIENT,
                                MAX_INTRINSICS_PX, MAX_LENGTH, MAX_SCALE, MIN_LENGTH, MIN_SCALE, PLANNER_NAMES,
                                SAMPLING_RULES, SEGMENT_MODES, PlannerParams)
-from drakegrasp.errors import InvalidParameterError
+from drakegrasp.errors import InvalidParameterError, quoted
 
 #: Exit status of every bad input.
 EXIT_BAD_INPUT = 2
@@ -36,17 +36,11 @@ class UsageError(Exception):
 #: rule knows plain decimals only (-5, -0.5), so ``--pose 0.01 -5e-3 0.4`` would take ``-5e-3``
 #: for a flag; exponents, ``-inf`` and ``-nan`` are numbers too (the flag's type then judges them).
 NEGATIVE_NUMBER = re.compile(r"^-(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf|infinity|nan)$", re.IGNORECASE)
-#: Longest text of a bad value quoted whole in a message; a longer one is shortened (its start,
-#: its length), so that a 5000-digit number is still one readable line.
-MAX_SHOWN_CHARS = 40
 
 
 def shown(text) -> str:
-    """``repr(text)``, shortened past ``MAX_SHOWN_CHARS`` characters (start and length kept)."""
-    text = str(text)
-    if len(text) <= MAX_SHOWN_CHARS:
-        return repr(text)
-    return f"{text[:MAX_SHOWN_CHARS - 10]!r}... ({len(text)} characters)"
+    """A flag's text as a message quotes it (:func:`drakegrasp.errors.quoted`: shortened when long)."""
+    return quoted(str(text))
 
 
 class Parser(argparse.ArgumentParser):

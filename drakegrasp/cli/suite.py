@@ -1,20 +1,42 @@
-"""``drakegrasp suite``: run a verification suite (YAML) and write its rows and report."""
+"""``drakegrasp suite``: run a verification suite (YAML) and write its rows and report.
+
+Everything is checked before a file is touched or Drake is loaded: the flags, the suite file
+and its inputs (:func:`drakegrasp.suites.spec.load_suite`), the output folder and the executor
+(:class:`drakegrasp.suites.runner.SuiteSession`). Exit status 0 when every run has its row,
+1 when some runs were lost with their workers (their rows are missing: ``--resume`` runs them),
+2 for bad input.
+"""
 
 from __future__ import annotations
 
-from drakegrasp.cli.common import count
+import os
+
+from drakegrasp.cli.common import bounded_count
+from drakegrasp.suites.executors import MAX_WORKERS
+
+#: Exit status of a suite some of whose runs were lost with their workers.
+EXIT_RUNS_LOST = 1
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("suite", help="run a scripted verification suite: rows, report.json and report.html")
     p.add_argument("suite", metavar="SUITE.yaml", help="the suite file")
     p.add_argument("--out", metavar="DIR", required=True, help="folder of results.jsonl and the report")
-    p.add_argument("--workers", type=count, metavar="N", help="worker processes (default: the cores)")
+    p.add_argument("--workers", type=bounded_count(MAX_WORKERS, "the most worker processes a suite starts"),
+                   metavar="N", help=f"worker processes (default: the cores; at most {MAX_WORKERS})")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (tcp://host:port)")
     where.add_argument("--dask-local", action="store_true", help="start a local Dask cluster for the runs")
-    p.add_argument("--resume", action="store_true", help="skip the runs already in DIR/results.jsonl")
-    p.add_argument("--only", metavar="RUN_ID", help="run one run alone (its id from results.jsonl)")
+    again = p.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help="skip the runs already in DIR/results.jsonl (made with the same settings)")
+    again.add_argument("--overwrite", action="store_true",
+                       help="run afresh into a folder that holds another suite's results (or files of the "
+                            "same names): they are replaced when the first new row is written")
+    p.add_argument("--only", metavar="RUN_ID", help="repeat one run alone (its id from results.jsonl): its row "
+                   "replaces its old one, the others stay")
+    p.add_argument("--data-root", metavar="DIR", help="the folder the suite's image and outline files may lie in "
+                   "(default: the suite file's own folder)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar, even on a terminal")
     p.add_argument("--no-media", action="store_true",
                    help="no media of the worst runs in the report (the suite's media: N repeats them with "
@@ -22,30 +44,45 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
-def run(args) -> int:
+def run_functions():
+    """The run and media functions of a suite's runs (Drake layer, loaded once all is checked)."""
     from drakegrasp.sim.suite_run import capture_media, run_one
-    from drakegrasp.suites.report import build_report, make_media
-    from drakegrasp.suites.runner import run_suite
+
+    return run_one, capture_media
+
+
+def run(args) -> int:
+    from drakegrasp.suites.runner import SuiteSession
     from drakegrasp.suites.spec import load_suite, only
 
-    spec = load_suite(args.suite)
+    spec = load_suite(args.suite, data_root=args.data_root)
     runs = only(spec, args.only)
-    summary = run_suite(runs, args.out, run_one, workers=args.workers, scheduler=args.scheduler,
-                        dask_local=args.dask_local, resume=args.resume or args.only is not None,
-                        progress=False if args.no_progress else None)
-    media = None
-    if not args.no_media:
-        import logging
+    mode = "only" if args.only is not None else "resume" if args.resume else "fresh"
+    inputs = [os.path.join(r.base_dir, r.target) for r in spec.runs if r.kind in ("image", "outline")]
+    with SuiteSession(spec, args.out, runs, mode=mode, overwrite=args.overwrite, workers=args.workers,
+                      scheduler=args.scheduler, dask_local=args.dask_local, inputs=inputs) as session:
+        run_one, capture_media = run_functions()
+        summary = session.run(run_one, progress=False if args.no_progress else None)
+        media = None
+        if not args.no_media:
+            import logging
 
-        from drakegrasp.cli.scene import drake_log_deferred
+            from drakegrasp.cli.scene import drake_log_deferred
 
-        with drake_log_deferred(min_level=logging.WARNING):  # no "Meshcat listening ..." per recording
-            media = make_media(spec, args.out, capture_media)
-    report = build_report(spec, args.out, media=not args.no_media)
+            with drake_log_deferred(min_level=logging.WARNING):  # no "Meshcat listening ..." per recording
+                media = session.media(capture_media)
+        report = session.report(media=not args.no_media)
     c = report["counts"]
     print(f"suite {spec.name}: {summary['done']} runs done, {summary['skipped']} already there, "
-          f"{c['failed']} failed; {c['held']} held, {c['escaped']} escaped, {c['no_grasp']} without a grasp; "
+          f"{c['failed']} failed; {c['held']} held, {c['escaped']} escaped, {c['no_grasp']} without a grasp, "
+          f"{c['not_simulated']} not simulated; "
           + ("no media" if media is None else
              f"media of {media['captured']} runs made ({media['seconds']:.1f} s), {media['kept']} already there")
-          + f"; report in {args.out}/report.html")
+          + f"; report in {os.path.join(args.out, 'report.html')}")
+    if summary["lost"]:
+        import sys
+
+        print(f"drakegrasp: suite {spec.name}: {summary['lost']} runs were lost with their workers "
+              f"({summary['lost_error']}); --resume runs them again", file=sys.stderr)
+        return EXIT_RUNS_LOST
     return 0

@@ -2,7 +2,10 @@
 success against each camera error, the worst runs, timings, software versions) and
 ``report.html``, one self-contained page with its plots and the worst runs' media.
 
-A run *succeeds* when the planner found a grasp and the planar check held it. The confusion
+A run *succeeds* when the planner found a grasp and the planar check held it. A run whose
+simulation could not be carried out (its verdict ``not simulated``, with the reason) is counted
+apart, neither held nor escaped: it says nothing of the grasp. Only the rows of the suite's own
+runs count (a row left from an edited suite does not), each run once. The confusion
 matrix sets the planner's verdict of the executed grasp on the true outline (for a camera run,
 the grasp carried to the true part; for a direct run, the planner's own) against the
 simulation's: ``immobilizing_held``, ``immobilizing_escaped``, ``rejected_held``,
@@ -12,12 +15,8 @@ simulation's: ``immobilizing_held``, ``immobilizing_escaped``, ``rejected_held``
 the largest drawn) over the part runs that drew it (their case gave it a standard deviation),
 with the runs, the held ones and the rate per bin: how success falls with each error.
 
-Media (:func:`make_media`, after the runs): the worst runs (:func:`worst_runs`) are repeated
-alone, each from its seed, with media on (the run function is passed in, as for the runs: the
-CLI passes :func:`drakegrasp.sim.suite_run.capture_media`). Their files go to
-``DIR/media/RUN_ID/`` with a ``media.json`` that names the row they were made for (a digest of
-it), so that a resumed suite whose worst runs already have their media does no work, and says
-whether the repeat gave the same row. The page embeds them: the images as data URIs, the
+Media (:func:`drakegrasp.suites.media.make_media`, after the runs) are the worst runs
+(:func:`worst_runs`) repeated with media on, in ``DIR/media/RUN_ID/``. The page embeds them: the images as data URIs, the
 recording (Meshcat's static page) in an ``iframe`` ``srcdoc``, so that ``report.html`` stays one
 file that can be mailed or archived alone (a linked file would be lost when the page is moved;
 the price is about 2.3 MB per recording, most of it Meshcat's viewer, which the browser starts
@@ -29,17 +28,14 @@ from __future__ import annotations
 import base64
 import hashlib
 import html
-import math
 import io
 import json
+import math
 import platform
-import shutil
 import statistics
-import time
-from pathlib import Path
-from typing import Callable, Optional
+from typing import Optional
 
-from drakegrasp.suites.runner import MANIFEST, MEDIA, TIMINGS, read_rows
+from drakegrasp.suites.folder import MEDIA, REPORT_HTML, REPORT_JSON, SuiteFolder
 from drakegrasp.suites.spec import CAMERA_ERRORS
 
 #: How many of the worst runs the page lists.
@@ -50,14 +46,25 @@ ERROR_BINS = 4
 #: The media files a run may have, and what the page calls them.
 MEDIA_FILES = {"input.png": "image the planner got", "plan.png": "plan", "recording.html": "planar check"}
 #: Order of the outcomes in :func:`worst_runs` (worst first).
-WORST_ORDER = ("escaped", "no_grasp", "failed", "not_checked", "held")
+WORST_ORDER = ("escaped", "no_grasp", "failed", "not_simulated", "not_checked", "held")
+#: The verdict of a run whose simulation could not be carried out (with its reason).
+NOT_SIMULATED = "not simulated"
 #: Size (CSS pixels) of a recording's frame on the page.
 RECORDING_FRAME = (720, 420)
 
 
 def _held(row) -> bool | None:
+    """Whether the simulation held the part; None without a simulation or when it could not be
+    carried out (``not simulated``)."""
     sim = row.get("simulation")
-    return None if not sim else sim.get("verdict") == "immobilized"
+    if not isinstance(sim, dict) or not sim or sim.get("verdict") == NOT_SIMULATED:
+        return None
+    return sim.get("verdict") == "immobilized"
+
+
+def _not_simulated(row) -> bool:
+    sim = row.get("simulation")
+    return row.get("error") is None and isinstance(sim, dict) and sim.get("verdict") == NOT_SIMULATED
 
 
 def _largest_displacement(row) -> float:
@@ -69,19 +76,22 @@ def _largest_displacement(row) -> float:
 
 
 def outcome(row) -> str:
-    """``failed`` (an error), ``no_grasp``, ``held``, ``escaped`` or ``not_checked`` (a grasp and
-    no simulation: ``verification: none``)."""
+    """``failed`` (an error), ``no_grasp``, ``held``, ``escaped``, ``not_simulated`` (the
+    simulation could not be carried out) or ``not_checked`` (a grasp and no simulation:
+    ``verification: none``)."""
     if row.get("error") is not None:
         return "failed"
     if (row.get("plan") or {}).get("best") is None:
         return "no_grasp"
+    if _not_simulated(row):
+        return "not_simulated"
     held = _held(row)
     return "not_checked" if held is None else ("held" if held else "escaped")
 
 
 def worst_runs(rows: list[dict], count: int) -> list[dict]:
-    """The ``count`` worst rows: escaped first, then without a grasp, failed, not checked, held
-    (:data:`WORST_ORDER`); within each, the largest displacement first, then by id."""
+    """The ``count`` worst rows: escaped first, then without a grasp, failed, not simulated, not
+    checked, held (:data:`WORST_ORDER`); within each, the largest displacement first, then by id."""
     rank = {name: i for i, name in enumerate(WORST_ORDER)}
     key = lambda r: (rank[outcome(r)], -_largest_displacement(r), r["id"])  # noqa: E731
     return sorted(rows, key=key)[:max(count, 0)]
@@ -112,61 +122,6 @@ def success_by_error(rows: list[dict], bins: int = ERROR_BINS) -> dict:
     return out
 
 
-def row_digest(row: dict) -> str:
-    """A digest of a row as the runner writes it (sorted keys): which row media were made for."""
-    return hashlib.sha256(json.dumps(row, sort_keys=True).encode()).hexdigest()
-
-
-def _manifest(out: Path, run_id: str) -> Optional[dict]:
-    path = out / MEDIA / run_id / MANIFEST
-    try:
-        manifest = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError):
-        return None
-    if not all((path.parent / name).is_file() for name in manifest.get("files", [])):
-        return None
-    return manifest
-
-
-def make_media(spec, out_dir, capture: Callable, count: Optional[int] = None) -> dict:
-    """Repeat the ``count`` (default: the suite's ``media``) worst runs of ``out_dir`` with
-    ``capture`` (a RunSpec -> ``{"row", "files", "seconds"}``) and write their media into
-    ``out_dir/media``; a run whose media were made for its present row is skipped, and media of
-    runs no longer among the worst are removed. The captures run one after the other in this
-    process (the files are written here, wherever the runs ran). Returns ``{"captured", "kept",
-    "seconds"}``."""
-    out = Path(out_dir)
-    count = spec.media if count is None else count
-    by_id = {r.id: r for r in spec.runs}
-    chosen = [r for r in worst_runs(read_rows(out), count) if r["id"] in by_id]
-    summary = {"captured": 0, "kept": 0, "seconds": 0.0}
-    t = time.perf_counter()
-    for row in chosen:
-        digest = row_digest(row)
-        manifest = _manifest(out, row["id"])
-        if manifest is not None and manifest.get("row_digest") == digest:
-            summary["kept"] += 1
-            continue
-        folder = out / MEDIA / row["id"]
-        if folder.exists():
-            shutil.rmtree(folder)
-        folder.mkdir(parents=True)
-        got = capture(by_id[row["id"]])
-        for name, data in got["files"].items():
-            (folder / name).write_bytes(data if isinstance(data, bytes) else data.encode())
-        (folder / MANIFEST).write_text(json.dumps(
-            {"id": row["id"], "row_digest": digest, "files": sorted(got["files"]), "seconds": got["seconds"],
-             "reproduced": got["row"] == row, "error": got["row"].get("error")}, indent=1))
-        summary["captured"] += 1
-    keep = {r["id"] for r in chosen}
-    if (out / MEDIA).is_dir():
-        for folder in (out / MEDIA).iterdir():
-            if folder.name not in keep and (folder / MANIFEST).is_file():
-                shutil.rmtree(folder)
-    summary["seconds"] = time.perf_counter() - t
-    return summary
-
-
 def versions() -> dict:
     """The versions of drakegrasp, Python, numpy and Drake (as installed) that made the rows."""
     from importlib.metadata import PackageNotFoundError, version
@@ -182,27 +137,32 @@ def versions() -> dict:
     return out
 
 
-def build_report(spec, out_dir, media: bool = True) -> dict:
-    """Write ``report.json`` and ``report.html`` into ``out_dir`` from its rows (and, with
-    ``media``, the worst runs' media that :func:`make_media` wrote); the report dict."""
-    out = Path(out_dir)
-    rows = read_rows(out)
-    timings = {}
-    if (out / TIMINGS).is_file():
-        for line in (out / TIMINGS).read_text().splitlines():
-            try:
-                t = json.loads(line)
-                timings[t["id"]] = t
-            except (json.JSONDecodeError, KeyError):
-                continue
+def row_digest(row: dict) -> str:
+    """A digest of a row as the runner writes it (sorted keys): which row media were made for."""
+    return hashlib.sha256(json.dumps(row, sort_keys=True).encode()).hexdigest()
+
+
+def suite_rows(spec, folder: SuiteFolder) -> list[dict]:
+    """The rows of the suite's own runs, each run once (its last complete row)."""
+    ids = {r.id for r in spec.runs}
+    return [r for r in folder.rows() if r["id"] in ids]
+
+
+def build_report(spec, folder: SuiteFolder, media: bool = True) -> dict:
+    """Write ``report.json`` and ``report.html`` into the suite's folder from its rows (and, with
+    ``media``, the worst runs' media that :func:`drakegrasp.suites.media.make_media` wrote); the
+    report dict."""
+    rows = suite_rows(spec, folder)
+    timings = folder.timings()
     cases = []
     for c, case in enumerate(spec.cases):
-        mine = [r for r in rows if r["case"] == c]
+        mine = [r for r in rows if r.get("case") == c]
         held = [r for r in mine if _held(r)]
         cases.append({"case": c, "input": {k: v for k, v in case.items() if k not in ("settings",)},
                       "runs": len(mine), "failed": sum(r.get("error") is not None for r in mine),
                       "no_grasp": sum(r.get("error") is None and (r.get("plan") or {}).get("best") is None
                                       for r in mine),
+                      "not_simulated": sum(outcome(r) == "not_simulated" for r in mine),
                       "held": len(held), "success_rate": len(held) / len(mine) if mine else None})
     matrix = {"immobilizing_held": 0, "immobilizing_escaped": 0, "rejected_held": 0, "rejected_escaped": 0}
     for r in rows:
@@ -213,11 +173,11 @@ def build_report(spec, out_dir, media: bool = True) -> dict:
         matrix[key] += 1
     judged = sum(matrix.values())
     matrix["rate"] = (matrix["immobilizing_held"] + matrix["rejected_escaped"]) / judged if judged else None
-    run_times = [t["run"] for t in timings.values() if "run" in t]
+    run_times = [t["run"] for t in timings.values() if isinstance(t.get("run"), (int, float))]
     repeat = f"drakegrasp suite {spec.path} --out DIR --only RUN_ID"
     worst = []
     for r in worst_runs(rows, max(WORST_RUNS, spec.media if media else 0)):
-        manifest = _manifest(out, r["id"]) if media else None
+        manifest = folder.media_manifest(r["id"]) if media else None
         fresh = manifest is not None and manifest.get("row_digest") == row_digest(r)
         d = _largest_displacement(r)
         worst.append({"id": r["id"], "outcome": outcome(r), "largest_displacement": d if math.isfinite(d) else None,
@@ -232,8 +192,8 @@ def build_report(spec, out_dir, media: bool = True) -> dict:
         "counts": {"runs": len(rows), "failed": sum(r.get("error") is not None for r in rows),
                    "no_grasp": sum(c["no_grasp"] for c in cases), "held": sum(c["held"] for c in cases),
                    "escaped": sum(_held(r) is False for r in rows),
-                   "not_checked": sum(r.get("error") is None and _held(r) is None and
-                                      (r.get("plan") or {}).get("best") is not None for r in rows)},
+                   "not_simulated": sum(outcome(r) == "not_simulated" for r in rows),
+                   "not_checked": sum(outcome(r) == "not_checked" for r in rows)},
         "cases": cases, "agreement": matrix, "success_by_error": success_by_error(rows),
         "worst_runs": worst,
         "timings_s": {"median_run": statistics.median(run_times) if run_times else None,
@@ -241,8 +201,8 @@ def build_report(spec, out_dir, media: bool = True) -> dict:
         "versions": versions(),
         "repeat_one": repeat,
     }
-    (out / "report.json").write_text(json.dumps(report, indent=1))
-    (out / "report.html").write_text(_page(report, rows, out))
+    folder.replace(REPORT_JSON, json.dumps(report, indent=1))
+    folder.replace(REPORT_HTML, _page(report, rows, folder))
     return report
 
 
@@ -335,22 +295,23 @@ def _mm(displacement: Optional[float]) -> str:
     return "(escaped at once)" if displacement is None else f"{displacement * 1e3:.3f}"
 
 
-def _data_uri(path: Path, mime: str) -> str:
-    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode()
+def _data_uri(data: bytes, mime: str) -> str:
+    return f"data:{mime};base64," + base64.b64encode(data).decode()
 
 
-def _media_section(report: dict, out: Path) -> str:
+def _media_section(report: dict, folder: SuiteFolder) -> str:
     e = html.escape
     parts = []
     for w in report["worst_runs"]:
         m = w["media"]
         if m is None:
             continue
-        files = m["files"]
+        files = {name: folder.read_media(w["id"], name) for name in m["files"]}
+        files = {name: data for name, data in files.items() if data is not None}
         note = "" if m["reproduced"] else " <b>(the repeat did not give the same row)</b>"
         error = f"<p>error: {e(m['error'])}</p>" if m.get("error") else ""
         images = "".join(f"<figure><img class='media' alt='{e(MEDIA_FILES[name])} of {e(w['id'])}' "
-                          f"src='{_data_uri(out / files[name], 'image/png')}'><figcaption>{e(MEDIA_FILES[name])}"
+                          f"src='{_data_uri(files[name], 'image/png')}'><figcaption>{e(MEDIA_FILES[name])}"
                           "</figcaption></figure>" for name in ("input.png", "plan.png") if name in files)
         recording = ""
         check = f"{report.get('verification', 'planar')} check"
@@ -358,22 +319,22 @@ def _media_section(report: dict, out: Path) -> str:
             width, height = RECORDING_FRAME
             recording = (f"<figure><iframe class='recording' title='{e(check)} of {e(w['id'])}' loading='lazy' "
                          f"width='{width}' height='{height}' "
-                         f"srcdoc=\"{e((out / files['recording.html']).read_text(), quote=True)}\"></iframe>"
+                         f"srcdoc=\"{e(files['recording.html'].decode(errors='replace'), quote=True)}\"></iframe>"
                          f"<figcaption>{e(check)} (Meshcat recording: press play in its controls; also "
-                         f"<code>{e(files['recording.html'])}</code>)</figcaption></figure>")
+                         f"<code>{e(m['files']['recording.html'])}</code>)</figcaption></figure>")
         parts.append(f"<section id='media-{e(w['id'])}'><h3>{e(w['id'])}: {e(w['outcome'])}, largest displacement "
                      f"{_mm(w['largest_displacement'])} mm{note}</h3>{error}<p><code>{e(w['repeat'])}</code></p>"
                      f"<div class='media'>{images}</div>{recording}</section>")
     return "".join(parts)
 
 
-def _page(report: dict, rows: list[dict], out: Path) -> str:
+def _page(report: dict, rows: list[dict], folder: SuiteFolder) -> str:
     e = html.escape
     counts = "".join(f"<tr><th>{e(k)}</th><td>{v}</td></tr>" for k, v in report["counts"].items())
     rate = lambda c: "" if c["success_rate"] is None else f"{c['success_rate']:.2f}"  # noqa: E731
     cases = "".join(f"<tr><td>{c['case']}</td><td>{e(json.dumps(c['input']))}</td><td>{c['runs']}</td>"
-                    f"<td>{c['held']}</td><td>{c['no_grasp']}</td><td>{c['failed']}</td><td>{rate(c)}</td></tr>"
-                    for c in report["cases"])
+                    f"<td>{c['held']}</td><td>{c['no_grasp']}</td><td>{c['not_simulated']}</td><td>{c['failed']}</td>"
+                    f"<td>{rate(c)}</td></tr>" for c in report["cases"])
     by_id = {r["id"]: r for r in rows}
     link = lambda w: f"<a href='#media-{e(w['id'])}'>below</a>" if w["media"] else ""  # noqa: E731
     failed = [r for r in rows if r.get("error") is not None][:WORST_RUNS]
@@ -388,7 +349,7 @@ def _page(report: dict, rows: list[dict], out: Path) -> str:
                       for title, src in _figures(report, rows))
     if not report["success_by_error"]:
         figures += "<h2>Success against each camera error</h2><p>No run drew a camera error.</p>"
-    media = _media_section(report, out)
+    media = _media_section(report, folder)
     t = report["timings_s"]
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{e(report['name'])}</title>"
             "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
@@ -400,7 +361,7 @@ def _page(report: dict, rows: list[dict], out: Path) -> str:
             f"<p>runs {t['total_run']:.1f} s in all (median {t['median_run'] or 0.0:.2f} s); media of "
             f"{t['media_runs']} runs {t['total_media']:.1f} s</p>"
             "<h2>Cases</h2><table><tr><th>case</th><th>input</th><th>runs</th><th>held</th><th>no grasp</th>"
-            f"<th>failed</th><th>success</th></tr>{cases}</table>{figures}"
+            f"<th>not simulated</th><th>failed</th><th>success</th></tr>{cases}</table>{figures}"
             "<h2>Worst runs</h2><table><tr><th>run</th><th>input</th><th>outcome</th><th>largest displacement (mm)"
             f"</th><th>planner on the true outline</th><th>media</th><th>repeat alone</th></tr>{worst_rows}</table>"
             f"<h2>Failed runs</h2><table>{failed_rows or '<tr><td>none</td></tr>'}</table>"

@@ -1,137 +1,156 @@
-"""Running a suite: local worker processes or a Dask cluster, rows written as runs finish, resumable.
+"""Running a suite: everything checked first, then the folder claimed, the runs run, rows written as
+they finish; media and report after.
+
+A :class:`SuiteSession` opens in this order, and refuses with one error before anything is
+written: the output folder (:class:`~drakegrasp.suites.folder.SuiteFolder`: writable, whose
+outputs are this suite's or replaceable, no link among them, no input among them), the
+executor (:func:`~drakegrasp.suites.executors.make_executor`: a scheduler address is checked
+to answer as a Dask scheduler with workers), then the folder is made and locked.
 
 ``results.jsonl`` gets one line per run as it finishes (a failed run is a row with its error);
-the runs' timings go to ``timings.jsonl`` beside it, so that the rows themselves are the same
-whoever ran them and in whatever order. ``resume`` skips the runs already in ``results.jsonl``.
-The run function is passed in (the CLI passes :func:`drakegrasp.sim.suite_run.run_one`), so this
-module needs no Drake. A progress bar (tqdm) shows runs done, failed, the rate and the time
-left on a terminal, and nothing otherwise.
+the runs' timings go to ``timings.jsonl`` beside it (with the host and process that ran each), so
+that the rows themselves are the same whoever ran them and in whatever order. Modes:
+
+- ``fresh``: every run; the new rows replace the old ones when the first of them is written;
+- ``resume``: the runs without a row, or whose row was made for other settings (an edited
+  suite), repeated; a torn last line is cut off first;
+- ``only``: the given runs repeated, their rows replacing their old ones, the others kept.
+
+A run whose worker was lost (a crash, a killed process, a cluster going away) has no row (so
+that ``--resume`` runs it again) and is counted in the summary's ``lost``. The run function is
+passed in (the CLI passes :func:`drakegrasp.sim.suite_run.run_one`), so this module needs no
+Drake. A progress bar (tqdm) shows runs done, failed, the rate and the time left on a
+terminal, and nothing otherwise.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
+import math
 import sys
-from pathlib import Path
 from typing import Callable, Iterable, Optional
 
-from drakegrasp.errors import InvalidParameterError
+from drakegrasp.suites.executors import make_executor
+from drakegrasp.suites.folder import SuiteFolder, identity
 
-RESULTS = "results.jsonl"
-TIMINGS = "timings.jsonl"
-#: Folder of the worst runs' media (:func:`drakegrasp.suites.report.make_media`) and the manifest
-#: in each run's folder; a suite run afresh (not resumed) removes them with the rows.
-MEDIA = "media"
-MANIFEST = "media.json"
-
-
-def done_ids(out_dir: Path) -> set[str]:
-    """Ids of the runs already in ``out_dir/results.jsonl`` (a torn last line is ignored)."""
-    path = out_dir / RESULTS
-    ids = set()
-    if path.is_file():
-        for line in path.read_text().splitlines():
-            try:
-                ids.add(json.loads(line)["id"])
-            except (json.JSONDecodeError, KeyError, TypeError):
-                continue
-    return ids
+#: The ways a suite runs into its folder (module docstring).
+MODES = ("fresh", "resume", "only")
+#: Relative agreement of a row's settings with its run's for the row to count as that run's on
+#: resume (the rows keep 12 digits of every float).
+SETTINGS_TOLERANCE = 1e-9
 
 
-def read_rows(out_dir: Path) -> list[dict]:
-    """Every complete row of ``out_dir/results.jsonl``, in the order written."""
-    rows = []
-    path = Path(out_dir) / RESULTS
-    if path.is_file():
-        for line in path.read_text().splitlines():
-            try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError:
-                continue
-    return rows
+def same_run(row: dict, run) -> bool:
+    """Whether ``row`` was made for ``run`` as the suite now gives it (same id, seed, input and
+    settings)."""
+    def same(a, b) -> bool:
+        if isinstance(a, bool) or isinstance(b, bool):
+            return a is b
+        if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+            return math.isclose(a, b, rel_tol=SETTINGS_TOLERANCE, abs_tol=1e-15)
+        if isinstance(a, dict) and isinstance(b, dict):
+            return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+        if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+            return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+        return a == b
+
+    return all(same(row.get(key), value) for key, value in run.to_dict().items())
 
 
-def _executor(workers: int, scheduler: Optional[str], dask_local: bool):
-    """(submit, as_completed, close) over a local process pool or a Dask client."""
-    if scheduler is not None or dask_local:
+class SuiteSession:
+    """One suite at work in its folder: ``with SuiteSession(...) as s: s.run(...); s.media(...);
+    s.report(...)``. Construction checks everything and claims the folder (module docstring)."""
+
+    def __init__(self, spec, out: str, runs: Optional[Iterable] = None, mode: str = "fresh",
+                 overwrite: bool = False, workers: Optional[int] = None, scheduler: Optional[str] = None,
+                 dask_local: bool = False, inputs: Iterable[str] = ()):
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        self.spec, self.mode = spec, mode
+        self.runs = list(spec.runs if runs is None else runs)
+        inputs = [spec.path, *inputs]
+        self.folder = SuiteFolder(out, identity(spec))
+        self.folder.check(mode, overwrite, inputs)
+        self.executor = make_executor(workers, scheduler, dask_local)
         try:
-            from distributed import Client, LocalCluster, as_completed
-        except ImportError:
-            raise InvalidParameterError("Dask is not installed: pip install 'dask[distributed]'") from None
-        if dask_local:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
-            client = Client(cluster)
-        else:
-            try:
-                client = Client(scheduler, timeout="10s")
-            except (OSError, TimeoutError) as error:
-                raise InvalidParameterError(f"no Dask scheduler answers at {scheduler!r}: {error}") from None
-            cluster = None
+            self.fresh = self.folder.claim(mode, overwrite, inputs)
+        except BaseException:
+            self.executor.close()
+            raise
 
-        def close():
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    def __enter__(self) -> "SuiteSession":
+        return self
 
-        return (lambda fn, arg: client.submit(fn, arg, pure=False)), (lambda fs: as_completed(fs)), \
-            (lambda f: f.result()), close
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    def __exit__(self, *exc) -> None:
+        self.close()
 
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
-    return pool.submit, as_completed, (lambda f: f.result()), (lambda: pool.shutdown(wait=True))
+    def close(self) -> None:
+        try:
+            self.executor.close()
+        finally:
+            self.folder.release()
 
+    def todo(self) -> list:
+        """The runs to run in this mode."""
+        if self.fresh or self.mode == "only":
+            return list(self.runs)
+        self.folder.repair()
+        rows = {r["id"]: r for r in self.folder.rows()}
+        return [r for r in self.runs if not (r.id in rows and same_run(rows[r.id], r))]
 
-def run_suite(runs: Iterable, out_dir: str, run_one: Callable, workers: Optional[int] = None,
-              scheduler: Optional[str] = None, dask_local: bool = False, resume: bool = False,
-              progress: Optional[bool] = None) -> dict:
-    """Run ``runs`` (RunSpecs) with ``run_one``; append their rows to ``out_dir``; a summary dict.
+    def run(self, run_one: Callable, progress: Optional[bool] = None) -> dict:
+        """Run the runs with ``run_one`` (a RunSpec -> row) and write their rows; a summary dict."""
+        todo = self.todo()
+        summary = {"runs": len(self.runs), "skipped": len(self.runs) - len(todo), "done": 0, "failed": 0,
+                   "lost": 0, "lost_error": None, "executor": self.executor.name}
+        if not todo:
+            if not self.fresh:
+                self.folder.compact()
+            return summary
+        from tqdm import tqdm
 
-    ``workers``: local processes (default: the number of cores), or Dask workers with
-    ``dask_local``; ``scheduler``: the address of a running Dask scheduler (``tcp://...``).
-    """
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InvalidParameterError(f"--out {str(out_dir)!r} is a file, not a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    workers = workers or os.cpu_count() or 1
-    if workers < 1:
-        raise InvalidParameterError(f"--workers must be >= 1, got {workers}")
-    runs = list(runs)
-    skip = done_ids(out) if resume else set()
-    if not resume and (out / RESULTS).exists():
-        (out / RESULTS).unlink()
-        (out / TIMINGS).unlink(missing_ok=True)
-        if (out / MEDIA).is_dir():
-            for folder in (out / MEDIA).iterdir():
-                if (folder / MANIFEST).is_file():
-                    shutil.rmtree(folder)
-    todo = [r for r in runs if r.id not in skip]
-    summary = {"runs": len(runs), "skipped": len(runs) - len(todo), "done": 0, "failed": 0}
-    if not todo:
-        return summary
-    show = sys.stderr.isatty() if progress is None else progress
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(todo), disable=not show, unit="run", dynamic_ncols=True)
-    submit, completed, result_of, close = _executor(workers, scheduler, dask_local)
-    try:
-        futures = [submit(run_one, run) for run in todo]
-        with open(out / RESULTS, "a") as results, open(out / TIMINGS, "a") as timings:
-            for future in completed(futures):
-                row = result_of(future)
-                timing = row.pop("timings_s", {})
-                results.write(json.dumps(row, sort_keys=True) + "\n")
-                results.flush()
-                timings.write(json.dumps({"id": row["id"], **timing}) + "\n")
-                timings.flush()
+        show = sys.stderr.isatty() if progress is None else progress
+        bar = tqdm(total=len(todo), disable=not show, unit="run", dynamic_ncols=True)
+        writer = self.folder.writer(self.fresh)
+        try:
+            futures = {self.executor.submit(run_one, run): run for run in todo}
+            for future in self.executor.completed(list(futures)):
+                try:
+                    made = future.result()
+                except Exception as error:  # noqa: BLE001 - the worker was lost: no row, --resume repeats it
+                    summary["lost"] += 1
+                    summary["lost_error"] = summary["lost_error"] or f"{type(error).__name__}: {error}".splitlines()[0]
+                    continue
+                row = made["result"]
+                timing = {**row.pop("timings_s", {}), "worker": f"{made['host']}:{made['pid']}"}
+                writer.write(row, timing)
                 summary["done"] += 1
                 summary["failed"] += row.get("error") is not None
                 bar.update(1)
                 bar.set_postfix(failed=summary["failed"])
-    finally:
-        bar.close()
-        close()
-    return summary
+        finally:
+            bar.close()
+            writer.close()
+        if not self.fresh:
+            self.folder.compact()
+        return summary
+
+    def media(self, capture: Callable, count: Optional[int] = None) -> dict:
+        """The worst runs' media, made on the executor's workers (:mod:`drakegrasp.suites.media`)."""
+        from drakegrasp.suites.media import make_media
+
+        return make_media(self.spec, self.folder, capture, count, executor=self.executor)
+
+    def report(self, media: bool = True) -> dict:
+        """``report.json`` and ``report.html`` of the folder's rows (:mod:`drakegrasp.suites.report`)."""
+        from drakegrasp.suites.report import build_report
+
+        return build_report(self.spec, self.folder, media=media)
+
+
+def run_suite(spec, out: str, run_one: Callable, runs: Optional[Iterable] = None, mode: str = "fresh",
+              overwrite: bool = False, workers: Optional[int] = None, scheduler: Optional[str] = None,
+              dask_local: bool = False, progress: Optional[bool] = None) -> dict:
+    """Run a suite's runs (or ``runs`` of it) into ``out`` in ``mode``: the rows only, no media or
+    report; a summary dict (:meth:`SuiteSession.run`)."""
+    with SuiteSession(spec, out, runs, mode, overwrite, workers, scheduler, dask_local) as session:
+        return session.run(run_one, progress)

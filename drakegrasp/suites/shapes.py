@@ -19,18 +19,22 @@ from drakegrasp.geometry.shapes import Arc, Line, Shape, circle_loop
 MAX_DRAWS = 50
 #: Gap (m) kept between notches, holes and the corners.
 GAP = 1.5 * MM
+#: Ranges drawn from (mm): width, height, notch radius, hole radius; and the counts (inclusive)
+#: of notched sides and of holes.
+WIDTH_MM, HEIGHT_MM, NOTCH_RADIUS_MM, HOLE_RADIUS_MM = (20, 40), (15, 30), (2.5, 5.0), (1.0, 5.0)
+NOTCHES, HOLES = (1, 3), (0, 2)
 
 
 def random_notched(seed: int) -> Example:
     """The ``random-notched`` shape of ``seed``."""
     rng = np.random.default_rng(seed)
-    w, h = rng.uniform(20, 40) * MM, rng.uniform(15, 30) * MM
+    w, h = rng.uniform(*WIDTH_MM) * MM, rng.uniform(*HEIGHT_MM) * MM
     corners = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
     for _ in range(MAX_DRAWS):
-        sides = rng.choice(4, size=int(rng.integers(1, 4)), replace=False)
-        notches = {int(s): (rng.uniform(0.3, 0.7), rng.uniform(2.5, 5.0) * MM) for s in sides}
-        holes = [((rng.uniform(0.25, 0.75) * w, rng.uniform(0.25, 0.75) * h), rng.uniform(1.0, 5.0) * MM)
-                 for _ in range(int(rng.integers(0, 3)))]
+        sides = rng.choice(4, size=int(rng.integers(NOTCHES[0], NOTCHES[1] + 1)), replace=False)
+        notches = {int(s): (rng.uniform(0.3, 0.7), rng.uniform(*NOTCH_RADIUS_MM) * MM) for s in sides}
+        holes = [((rng.uniform(0.25, 0.75) * w, rng.uniform(0.25, 0.75) * h), rng.uniform(*HOLE_RADIUS_MM) * MM)
+                 for _ in range(int(rng.integers(HOLES[0], HOLES[1] + 1)))]
         if _fits(w, h, notches, holes):
             break
     else:
@@ -71,4 +75,21 @@ def _fits(w: float, h: float, notches: dict, holes: list) -> bool:
     return True
 
 
+def random_notched_bounds(spacing: float) -> list[list[tuple[int, bool]]]:
+    """Upper bounds of the (points, concave) counts (:func:`~drakegrasp.geometry.edges.shape_point_counts`)
+    of every ``random-notched`` shape at ``spacing``, one list per structure it can draw (notched
+    sides, holes; none: the plain rectangle): every side as long as the longest, every notch and
+    hole of the largest radius. The work bounds grow with every count, so a structure's bound
+    holds for each of its shapes: a suite checks its shapes cases without drawing them."""
+    from drakegrasp.geometry.edges import point_count
+
+    side = point_count(max(WIDTH_MM[1], HEIGHT_MM[1]) * MM, spacing)
+    notch = point_count(math.pi * NOTCH_RADIUS_MM[1] * MM, spacing)
+    hole = point_count(2 * math.pi * HOLE_RADIUS_MM[1] * MM, spacing)
+    structures = [(0, 0)] + [(n, h) for n in range(NOTCHES[0], NOTCHES[1] + 1) for h in range(HOLES[0], HOLES[1] + 1)]
+    return [[(side, False)] * (4 + n) + [(notch, True)] * n + [(hole, True)] * h for n, h in structures]
+
+
 GENERATORS = {"random-notched": random_notched}
+#: The count bounds of each generator (:func:`random_notched_bounds`), by name.
+GENERATOR_BOUNDS = {"random-notched": random_notched_bounds}

@@ -23,18 +23,29 @@ Every run gets its own seed from the suite's seed, the case's index and the run'
 SeedSequence), so that any run can be repeated alone (``drakegrasp suite FILE --only ID``).
 Lengths in metres; errors as standard deviations (m, rad; ``pixel_sigma`` in grey levels,
 ``blur_sigma`` in pixels, ``exposure`` and ``focal_error`` relative).
+
+Everything is bounded and checked before a run starts: the file (a regular file of at most
+``MAX_SUITE_BYTES``, at most ``MAX_SUITE_NODES`` values once its aliases are followed), every
+number's range (lengths as the command line's, the seed a 64-bit integer, each camera error at
+most its ``CAMERA_NOISE_MAX``), the runs counted before they are expanded (at most ``MAX_RUNS``),
+the input files and each run's planner work (:mod:`drakegrasp.suites.checks`).
 """
 
 from __future__ import annotations
 
 import math
+import os
+import re
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
-from drakegrasp.errors import InvalidParameterError
+from drakegrasp.config import MAX_FINGERS, MAX_LENGTH, MIN_LENGTH
+from drakegrasp.errors import InvalidParameterError, quoted, quoted_path
+from drakegrasp.suites import checks
 
 #: What ``verification`` may say.
 VERIFICATIONS = ("planar", "full", "none")
@@ -56,11 +67,29 @@ CAMERA_ERRORS = {"pixel_sigma": ("pixel_sigma", "grey levels"), "blur_sigma": ("
                  "exposure": ("exposure", "relative"), "height_error": ("height_error", "m"),
                  "x_error": ("xy_error", "m"), "y_error": ("xy_error", "m"), "yaw_error": ("yaw_error", "rad"),
                  "focal_error": ("focal_error", "relative")}
-#: Most runs one suite may expand to (a guard against a typo such as ``count: 5000000``).
+#: Largest standard deviation of each camera error (its unit as in CAMERA_ERRORS): beyond them
+#: the image is noise or the camera elsewhere, and a blur's kernel (about 6 sigma wide) would grow
+#: without bound.
+CAMERA_NOISE_MAX = {"pixel_sigma": 255.0, "blur_sigma": 50.0, "exposure": 1.0, "height_error": 1.0,
+                    "xy_error": 1.0, "yaw_error": math.pi, "focal_error": 0.5}
+#: Most runs one suite may expand to (a guard against a typo such as ``count: 5000000``), counted
+#: before any case is expanded.
 MAX_RUNS = 100_000
 #: How many of the worst runs the report repeats for their media, unless the suite's ``media``
 #: says otherwise (each costs about one run again, with its recording).
 MEDIA_RUNS = 3
+#: Most runs a suite may ask media of (each adds about 2.3 MB to report.html).
+MAX_MEDIA_RUNS = 100
+#: Largest seed (a 64-bit integer, as the command line's --seed).
+MAX_SEED = 2 ** 63 - 1
+#: Largest suite file read (bytes), and most values it may hold once YAML's aliases are followed
+#: (a few kilobytes of nested aliases would otherwise stand for billions of values).
+MAX_SUITE_BYTES = 2 ** 20
+MAX_SUITE_NODES = 100_000
+#: Units an outline case may give (metres per drawing unit: drakegrasp.geometry.outline_dxf.UNITS).
+OUTLINE_UNITS = ("mm", "cm", "m", "in")
+#: Settings that are lengths (m), held to the command line's range [MIN_LENGTH, MAX_LENGTH].
+LENGTH_SETTINGS = ("spacing", "delta_g", "finger_radius", "pixel_size")
 
 
 @dataclass(frozen=True)
@@ -95,22 +124,24 @@ class SuiteSpec:
     media: int = MEDIA_RUNS
 
 
-def _number(value, where: str, low: float = 0.0, integer: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InvalidParameterError(f"suite {where} must be a finite number, got {value!r}")
+def _number(value, where: str, low: float = 0.0, integer: bool = False, high: Optional[float] = None) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+            (isinstance(value, float) and not math.isfinite(value)):
+        raise InvalidParameterError(f"suite {where} must be a finite number, got {quoted(value)}")
     if integer and int(value) != value:
-        raise InvalidParameterError(f"suite {where} must be an integer, got {value!r}")
-    if value < low:
-        raise InvalidParameterError(f"suite {where} must be >= {low:g}, got {value!r}")
+        raise InvalidParameterError(f"suite {where} must be an integer, got {quoted(value)}")
+    if value < low or (high is not None and value > high):
+        bound = f">= {low:g}" if high is None else f"from {low:g} to {high:g}"
+        raise InvalidParameterError(f"suite {where} must be {bound}, got {quoted(value)}")
     return int(value) if integer else float(value)
 
 
 def _mapping(value, where: str, allowed) -> dict:
     if not isinstance(value, dict):
         raise InvalidParameterError(f"suite {where} must be a mapping, got {type(value).__name__}")
-    unknown = sorted(set(value) - set(allowed))
+    unknown = sorted((k for k in value if k not in allowed), key=str)
     if unknown:
-        raise InvalidParameterError(f"suite {where}: unknown key {unknown[0]!r}; known: {', '.join(allowed)}")
+        raise InvalidParameterError(f"suite {where}: unknown key {quoted(unknown[0])}; known: {', '.join(allowed)}")
     return value
 
 
@@ -119,15 +150,71 @@ def _settings(value, where: str) -> dict:
     for key, v in _mapping(value or {}, where, SETTINGS).items():
         if key == "weights":
             if not isinstance(v, list) or len(v) != 2:
-                raise InvalidParameterError(f"suite {where}.weights must be [w1, w2], got {v!r}")
+                raise InvalidParameterError(f"suite {where}.weights must be [w1, w2], got {quoted(v)}")
             out[key] = [_number(w, f"{where}.weights") for w in v]
         elif key == "fingers":
-            out[key] = _number(v, f"{where}.fingers", 3, integer=True)
+            out[key] = _number(v, f"{where}.fingers", 3, integer=True, high=MAX_FINGERS)
         else:
-            if _number(v, f"{where}.{key}") <= 0:
-                raise InvalidParameterError(f"suite {where}.{key} must be positive, got {v!r}")
-            out[key] = float(v)
+            out[key] = _number(v, f"{where}.{key}", MIN_LENGTH, high=MAX_LENGTH)
     return out
+
+
+def _check_file(file: Path, path: str) -> str:
+    """The text of the suite file: a regular file (not a pipe), readable, not too large."""
+    try:
+        info = os.stat(file)
+    except OSError:
+        raise InvalidParameterError(f"suite file not found: {quoted_path(str(path))}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise InvalidParameterError(f"suite file {quoted_path(str(path))} is not a regular file (a folder, pipe or device)")
+    if info.st_size > MAX_SUITE_BYTES:
+        raise InvalidParameterError(f"suite file {quoted_path(str(path))} has {info.st_size} bytes, more than the "
+                                    f"{MAX_SUITE_BYTES} a suite file may have")
+    try:
+        return file.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        reason = error.strerror if isinstance(error, OSError) else "it is not UTF-8 text"
+        raise InvalidParameterError(f"suite file {quoted_path(str(path))} cannot be read: {reason}") from None
+
+
+#: A run of digits too long for Python to read as an integer (it reads at most 4300).
+_LONG_DIGITS = re.compile(r"\d{4300,}")
+
+
+def _parse(text: str, path: str):
+    """The YAML of a suite file; one error naming the problem (the line of a too long number)."""
+    import yaml
+
+    name = quoted_path(str(path))
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise InvalidParameterError(f"suite file {name} is not valid YAML: {first}") from None
+    except RecursionError:
+        raise InvalidParameterError(f"suite file {name} nests its values too deeply to be read") from None
+    except ValueError:  # an integer beyond what Python reads
+        found = _LONG_DIGITS.search(text)
+        where = f"line {text.count(chr(10), 0, found.start()) + 1}: " if found else ""
+        raise InvalidParameterError(f"suite file {name}: {where}a number of "
+                                    f"{len(found[0]) if found else 'too many'} digits cannot be read") from None
+    _count_values(data, name)
+    return data
+
+
+def _count_values(data, name: str) -> None:
+    """At most MAX_SUITE_NODES values, counting each alias where it is used."""
+    todo, seen = [data], 0
+    while todo:
+        value = todo.pop()
+        seen += 1
+        if seen > MAX_SUITE_NODES:
+            raise InvalidParameterError(f"suite file {name} holds more than {MAX_SUITE_NODES} values once its "
+                                        "aliases are followed")
+        if isinstance(value, dict):
+            todo += list(value.keys()) + list(value.values())
+        elif isinstance(value, (list, tuple)):
+            todo += list(value)
 
 
 def run_seed(seed: int, case: int, index: int) -> int:
@@ -135,44 +222,55 @@ def run_seed(seed: int, case: int, index: int) -> int:
     return int(np.random.SeedSequence([seed, case, index]).generate_state(1)[0])
 
 
-def load_suite(path: str) -> SuiteSpec:
-    """The suite in the YAML file ``path`` with its runs expanded; one error naming any bad value."""
-    import yaml
+def load_suite(path: str, data_root: Optional[str] = None) -> SuiteSpec:
+    """The suite in the YAML file ``path`` with its runs expanded; one error naming any bad value.
 
+    ``data_root`` (``--data-root``): the folder the cases' input files may lie in (default: the
+    suite file's own folder; :mod:`drakegrasp.suites.checks`)."""
+    if not isinstance(path, str) or not path:
+        raise InvalidParameterError(f"suite file must be a file name, got {quoted(path)}")
     file = Path(path)
-    if not file.is_file():
-        raise InvalidParameterError(f"suite file not found: {str(path)!r}")
-    try:
-        data = yaml.safe_load(file.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as error:
-        first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-        raise InvalidParameterError(f"suite file {str(path)!r} is not valid YAML: {first}") from None
+    data = _parse(_check_file(file, path), path)
+    root = checks.data_root(file, data_root)
     top = _mapping(data, "file", ("name", "seed", "verification", "media", "defaults", "cases"))
     name = top.get("name", file.stem)
     if not isinstance(name, str) or not name:
-        raise InvalidParameterError(f"suite name must be a non-empty string, got {name!r}")
-    seed = _number(top.get("seed", 0), "seed", 0, integer=True)
+        raise InvalidParameterError(f"suite name must be a non-empty string, got {quoted(name)}")
+    seed = _number(top.get("seed", 0), "seed", 0, integer=True, high=MAX_SEED)
     verification = top.get("verification", "planar")
-    if verification not in VERIFICATIONS:
+    if not isinstance(verification, str) or verification not in VERIFICATIONS:
         raise InvalidParameterError(f"suite verification must be one of {', '.join(VERIFICATIONS)}, "
-                                    f"got {verification!r}")
-    media = _number(top.get("media", MEDIA_RUNS), "media", 0, integer=True)
+                                    f"got {quoted(verification)}")
+    media = _number(top.get("media", MEDIA_RUNS), "media", 0, integer=True, high=MAX_MEDIA_RUNS)
     defaults = _settings(top.get("defaults"), "defaults")
     cases = top.get("cases")
     if not isinstance(cases, list) or not cases:
         raise InvalidParameterError("suite cases must be a non-empty list")
-    runs = []
+    base = Path(os.path.abspath(file.parent))  # absolute: a Dask worker may start elsewhere
+    runs: list = []
     for c, case in enumerate(cases):
-        runs += _expand(case, c, seed, verification, defaults, file.parent)
-        if len(runs) > MAX_RUNS:
-            raise InvalidParameterError(f"suite expands to more than {MAX_RUNS} runs (at case {c})")
+        runs += _expand(case, c, seed, verification, defaults, base, root, MAX_RUNS - len(runs))
     return SuiteSpec(name, seed, verification, tuple(runs), str(file), tuple(cases), media)
 
 
-def _expand(case, c: int, seed: int, verification: str, defaults: dict, base: Path) -> list[RunSpec]:
+def _count(value, where: str, room: int) -> int:
+    """A case's number of runs, at least 1 and at most ``room`` (what MAX_RUNS leaves), read
+    before any run is made."""
+    n = _number(value, where, 1, integer=True)
+    if n > room:
+        raise InvalidParameterError(f"suite {where} {quoted(n)} would make more than {MAX_RUNS} runs in all "
+                                    f"(room for {room} more)")
+    return n
+
+
+def _expand(case, c: int, seed: int, verification: str, defaults: dict, base: Path, root: Path,
+            room: int) -> list[RunSpec]:
     from drakegrasp.catalog import example_names
 
     where = f"cases[{c}]"
+    if room < 1:
+        raise InvalidParameterError(f"suite {where}: the cases before it already make {MAX_RUNS} runs, the most "
+                                    "a suite may have")
     if not isinstance(case, dict):
         raise InvalidParameterError(f"suite {where} must be a mapping, got {type(case).__name__}")
     kinds = [k for k in KINDS if k in case]
@@ -193,37 +291,40 @@ def _expand(case, c: int, seed: int, verification: str, defaults: dict, base: Pa
         str(base))
     if kind in ("part", "example"):
         name = case[kind]
-        if name not in example_names():
-            raise InvalidParameterError(f"suite {where}.{kind} {name!r} is unknown; known: {', '.join(example_names())}")
+        if not isinstance(name, str) or name not in example_names():
+            raise InvalidParameterError(f"suite {where}.{kind} {quoted(name)} is unknown; known: "
+                                        f"{', '.join(example_names())}")
+        checks.check_work(kind, name, settings, where)
         if kind == "example":
             return [make(0, name)]
-        poses = _number(case.get("poses", 1), f"{where}.poses", 1, integer=True)
-        noise = {k: _number(v, f"{where}.camera_noise.{k}")
+        poses = _count(case.get("poses", 1), f"{where}.poses", room)
+        noise = {k: _number(v, f"{where}.camera_noise.{k}", high=CAMERA_NOISE_MAX[k])
                  for k, v in _mapping(case.get("camera_noise") or {}, f"{where}.camera_noise", CAMERA_NOISE).items()}
         return [make(i, name, noise) for i in range(poses)]
     if kind in ("image", "outline"):
         target = case[kind]
-        if not isinstance(target, str) or not (base / target).is_file():
-            raise InvalidParameterError(f"suite {where}.{kind}: file not found: {target!r} (relative to the suite file)")
+        path = checks.input_file(base, target, root, f"{where}.{kind}")
         extra = {}
         if kind == "image":
             if "pixel_size" not in case:
                 raise InvalidParameterError(f"suite {where}: an image needs pixel_size (m per pixel)")
-            extra["pixel_size"] = _number(case["pixel_size"], f"{where}.pixel_size")
+            extra["pixel_size"] = _number(case["pixel_size"], f"{where}.pixel_size", MIN_LENGTH, high=MAX_LENGTH)
         if kind == "outline" and "units" in case:
-            if case["units"] not in ("mm", "m", "in"):
-                raise InvalidParameterError(f"suite {where}.units must be mm, m or in, got {case['units']!r}")
+            if not isinstance(case["units"], str) or case["units"] not in OUTLINE_UNITS:
+                raise InvalidParameterError(f"suite {where}.units must be one of {', '.join(OUTLINE_UNITS)}, "
+                                            f"got {quoted(case['units'])}")
             extra["units"] = case["units"]
+        checks.check_work(kind, target, {**settings, **extra}, where, path)
         run = make(0, target)
         return [RunSpec(run.id, c, kind, target, run.seed, {**settings, **extra}, {}, verification, str(base))]
     spec = _mapping(case["shapes"], f"{where}.shapes", ("generator", "count"))
-    if spec.get("generator") not in GENERATORS:
+    generator = spec.get("generator")
+    if not isinstance(generator, str) or generator not in GENERATORS:
         raise InvalidParameterError(f"suite {where}.shapes.generator must be one of {', '.join(GENERATORS)}, "
-                                    f"got {spec.get('generator')!r}")
-    count = _number(spec.get("count", 1), f"{where}.shapes.count", 1, integer=True)
-    if count > MAX_RUNS:
-        raise InvalidParameterError(f"suite {where}.shapes.count must be at most {MAX_RUNS}, got {count}")
-    return [make(i, spec["generator"]) for i in range(count)]
+                                    f"got {quoted(generator)}")
+    count = _count(spec.get("count", 1), f"{where}.shapes.count", room)
+    checks.check_work(kind, generator, settings, where)
+    return [make(i, generator) for i in range(count)]
 
 
 def only(spec: SuiteSpec, run_id: Optional[str]) -> tuple[RunSpec, ...]:
@@ -232,6 +333,6 @@ def only(spec: SuiteSpec, run_id: Optional[str]) -> tuple[RunSpec, ...]:
         return spec.runs
     chosen = tuple(r for r in spec.runs if r.id == run_id)
     if not chosen:
-        raise InvalidParameterError(f"suite {spec.name!r} has no run {run_id!r} (ids run from "
+        raise InvalidParameterError(f"suite {quoted(spec.name)} has no run {quoted(run_id)} (ids run from "
                                     f"{spec.runs[0].id} to {spec.runs[-1].id})")
     return chosen

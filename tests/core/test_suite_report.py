@@ -10,9 +10,9 @@ import re
 
 import pytest
 
-from drakegrasp.suites.report import (MANIFEST, MEDIA, build_report, make_media, outcome, row_digest,
-                                      success_by_error, worst_runs)
-from drakegrasp.suites.runner import RESULTS, run_suite
+from drakegrasp.suites.folder import MEDIA, MEDIA_MANIFEST as MANIFEST, RESULTS, SuiteFolder, identity
+from drakegrasp.suites.media import make_media
+from drakegrasp.suites.report import build_report, outcome, row_digest, success_by_error, worst_runs
 from drakegrasp.suites.spec import load_suite
 
 
@@ -29,9 +29,10 @@ def row(i, verdict="immobilized", peak=1e-4, best=True, error=None, errors=None,
 
 def test_outcomes_and_the_worst_runs_come_in_their_order():
     rows = [row(0, peak=1e-3), row(1, "mobile", peak=5e-3), row(2, best=False), row(3, error="ImageError: x"),
-            row(4, peak=2e-3), row(5, "mobile", peak=9e-3), row(6, verdict=None)]
-    assert [outcome(r) for r in rows] == ["held", "escaped", "no_grasp", "failed", "held", "escaped", "not_checked"]
-    assert [r["id"][-1] for r in worst_runs(rows, 10)] == ["5", "1", "2", "3", "6", "4", "0"]
+            row(4, peak=2e-3), row(5, "mobile", peak=9e-3), row(6, verdict=None), row(7, "not simulated")]
+    assert [outcome(r) for r in rows] == ["held", "escaped", "no_grasp", "failed", "held", "escaped", "not_checked",
+                                          "not_simulated"]
+    assert [r["id"][-1] for r in worst_runs(rows, 10)] == ["5", "1", "2", "3", "7", "6", "4", "0"]
     assert [r["id"][-1] for r in worst_runs(rows, 2)] == ["5", "1"]
     assert worst_runs(rows, 0) == []
 
@@ -78,13 +79,22 @@ def suite(tmp_path):
     path = tmp_path / "fake.yaml"
     path.write_text(SUITE)
     spec = load_suite(str(path))
-    out = tmp_path / "out"
-    out.mkdir()
+    folder = SuiteFolder(str(tmp_path / "out"), identity(spec))
+    folder.claim("fresh", overwrite=False)
     rows = [row(0, peak=1e-4, errors={"height_error": 0.001}, noise={"height_error": 0.005}),
             row(1, "mobile", peak=3e-3, errors={"height_error": 0.004}, noise={"height_error": 0.005}),
             row(2, peak=2e-3, errors={"height_error": 0.002}, noise={"height_error": 0.005})]
-    (out / RESULTS).write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in rows))
-    return spec, out, {r["id"]: r for r in rows}
+    write_rows(folder, rows)
+    yield spec, folder, {r["id"]: r for r in rows}
+    folder.release()
+
+
+def write_rows(folder, rows):
+    """The rows as the runner writes them, afresh."""
+    writer = folder.writer(fresh=True)
+    for r in rows:
+        writer.write(r, {"run": 0.5})
+    writer.close()
 
 
 def capturer(rows, calls):
@@ -97,15 +107,16 @@ def capturer(rows, calls):
 
 
 def test_media_of_the_worst_runs_are_made_once_and_embedded(suite):
-    spec, out, rows = suite
+    spec, folder, rows = suite
+    out = folder.path
     calls = []
-    first = make_media(spec, out, capturer(rows, calls))
+    first = make_media(spec, folder, capturer(rows, calls))
     assert calls == ["000-0001", "000-0002"] and first["captured"] == 2 and first["kept"] == 0
     manifest = json.loads((out / MEDIA / "000-0001" / MANIFEST).read_text())
     assert manifest["row_digest"] == row_digest(rows["000-0001"]) and manifest["reproduced"] is True
-    again = make_media(spec, out, capturer(rows, calls))  # a resumed suite: nothing to do
+    again = make_media(spec, folder, capturer(rows, calls))  # a resumed suite: nothing to do
     assert calls == ["000-0001", "000-0002"] and again["captured"] == 0 and again["kept"] == 2
-    report = build_report(spec, out)
+    report = build_report(spec, folder)
     media = {w["id"]: w["media"] for w in report["worst_runs"]}
     assert media["000-0000"] is None and media["000-0001"]["files"]["plan.png"] == "media/000-0001/plan.png"
     assert report["timings_s"]["media_runs"] == 2 and report["timings_s"]["total_media"] == 0.5
@@ -116,50 +127,56 @@ def test_media_of_the_worst_runs_are_made_once_and_embedded(suite):
     frames = [html.unescape(f) for f in re.findall(r'srcdoc="([^"]*)"', page)]
     assert frames == [f"<html><script>var run = '{i}' && 1;</script></html>" for i in ("000-0001", "000-0002")]
     assert "data:image/png;base64," in page and page.count("<img class='plot'") == 4
-    off = build_report(spec, out, media=False)
+    off = build_report(spec, folder, media=False)
     assert all(w["media"] is None for w in off["worst_runs"]) and "srcdoc" not in (out / "report.html").read_text()
 
 
 def test_media_follow_the_rows_and_fewer_worst_runs_remove_the_rest(suite, tmp_path):
-    spec, out, rows = suite
+    spec, folder, rows = suite
+    out = folder.path
     calls = []
-    make_media(spec, out, capturer(rows, calls))
+    make_media(spec, folder, capturer(rows, calls))
     changed = dict(rows["000-0002"], plan={"best": {"quality": 0.5}})
     rows["000-0002"] = changed
-    (out / RESULTS).write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in rows.values()))
-    make_media(spec, out, capturer(rows, calls))
+    write_rows(folder, rows.values())
+    make_media(spec, folder, capturer(rows, calls))
     assert calls == ["000-0001", "000-0002", "000-0002"]  # only the changed row is repeated
-    make_media(spec, out, capturer(rows, calls), count=1)
+    make_media(spec, folder, capturer(rows, calls), count=1)
     assert sorted(p.name for p in (out / MEDIA).iterdir()) == ["000-0001"]
     lying = dict(rows)
     lying["000-0001"] = dict(rows["000-0001"], error="RuntimeError: not the same")
     (out / MEDIA / "000-0001" / MANIFEST).unlink()
-    make_media(spec, out, capturer(lying, calls), count=1)
-    report = build_report(spec, out)
+    make_media(spec, folder, capturer(lying, calls), count=1)
+    report = build_report(spec, folder)
     assert report["worst_runs"][0]["media"]["reproduced"] is False
     assert "did not give the same row" in (out / "report.html").read_text()
 
 
 def test_a_part_that_escaped_at_once_is_the_worst_and_valid_json(suite):
-    spec, out, rows = suite
+    spec, folder, rows = suite
+    out = folder.path
     gone = dict(rows["000-0000"], simulation={"verdict": "mobile", "disturbances": [], "settle": {},
                                               "escaped_during": "settling"})
-    (out / RESULTS).write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in [gone, rows["000-0001"]]))
-    report = build_report(spec, out, media=False)
+    write_rows(folder, [gone, rows["000-0001"]])
+    report = build_report(spec, folder, media=False)
     assert [(w["id"], w["largest_displacement"]) for w in report["worst_runs"]] == [("000-0000", None),
                                                                                  ("000-0001", 3e-3)]
     json.loads((out / "report.json").read_text(), parse_constant=lambda c: pytest.fail(f"{c} in report.json"))
     assert "(escaped at once)" in (out / "report.html").read_text()
 
 
-def test_a_suite_run_afresh_removes_the_media_with_the_rows(suite):
-    spec, out, rows = suite
-    make_media(spec, out, capturer(rows, []))
-    (out / MEDIA / "notes").mkdir()  # not ours: kept
-    run_suite([], out, run_one=None, resume=True)
-    assert (out / MEDIA / "000-0001" / MANIFEST).is_file()
-    run_suite([], out, run_one=None, resume=False)
-    assert not (out / RESULTS).exists() and sorted(p.name for p in (out / MEDIA).iterdir()) == ["notes"]
+def test_runs_that_could_not_be_simulated_are_counted_apart(suite):
+    spec, folder, rows = suite
+    judged = {k: dict(r, planner_on_true_outline="immobilizing") for k, r in rows.items()}
+    unsimulated = dict(judged["000-0002"], simulation={"verdict": "not simulated",
+                                                       "reason": "the contact simulation did not converge"})
+    write_rows(folder, [judged["000-0000"], judged["000-0001"], unsimulated])
+    report = build_report(spec, folder, media=False)
+    c = report["counts"]
+    assert (c["held"], c["escaped"], c["not_simulated"], c["failed"], c["not_checked"]) == (1, 1, 1, 0, 0)
+    assert report["cases"][0]["not_simulated"] == 1 and report["cases"][0]["success_rate"] == pytest.approx(1 / 3)
+    m = report["agreement"]  # the unsimulated run is no evidence for or against the planner
+    assert (m["immobilizing_held"], m["immobilizing_escaped"], m["rate"]) == (1, 1, 0.5)
 
 
 def test_the_suite_names_how_many_runs_get_media(tmp_path):

@@ -25,15 +25,17 @@ cases:
   - example: square-3
   - example: triangle
   - shapes: {generator: random-notched, count: 5}
-  - image: broken.png
+  - image: dark.png
     pixel_size: 1.0e-4
 """
 
 
 @pytest.fixture(scope="module")
 def suite_file(tmp_path_factory):
+    import cv2
+
     folder = tmp_path_factory.mktemp("suite")
-    (folder / "broken.png").write_bytes(b"not a png at all")
+    cv2.imwrite(str(folder / "dark.png"), np.zeros((40, 40), np.uint8))  # an image, of no part: the run fails
     path = folder / "small.yaml"
     path.write_text(SUITE)
     return path
@@ -70,7 +72,7 @@ def test_the_report_adds_up_and_a_failed_run_is_a_row(pool_run):
     assert c["failed"] + c["no_grasp"] + c["held"] + c["escaped"] + c["not_checked"] == c["runs"]
     assert sum(case["runs"] for case in report["cases"]) == c["runs"]
     failed = [r for r in lines if r["error"]]
-    assert len(failed) == 1 and failed[0]["kind"] == "image" and "broken.png" in failed[0]["error"]
+    assert len(failed) == 1 and failed[0]["kind"] == "image" and "single grey level" in failed[0]["error"]
     m = report["agreement"]
     judged = m["immobilizing_held"] + m["immobilizing_escaped"] + m["rejected_held"] + m["rejected_escaped"]
     assert judged == c["held"] + c["escaped"] - sum(r.get("planner_on_true_outline") is None and r.get("simulation")

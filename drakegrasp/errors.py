@@ -54,7 +54,7 @@ def quoted(value, limit: int = MAX_QUOTED_CHARS) -> str:
     text = repr(value)
     if len(text) <= limit:
         return text
-    return f"{text[:limit - 10]}... ({len(text)} characters)"
+    return f"{text[:limit - 10]}... ({len(value) if isinstance(value, str) else len(text)} characters)"
 
 
 def quoted_path(value) -> str:

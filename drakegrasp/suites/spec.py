@@ -131,7 +131,8 @@ def _number(value, where: str, low: float = 0.0, integer: bool = False, high: Op
     if integer and int(value) != value:
         raise InvalidParameterError(f"suite {where} must be an integer, got {quoted(value)}")
     if value < low or (high is not None and value > high):
-        bound = f">= {low:g}" if high is None else f"from {low:g} to {high:g}"
+        show = lambda v: str(int(v)) if integer else f"{v:g}"  # noqa: E731 - an integer's bounds exactly
+        bound = f">= {show(low)}" if high is None else f"from {show(low)} to {show(high)}"
         raise InvalidParameterError(f"suite {where} must be {bound}, got {quoted(value)}")
     return int(value) if integer else float(value)
 
@@ -181,13 +182,38 @@ def _check_file(file: Path, path: str) -> str:
 _LONG_DIGITS = re.compile(r"\d{4300,}")
 
 
+def _loader():
+    """PyYAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the last)."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":  # "<<: *base": its keys may be overridden
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    twice = key in seen
+                    seen.add(key)
+                except TypeError:  # an unhashable key: PyYAML says so itself
+                    continue
+                if twice:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"key {quoted(key)} is given twice (line {key_node.start_mark.line + 1})",
+                        key_node.start_mark)
+            return super().construct_mapping(node, deep)
+
+    return Loader
+
+
 def _parse(text: str, path: str):
     """The YAML of a suite file; one error naming the problem (the line of a too long number)."""
     import yaml
 
     name = quoted_path(str(path))
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_loader())  # noqa: S506 - a safe loader
     except yaml.YAMLError as error:
         first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
         raise InvalidParameterError(f"suite file {name} is not valid YAML: {first}") from None

@@ -96,6 +96,29 @@ def files(tmp_path_factory):
     (d / "inf.svg").write_text(svg.format('<polygon points="0,0 1e999,0 10,10"/>'))
     (d / "deep.svg").write_text(svg.format("<g>" * 3000 + '<rect width="10" height="10"/>' + "</g>" * 3000))
     (d / "ellipse.svg").write_text(svg.format('<ellipse cx="5" cy="5" rx="4" ry="2"/>'))
+    (d / "rotate.svg").write_text(svg.format('<rect width="10" height="10" transform="rotate(1e400)"/>'))
+    (d / "skew.svg").write_text(svg.format('<rect width="10" height="10" transform="skewY(1e999)"/>'))
+    (d / "speck.svg").write_text(svg.format('<circle cx="5" cy="5" r="1e-320"/>'))
+    (d / "huge-bezier.svg").write_text(svg.format('<path d="M 0 0 C 1e300 1e300 -1e300 1e300 10 0 Z"/>'))
+    (d / "mirrored.svg").write_text('<svg xmlns="http://www.w3.org/2000/svg" width="-40mm" height="-40mm" '
+                                    'viewBox="0 0 40 40"><rect width="10" height="10"/></svg>')
+    doc = ezdxf.new()
+    doc.modelspace().add_circle((0, 0), 1e-320)
+    doc.saveas(d / "speck.dxf")
+    doc = ezdxf.new()  # ten levels of ten INSERTs each: 1e10 lines in a few kilobytes
+    block = None
+    for level in range(10):
+        layout = doc.blocks.new(f"B{level}")
+        for i in range(10):
+            if block is None:
+                layout.add_line((0, 0), (1, i + 1))
+            else:
+                layout.add_blockref(block, (i, 0))
+        block = f"B{level}"
+    doc.modelspace().add_blockref(block, (0, 0))
+    doc.saveas(d / "fan-out.dxf")
+    os.mkfifo(d / "pipe.dxf")
+    os.mkfifo(d / "pipe.svg")
     (d / "a-file").write_text("in the way")
     return d
 
@@ -148,6 +171,15 @@ def _cases(d):
         ("outline infinite number", ["plan", d / "inf.svg"], "not a finite number"),
         ("outline nested too deep", ["plan", d / "deep.svg"], "deep"),
         ("outline ellipse", ["plan", d / "ellipse.svg"], "not that of a circle"),
+        ("outline rotate 1e400", ["plan", d / "rotate.svg"], "'1e400'"),
+        ("outline skewY 1e999", ["plan", d / "skew.svg"], "'1e999'"),
+        ("outline radius 1e-320", ["plan", d / "speck.svg"], "radius 9.99989e-321"),
+        ("outline DXF radius 1e-320", ["plan", d / "speck.dxf"], "radius 9.99989e-321"),
+        ("outline Bezier of huge control points", ["plan", d / "huge-bezier.svg"], "1e+300"),
+        ("outline negative width", ["plan", d / "mirrored.svg"], "width='-40mm'"),
+        ("outline DXF INSERT fan-out", ["plan", d / "fan-out.dxf"], "expands to more than"),
+        ("outline a pipe (DXF)", ["plan", d / "pipe.dxf"], "not a regular file"),
+        ("outline a pipe (SVG)", ["plan", d / "pipe.svg"], "not a regular file"),
         ("outline missing", ["plan", d / "missing.svg"], "missing.svg"),
         ("outline in feet", ["plan", d / "square.dxf", "--units", "ft"], "'ft'"),
         ("outline in metres: too large", ["plan", d / "square.dxf", "--units", "m"], "--max-edge-points"),
@@ -163,6 +195,10 @@ def _cases(d):
         ("finger radius 1e300", ["plan", *ex, "--finger-radius", "1e300"], "--finger-radius"),
         ("finger radius 1e-300", ["plan", *ex, "--finger-radius", "1e-300"], "--finger-radius"),
         ("spacing negative", ["plan", *ex, "--spacing=-1e-3"], "'-1e-3'"),
+        ("spacing negative, as a value", ["plan", *ex, "--spacing", "-1e-3"], "'-1e-3'"),
+        ("spacing -inf, as a value", ["plan", *ex, "--spacing", "-inf"], "'-inf'"),
+        ("finger radius of 5000 digits", ["plan", *ex, "--finger-radius", "9" * 5000], "5000 characters"),
+        ("candidates of 5000 digits", ["plan", *ex, "--max-candidates", "9" * 5000], "5000 characters"),
         ("spacing 1e300", ["plan", *ex, "--spacing", "1e300"], "--spacing"),
         ("spacing 1e-300", ["plan", *ex, "--spacing", "1e-300"], "--spacing"),
         ("tiny spacing", ["plan", *ex, "--spacing", "1e-5"], "--max-candidates"),
@@ -226,6 +262,17 @@ def test_bad_input_is_one_line_and_exit_2(capsys, files, monkeypatch, case):
     assert_refused(capsys, argv, needle)
     after = {p.name: p.read_bytes() for p in files.iterdir() if p.is_file()}
     assert after == before  # nothing written, nothing overwritten, no temporary file left
+
+
+def test_negative_numbers_in_any_form_are_values():
+    from drakegrasp.cli import build_parser
+
+    parser = build_parser()
+    for text, value in (("-5e-3", -5e-3), ("-5E-3", -5e-3), ("-.5", -0.5), ("-5.", -5.0), ("-5e+2", -500.0)):
+        args = parser.parse_args(["execute", "--scene", "part1", "--pose", "0.01", text, "0.4"])
+        assert args.pose == [0.01, value, 0.4], text
+    args = parser.parse_args(["plan", "--example", "square-1", "--weights", "-0.5", "1.5"])
+    assert args.weights == [-0.5, 1.5]  # read as numbers, refused later by their own check
 
 
 def test_the_matrix_has_forty_cases_at_least():

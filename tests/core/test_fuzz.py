@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import os
 import tempfile
 from pathlib import Path
 
@@ -202,3 +203,149 @@ def flag_lists(draw):
        flags=flag_lists())
 def test_any_flag_values_give_a_result_or_one_line(source, flags):
     check_contract(["plan", *source, *flags, "--max-candidates", str(FUZZ_MAX_CANDIDATES)])
+
+
+# --- suite files and output folders --------------------------------------------------------------
+
+#: Values a suite file's fields are drawn from (YAML texts) beside good ones: at the edges of every
+#: range and beyond them.
+SUITE_EDGES = ("0", "-1", "2.5", "1.0e-6", "1.0e-9", "0.0", ".nan", ".inf", "1.0e+300", "1e300", "a", "[]", "{}",
+               "null", "true", "1000000000", "9223372036854775808", "7" * 30, "7" * 4400)
+SUITE_FILES = ("part.png", "square.svg", "dark.png", "pipe.png", "missing.png", "../outside.png", "/etc/hostname",
+               "link.png", "''", "5")
+#: States of the output folder before the suite runs (see _prepare_out).
+OUT_STATES = ("new", "empty", "user", "foreign", "linked-media", "linked-rows", "file", "under-file", "blank")
+
+
+def _value(good):
+    """Mostly a good value (a strategy), else one of the edges."""
+    return st.one_of(*[good] * 8, st.sampled_from(SUITE_EDGES))
+
+
+@st.composite
+def suite_texts(draw):
+    """A suite file: mostly well formed, with values drawn from the edges of every range."""
+    if draw(st.integers(0, 9)) == 0:  # any text at all
+        return draw(st.text(alphabet=st.sampled_from(list("ab:{}[],-!&*|>'\"\n\t #%@.01")), max_size=60))
+    small = st.sampled_from(["1", "2", "3"])
+    cases = []
+    for _ in range(draw(st.sampled_from([1, 1, 2, 3, 0]))):
+        kind = draw(st.sampled_from(["example", "shapes", "image", "outline", "part"] * 3 + ["junk"]))
+        if kind == "part":
+            noise = draw(st.sampled_from(["", ", camera_noise: {pixel_sigma: 2.0}",
+                                          f", camera_noise: {{blur_sigma: {draw(_value(small))}}}",
+                                          ", camera_noise: {wobble: 1}"]))
+            cases.append(f"{{part: {draw(st.sampled_from(['part1', 'square-1'] * 4 + ['nope']))}, "
+                         f"poses: {draw(_value(small))}{noise}}}")
+        elif kind == "example":
+            setting = draw(st.sampled_from(["spacing: ", "finger_radius: ", "fingers: "] * 3 + ["sparkle: "]))
+            good = st.sampled_from(["1.0e-3", "1.5e-3"]) if "fingers" not in setting else small
+            cases.append(f"{{example: {draw(st.sampled_from(['disc', 'square-1', 'triangle'] * 3 + ['nope', '[1]']))}, "
+                         f"settings: {{{setting}{draw(_value(good))}}}}}")
+        elif kind == "shapes":
+            cases.append(f"{{shapes: {{generator: {draw(st.sampled_from(['random-notched'] * 6 + ['blobs']))}, "
+                         f"count: {draw(_value(small))}}}}}")
+        elif kind == "image":
+            cases.append(f"{{image: {draw(st.sampled_from(SUITE_FILES[:1] * 8 + SUITE_FILES[2:]))}, "
+                         f"pixel_size: {draw(_value(st.just('1.0e-4')))}}}")
+        elif kind == "outline":
+            cases.append(f"{{outline: {draw(st.sampled_from(SUITE_FILES[1:2] * 8 + SUITE_FILES[2:]))}, "
+                         f"units: {draw(st.sampled_from(['mm'] * 6 + ['in', 'ft']))}}}")
+        else:
+            cases.append(draw(st.sampled_from(SUITE_EDGES)))
+    lines = [f"cases: [{', '.join(cases)}]"]
+    for key in draw(st.lists(st.sampled_from(["name", "seed", "verification", "media", "defaults", "junk"]),
+                             max_size=3, unique=True)):
+        value = {"name": _value(st.just("nightly")), "seed": _value(st.just("7")), "media": _value(small),
+                 "verification": st.sampled_from(["planar", "none", "full", "x"]),
+                 "defaults": st.builds("{{spacing: {}}}".format, _value(st.just("1.0e-3")))}.get(key, small)
+        lines.append(f"{key}: {draw(value)}")
+    return "\n".join(draw(st.permutations(lines)))
+
+
+def _prepare_inputs(root: Path) -> Path:
+    """The suite's folder with its input files (and files outside it); returns the folder."""
+    from drakegrasp.catalog import get_example
+    from drakegrasp.geometry.outline_files import write_svg
+    from drakegrasp.vision.render import render_shape
+
+    suites = root / "suites"
+    suites.mkdir()
+    example = get_example("square-2")
+    cv2.imwrite(str(suites / "part.png"), render_shape(example.shape, example.render_pixel_size).image)
+    cv2.imwrite(str(suites / "dark.png"), np.zeros((40, 40), np.uint8))
+    cv2.imwrite(str(root / "outside.png"), np.zeros((40, 40), np.uint8))
+    write_svg(get_example("square-1").shape, suites / "square.svg")
+    os.mkfifo(suites / "pipe.png")
+    os.symlink(root / "outside.png", suites / "link.png")
+    (root / "victim").mkdir()
+    (root / "victim" / "a.txt").write_text("the user's, outside the suite's folder")
+    return suites
+
+
+def _prepare_out(root: Path, state: str) -> str:
+    """The --out of ``state``: new, empty, holding the user's files, another suite's results
+    (made by the stand-ins), a linked media folder or rows file, a file, under a file, or ''."""
+    from suite_support import use_stand_ins
+
+    out = root / "out"
+    if state in ("new", "blank"):
+        return "" if state == "blank" else str(out)
+    if state in ("file", "under-file"):
+        out.write_text("a file of the user's")
+        return str(out / "sub") if state == "under-file" else str(out)
+    out.mkdir()
+    (out / "notes.txt").write_text("the user's notes")
+    (out / MEDIA_FOLDER).mkdir()
+    (out / MEDIA_FOLDER / "mine").mkdir()
+    (out / MEDIA_FOLDER / "mine" / "media.json").write_text("{}")
+    if state == "user":
+        (out / "report.html").write_text("the user's page")
+    elif state == "foreign":
+        other = root / "other.yaml"
+        other.write_text("name: other\nmedia: 1\ncases: [{example: square-1}]")
+        with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stdout(io.StringIO()):
+            use_stand_ins(patch)
+            assert main(["suite", str(other), "--out", str(out), "--no-progress"]) == 0
+    elif state == "linked-media":
+        os.rename(out / MEDIA_FOLDER, root / "media-was")
+        os.symlink(root / "victim", out / MEDIA_FOLDER)
+    elif state == "linked-rows":
+        os.symlink(root / "victim" / "a.txt", out / "results.jsonl")
+    return str(out)
+
+
+MEDIA_FOLDER = "media"
+#: The files a suite writes into its folder (and its manifest).
+OUTPUT_NAMES = ("results.jsonl", "timings.jsonl", "report.json", "report.html", ".drakegrasp-suite.json")
+
+
+@given(text=suite_texts(), state=st.sampled_from(OUT_STATES),
+       flags=st.lists(st.sampled_from([["--resume"], ["--overwrite"], ["--only", "000-0000"], ["--no-media"]] * 3
+                                      + [["--workers", "2"], ["--workers", "100000"], ["--data-root", "ROOT"],
+                                         ["--scheduler", "tcp://127.0.0.1:1"], ["--scheduler", "not a url"]]),
+                      max_size=2))
+def test_any_suite_and_output_folder_give_a_result_or_one_line_and_lose_nothing(text, state, flags):
+    from suite_support import folder_state, use_stand_ins
+
+    with tempfile.TemporaryDirectory() as folder:
+        root = Path(folder)
+        suites = _prepare_inputs(root)
+        (suites / "s.yaml").write_text(text)
+        out = _prepare_out(root, state)
+        argv = ["suite", str(suites / "s.yaml"), "--out", out, "--no-progress",
+                *[str(root) if x == "ROOT" else x for group in flags for x in group]]
+        before = folder_state(root)
+        with pytest.MonkeyPatch.context() as patch:
+            use_stand_ins(patch)
+            code = check_contract(argv)
+        after = folder_state(root)
+        if code == 2:
+            assert after == before, argv  # refused: nothing written at all
+        replaceable = {"out/.drakegrasp-suite.lock"}  # held by each suite in turn
+        if ["--overwrite"] in flags:  # outputs of another suite, or files of their names: replaced
+            replaceable |= {p for p in before if p.startswith("out/") and not p.startswith("out/media/mine")
+                            and p.split("/")[1] in OUTPUT_NAMES + ("media",)}
+        for path, digest in before.items():  # everything else there was is there, unchanged
+            if path not in replaceable:
+                assert after.get(path) == digest, (argv, path)

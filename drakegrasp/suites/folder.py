@@ -23,6 +23,7 @@ and the real path of its file, and every file and media folder it wrote) and the
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import fcntl
 import json
@@ -58,6 +59,7 @@ _NOFOLLOW = os.O_NOFOLLOW | os.O_CLOEXEC
 def check_out(out) -> Path:
     """``--out``: a folder that exists or can be made, and takes a new file; one error naming it
     otherwise (nothing is made: a probe folder is made and removed)."""
+    out = os.fspath(out) if isinstance(out, os.PathLike) else out
     if not isinstance(out, str) or not out.strip() or "\0" in out:
         raise InvalidParameterError(f"--out {quoted_path(out)} names no folder")
     path = Path(out)
@@ -114,6 +116,29 @@ def parse_rows(data: bytes) -> tuple[dict, int]:
     return rows, extra
 
 
+def read_rows(out_dir) -> list[dict]:
+    """Each run's last complete row in ``out_dir/results.jsonl`` (never through a link)."""
+    try:
+        return list(parse_rows(read_regular(Path(out_dir) / RESULTS))[0].values())
+    except FileNotFoundError:
+        return []
+
+
+@contextlib.contextmanager
+def claimed(spec, where):
+    """``where`` as a claimed :class:`SuiteFolder` of ``spec``: itself when it is one, else the
+    folder at that path, claimed (locked, this suite's) for as long as the block runs."""
+    if isinstance(where, SuiteFolder):
+        yield where
+        return
+    folder = SuiteFolder(str(where), identity(spec))
+    folder.claim("resume", overwrite=False)
+    try:
+        yield folder
+    finally:
+        folder.release()
+
+
 def _line(record: dict) -> bytes:
     return (json.dumps(record, sort_keys=True) + "\n").encode()
 
@@ -121,7 +146,7 @@ def _line(record: dict) -> bytes:
 class SuiteFolder:
     """The output folder of one suite (module docstring): checked, claimed, written, released."""
 
-    def __init__(self, out: str, owner: dict):
+    def __init__(self, out, owner: dict):
         self.path = check_out(out)
         self.owner = owner
         self.manifest = self._read_manifest()

@@ -17,16 +17,21 @@ import time
 from typing import Callable, Optional
 
 from drakegrasp.suites.executors import on_worker
-from drakegrasp.suites.folder import MEDIA_MANIFEST, SuiteFolder
+from drakegrasp.suites.folder import MEDIA_MANIFEST, SuiteFolder, claimed
 from drakegrasp.suites.report import row_digest, suite_rows, worst_runs
 
 
-def make_media(spec, folder: SuiteFolder, capture: Callable, count: Optional[int] = None,
-               executor=None) -> dict:
-    """Media of the ``count`` (default: the suite's ``media``) worst runs (module docstring).
-    ``capture``: a RunSpec -> ``{"row", "files", "seconds"}``; ``executor``: where it runs
-    (default: here, one after the other). Returns ``{"captured", "kept", "blocked", "lost",
-    "seconds", "made_on"}`` (``made_on``: the hosts and processes that made them)."""
+def make_media(spec, folder, capture: Callable, count: Optional[int] = None, executor=None) -> dict:
+    """Media of the ``count`` (default: the suite's ``media``) worst runs (module docstring) in
+    ``folder`` (a :class:`SuiteFolder`, or the path of the suite's folder). ``capture``: a
+    RunSpec -> ``{"row", "files", "seconds"}``; ``executor``: where it runs (default: here, one
+    after the other). Returns ``{"captured", "kept", "blocked", "lost", "seconds", "made_on"}``
+    (``made_on``: the hosts and processes that made them)."""
+    with claimed(spec, folder) as folder:
+        return _make_media(spec, folder, capture, count, executor)
+
+
+def _make_media(spec, folder: SuiteFolder, capture: Callable, count: Optional[int], executor) -> dict:
     count = spec.media if count is None else count
     by_id = {r.id: r for r in spec.runs}
     chosen = worst_runs(suite_rows(spec, folder), count)

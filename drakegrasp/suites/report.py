@@ -35,7 +35,7 @@ import platform
 import statistics
 from typing import Optional
 
-from drakegrasp.suites.folder import MEDIA, REPORT_HTML, REPORT_JSON, SuiteFolder
+from drakegrasp.suites.folder import MEDIA, REPORT_HTML, REPORT_JSON, SuiteFolder, claimed
 from drakegrasp.suites.spec import CAMERA_ERRORS
 
 #: How many of the worst runs the page lists.
@@ -148,10 +148,15 @@ def suite_rows(spec, folder: SuiteFolder) -> list[dict]:
     return [r for r in folder.rows() if r["id"] in ids]
 
 
-def build_report(spec, folder: SuiteFolder, media: bool = True) -> dict:
-    """Write ``report.json`` and ``report.html`` into the suite's folder from its rows (and, with
-    ``media``, the worst runs' media that :func:`drakegrasp.suites.media.make_media` wrote); the
-    report dict."""
+def build_report(spec, folder, media: bool = True) -> dict:
+    """Write ``report.json`` and ``report.html`` into the suite's folder (a :class:`SuiteFolder`,
+    or its path) from its rows (and, with ``media``, the worst runs' media that
+    :func:`drakegrasp.suites.media.make_media` wrote); the report dict."""
+    with claimed(spec, folder) as folder:
+        return _build_report(spec, folder, media)
+
+
+def _build_report(spec, folder: SuiteFolder, media: bool) -> dict:
     rows = suite_rows(spec, folder)
     timings = folder.timings()
     cases = []

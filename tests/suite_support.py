@@ -63,7 +63,7 @@ class InlineExecutor(Executor):
     def completed(self, futures):
         return iter(list(futures))
 
-    def close(self) -> None:
+    def close(self, abandon: bool = False) -> None:
         pass
 
 

@@ -4,18 +4,21 @@ Everything is checked before a file is touched or Drake is loaded: the flags, th
 and its inputs (:func:`drakegrasp.suites.spec.load_suite`), the output folder and the executor
 (:class:`drakegrasp.suites.runner.SuiteSession`). Exit status 0 when every run has its row,
 1 when some runs were lost with their workers (their rows are missing: ``--resume`` runs them),
-2 for bad input.
+2 for bad input, 130 when interrupted (the workers ended at once, the rows so far kept).
 """
 
 from __future__ import annotations
 
 import os
+import sys
 
 from drakegrasp.cli.common import bounded_count
 from drakegrasp.suites.executors import MAX_WORKERS
 
 #: Exit status of a suite some of whose runs were lost with their workers.
 EXIT_RUNS_LOST = 1
+#: Exit status of an interrupted suite (a shell's for SIGINT: 128 + 2).
+EXIT_INTERRUPTED = 130
 
 
 def add_parser(sub) -> None:
@@ -52,6 +55,20 @@ def run_functions():
 
 
 def run(args) -> int:
+    from drakegrasp.errors import InvalidParameterError
+
+    try:
+        return _run(args)
+    except KeyboardInterrupt:  # the workers are ended, the lock released (SuiteSession.close)
+        print(f"drakegrasp: suite interrupted: the rows written so far are in {args.out!r}; --resume runs the "
+              "others", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except OSError as error:  # the folder failed under the suite (a full disk, a folder removed)
+        where = error.filename or args.out
+        raise InvalidParameterError(f"--out {args.out!r}: {where!r}: {error.strerror or error}") from None
+
+
+def _run(args) -> int:
     from drakegrasp.suites.runner import SuiteSession
     from drakegrasp.suites.spec import load_suite, only
 
@@ -63,6 +80,10 @@ def run(args) -> int:
                       scheduler=args.scheduler, dask_local=args.dask_local, inputs=inputs) as session:
         run_one, capture_media = run_functions()
         summary = session.run(run_one, progress=False if args.no_progress else None)
+        if session.folder_as_it_was:  # not one new row: the old rows, media and report stay as they were
+            print(f"drakegrasp: suite {spec.name}: all {summary['lost']} runs were lost with their workers "
+                  f"({summary['lost_error']}); {args.out} is as it was", file=sys.stderr)
+            return EXIT_RUNS_LOST
         media = None
         if not args.no_media:
             import logging
@@ -73,15 +94,14 @@ def run(args) -> int:
                 media = session.media(capture_media)
         report = session.report(media=not args.no_media)
     c = report["counts"]
+    made = "no media" if media is None else (
+        f"media of {media['captured']} runs made ({media['seconds']:.1f} s), {media['kept']} already there"
+        + (f", {media['blocked']} not made (their folder in media/ is not the suite's)" if media["blocked"] else "")
+        + (f", {media['lost']} lost with their workers" if media["lost"] else ""))
     print(f"suite {spec.name}: {summary['done']} runs done, {summary['skipped']} already there, "
           f"{c['failed']} failed; {c['held']} held, {c['escaped']} escaped, {c['no_grasp']} without a grasp, "
-          f"{c['not_simulated']} not simulated; "
-          + ("no media" if media is None else
-             f"media of {media['captured']} runs made ({media['seconds']:.1f} s), {media['kept']} already there")
-          + f"; report in {os.path.join(args.out, 'report.html')}")
+          f"{c['not_simulated']} not simulated; {made}; report in {os.path.join(args.out, 'report.html')}")
     if summary["lost"]:
-        import sys
-
         print(f"drakegrasp: suite {spec.name}: {summary['lost']} runs were lost with their workers "
               f"({summary['lost_error']}); --resume runs them again", file=sys.stderr)
         return EXIT_RUNS_LOST

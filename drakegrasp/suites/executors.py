@@ -20,6 +20,7 @@ each run ran).
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import sys
 import threading
@@ -48,7 +49,10 @@ def on_worker(fn: Callable, arg) -> dict:
 
 
 def die_with_parent(parent: int) -> None:
-    """A pool worker's initializer: end this process when the process ``parent`` ends."""
+    """A pool worker's initializer: end this process when the process ``parent`` ends; leave an
+    interrupt (Ctrl-C, which the whole terminal's process group receives) to the parent, which
+    ends the workers itself (:meth:`LocalPool.close` with ``abandon``)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         import ctypes
 
@@ -80,7 +84,8 @@ class Executor:
     def completed(self, futures) -> Iterator:
         raise NotImplementedError
 
-    def close(self) -> None:
+    def close(self, abandon: bool = False) -> None:
+        """Release the workers: after the running tasks end, or at once with ``abandon``."""
         raise NotImplementedError
 
 
@@ -103,7 +108,10 @@ class LocalPool(Executor):
 
         return as_completed(futures)
 
-    def close(self) -> None:
+    def close(self, abandon: bool = False) -> None:
+        if abandon:  # interrupted: the runs under way are not waited for (a run may take a minute)
+            for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+                process.terminate()
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -112,16 +120,22 @@ class DaskExecutor(Executor):
 
     def __init__(self, client, cluster=None, name: str = "Dask"):
         self._client, self._cluster, self.name = client, cluster, name
+        self._submitted: list = []
 
     def submit(self, fn, arg):
-        return self._client.submit(on_worker, fn, arg, pure=False)
+        future = self._client.submit(on_worker, fn, arg, pure=False)
+        self._submitted.append(future)
+        return future
 
     def completed(self, futures):
         from distributed import as_completed
 
         return as_completed(futures, loop=self._client.loop)
 
-    def close(self) -> None:
+    def close(self, abandon: bool = False) -> None:
+        if abandon:  # interrupted: the scheduler drops the runs not yet done
+            self._client.cancel([f for f in self._submitted if not f.done()], force=True)
+        self._submitted = []
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()

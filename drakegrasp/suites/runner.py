@@ -80,12 +80,14 @@ class SuiteSession:
     def __enter__(self) -> "SuiteSession":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, *exc) -> None:
+        self.close(abandon=kind is not None and not issubclass(kind, Exception))
 
-    def close(self) -> None:
+    def close(self, abandon: bool = False) -> None:
+        """Release the executor and the folder; ``abandon`` (an interrupt): without waiting for
+        the runs under way."""
         try:
-            self.executor.close()
+            self.executor.close(abandon)
         finally:
             self.folder.release()
 
@@ -102,6 +104,7 @@ class SuiteSession:
         todo = self.todo()
         summary = {"runs": len(self.runs), "skipped": len(self.runs) - len(todo), "done": 0, "failed": 0,
                    "lost": 0, "lost_error": None, "executor": self.executor.name}
+        self.rows_written = 0
         if not todo:
             if not self.fresh:
                 self.folder.compact()
@@ -130,9 +133,16 @@ class SuiteSession:
         finally:
             bar.close()
             writer.close()
+            self.rows_written = writer.written
         if not self.fresh:
             self.folder.compact()
         return summary
+
+    @property
+    def folder_as_it_was(self) -> bool:
+        """Whether a fresh run wrote no row, so that the folder is still the previous run's (its
+        report and media too, which are then left as they are)."""
+        return self.fresh and getattr(self, "rows_written", 0) == 0
 
     def media(self, capture: Callable, count: Optional[int] = None) -> dict:
         """The worst runs' media, made on the executor's workers (:mod:`drakegrasp.suites.media`)."""

@@ -131,14 +131,24 @@ def test_a_bad_scheduler_is_refused_before_the_rows_are_touched(capsys, suite, f
 def test_the_old_rows_stay_until_the_new_run_has_its_first_row(capsys, suite, finished, monkeypatch):
     before = folder_state(finished)
     use_stand_ins(monkeypatch, executor=LosingExecutor)  # every worker lost: not one new row
-    code, out, err, _ = run(capsys, ["suite", suite, "--out", finished, "--no-progress", "--no-media"])
-    assert code == 1 and "4 runs were lost" in err and len(err.strip().splitlines()) == 1
+    code, out, err, _ = run(capsys, ["suite", suite, "--out", finished, "--no-progress"])
+    assert code == 1 and "all 4 runs were lost" in err and len(err.strip().splitlines()) == 1 and out == ""
     after = folder_state(finished)
-    media = [name for name in before if name.startswith(f"{MEDIA}/") and name.endswith("plan.png")]
-    assert len(media) == 2
-    for name in (RESULTS, TIMINGS, *media):
-        assert after[name] == before[name]
-    assert not [p for p in os.listdir(finished) if p.endswith(".new")]  # nothing left beside them
+    assert len([name for name in before if name.startswith(f"{MEDIA}/") and name.endswith("plan.png")]) == 2
+    assert after == {**before, LOCK: after[LOCK]}  # rows, timings, media, report: all as they were
+
+
+def test_a_folder_that_fails_under_the_suite_is_one_line(capsys, suite, finished, monkeypatch):
+    import errno
+
+    def full(self, row, timing):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(finished / RESULTS))
+
+    monkeypatch.setattr("drakegrasp.suites.folder.RowWriter.write", full)
+    before = folder_state(finished)
+    line = assert_refused(capsys, ["suite", suite, "--out", finished, "--no-progress"], os.strerror(errno.ENOSPC))
+    assert RESULTS in line
+    assert folder_state(finished) == {**before, LOCK: folder_state(finished)[LOCK]}
 
 
 def test_a_fresh_run_replaces_the_rows_once_it_has_one(capsys, suite, finished):
@@ -419,3 +429,39 @@ def _alive(pid: int) -> bool:
     except OSError:
         return False
     return state != "Z"
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process table in /proc (Linux)")
+def test_an_interrupt_ends_the_workers_at_once_and_keeps_the_rows(capsys, suite, finished, tmp_path):
+    before = folder_state(finished)
+    support = Path(__file__).resolve().parents[1] / "suite_support.py"
+    main_process = subprocess.Popen([sys.executable, str(support), "slow", "suite", str(suite), "--out",
+                                     str(finished), "--workers", "2", "--no-progress"], start_new_session=True,
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        children = []
+        deadline = time.monotonic() + 60
+        while len(children) < 3 and time.monotonic() < deadline:  # two workers and the resource tracker
+            time.sleep(0.2)
+            children = _children(main_process.pid)
+        assert len(children) >= 3, children
+        time.sleep(1.0)  # the workers have taken their runs
+        t = time.monotonic()
+        os.killpg(main_process.pid, signal.SIGINT)  # Ctrl-C: the whole process group
+        out, err = main_process.communicate(timeout=WORKER_END_SECONDS)
+        seconds = time.monotonic() - t
+    finally:
+        if main_process.poll() is None:
+            os.killpg(main_process.pid, signal.SIGKILL)
+            main_process.wait()
+    deadline = time.monotonic() + WORKER_END_SECONDS
+    while time.monotonic() < deadline and any(_alive(pid) for pid in children):
+        time.sleep(0.2)
+    alive = [pid for pid in children if _alive(pid)]
+    for pid in alive:
+        os.kill(pid, signal.SIGKILL)
+    assert not alive, f"outlived the interrupt: {alive}"
+    lines = err.strip().splitlines()
+    assert main_process.returncode == 130 and len(lines) == 1 and "interrupted" in lines[0], (out, err)
+    assert seconds < WORKER_END_SECONDS
+    assert folder_state(finished) == {**before, LOCK: folder_state(finished).get(LOCK)}  # no new row came

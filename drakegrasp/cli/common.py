@@ -152,6 +152,22 @@ def bounded_count(high: int, what: str) -> Callable[[str], int]:
     return parse
 
 
+#: Most grasps of ``verify --sample K``: K immobilizing grasps and K rejected candidates, each a
+#: contact simulation of about 1.5 s on this class of machine (1000: under an hour), the rejected
+#: ones found among at most ``DRAWS_PER_SAMPLE`` K random candidates.
+MAX_SAMPLE = 1000
+#: Densities of a part's body (kg/m^3) that ``verify --density`` takes: from a light foam's to
+#: beyond osmium's (22,590), the densest element. The planar check's loads, preload and fingertip
+#: stiffness scale with the mass, so its verdict does not depend on the density within them;
+#: beyond them a value is a mistake (1e300 ends in an assertion of Drake's).
+MIN_DENSITY, MAX_DENSITY = 1.0, 30_000.0
+
+#: Flag type of ``--sample K`` (1 to ``MAX_SAMPLE``).
+sample_size = bounded_count(MAX_SAMPLE, "the most grasps a sample checks")
+#: Flag type of ``--density`` (kg/m^3, ``MIN_DENSITY`` to ``MAX_DENSITY``).
+density = bounded_float(MIN_DENSITY, MAX_DENSITY, f"a density from {MIN_DENSITY:g} to {MAX_DENSITY:g} kg/m^3")
+
+
 # --- output files -----------------------------------------------------------------------------
 
 

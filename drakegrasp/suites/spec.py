@@ -182,8 +182,14 @@ def _check_file(file: Path, path: str) -> str:
 _LONG_DIGITS = re.compile(r"\d{4300,}")
 
 
+#: A number with an exponent as YAML 1.2 and the command line read it (``1e-3``, ``-5E+2``,
+#: ``2.5e3``): PyYAML (YAML 1.1) wants a dot and a signed exponent and reads the rest as text.
+_EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9][0-9_]*)[eE][-+]?[0-9]+$")
+
+
 def _loader():
-    """PyYAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the last)."""
+    """PyYAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the last) and
+    reading every exponent form as a number (``_EXPONENT_FLOAT``)."""
     import yaml
 
     class Loader(yaml.SafeLoader):
@@ -204,6 +210,7 @@ def _loader():
                         key_node.start_mark)
             return super().construct_mapping(node, deep)
 
+    Loader.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+0123456789."))
     return Loader
 
 

@@ -181,3 +181,21 @@ def test_help_says_the_outline_defaults_and_the_limits(capsys):
     text = " ".join(capsys.readouterr().out.split())
     for needle in ("0.8 mm", "1.6 mm", "3.3 mm", "--units", "--max-candidates", str(MAX_CANDIDATES), "centred"):
         assert needle in text, needle
+
+
+def test_the_sample_and_density_flag_types_bound_their_values():
+    from drakegrasp.cli.common import MAX_DENSITY, MAX_SAMPLE, MIN_DENSITY, Parser, UsageError, density, sample_size
+
+    parser = Parser(prog="verify")
+    parser.add_argument("--sample", type=sample_size)
+    parser.add_argument("--density", type=density)
+    assert parser.parse_args(["--sample", str(MAX_SAMPLE), "--density", "2.7e3"]) == \
+        type(parser.parse_args([]))(sample=MAX_SAMPLE, density=2700.0)
+    assert parser.parse_args(["--density", str(MIN_DENSITY)]).density == MIN_DENSITY
+    for argv, needle in ((["--sample", "1000000000"], "1000000000"), (["--sample", "0"], "'0'"),
+                         (["--sample", "-4"], "'-4'"), (["--sample", "9" * 5000], "at most 30 digits"),
+                         (["--density", "1e300"], "1e300"), (["--density", "-2.7e3"], "-2.7e3"),
+                         (["--density", str(MAX_DENSITY * 1.01)], "kg/m^3"), (["--density", "nan"], "nan")):
+        with pytest.raises(UsageError) as caught:
+            parser.parse_args(argv)
+        assert needle in str(caught.value) and "\n" not in str(caught.value), (argv, caught.value)

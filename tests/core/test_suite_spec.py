@@ -70,6 +70,19 @@ def test_every_bad_field_is_one_error_naming_it(tmp_path, text, needle):
     assert needle in str(caught.value) and "\n" not in str(caught.value)
 
 
+def test_numbers_in_exponent_form_are_numbers_as_on_the_command_line(tmp_path):
+    # YAML 1.1 (PyYAML) reads 1e-3 as the text "1e-3"; a suite reads it as the command line does
+    spec = load_suite(write(tmp_path, "defaults: {spacing: 1e-3, delta_g: 2E-3}\n"
+                                      "cases: [{example: disc, settings: {weights: [5e-1, 0.5], finger_radius: +1.5e-3}}]"))
+    assert spec.runs[0].settings == {"spacing": 1e-3, "delta_g": 2e-3, "weights": [0.5, 0.5], "finger_radius": 1.5e-3}
+    for text in ("-1e-3", "-5E+2", "-.5e1"):  # negative: refused as a number out of range, not as text
+        with pytest.raises(DrakeGraspError) as caught:
+            load_suite(write(tmp_path, f"defaults: {{spacing: {text}}}\ncases: [{{example: disc}}]"))
+        assert "must be from" in str(caught.value) and "spacing" in str(caught.value), text
+    with pytest.raises(DrakeGraspError, match="finite"):
+        load_suite(write(tmp_path, "defaults: {spacing: 1e400}\ncases: [{example: disc}]"))
+
+
 def test_an_unknown_run_and_a_missing_file_are_named(tmp_path):
     spec = load_suite(write(tmp_path, GOOD))
     with pytest.raises(DrakeGraspError, match="999-0000"):

@@ -173,6 +173,14 @@ def workspace(root: Path, command: str) -> dict:
         doc.modelspace().add_blockref("SELF", (0, 0))
 
     dxf("self-insert", self_insert)
+
+    def minsert(doc):
+        doc.blocks.new("L").add_line((0, 0), (1, 1))
+        grid = doc.modelspace().add_blockref("L", (0, 0))
+        grid.dxf.column_count = grid.dxf.row_count = 100_000
+        grid.dxf.column_spacing = grid.dxf.row_spacing = 2.0
+
+    dxf("minsert-1e10", minsert)
     return {"s": s, "o": o}
 
 

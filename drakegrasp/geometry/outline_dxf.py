@@ -124,9 +124,10 @@ def number_text(v: float) -> str:
 #: Deepest nesting of INSERTed blocks read.
 MAX_BLOCK_DEPTH = 20
 #: Most entities a drawing may hold once its INSERTed blocks are expanded (each INSERT counts as
-#: its block's entities, nested ones included): counted before any block is expanded, so that a
-#: few kilobytes of nested INSERTs (fan-out 10 at depth 9: 1e9 lines) are refused at once. A
-#: part's drawing holds hundreds.
+#: its block's entities, nested ones included, times its copies: a MINSERT's rows x columns):
+#: counted before any block is expanded, so that a few kilobytes of nested INSERTs (fan-out 10 at
+#: depth 9: 1e9 lines) or one MINSERT of 1e5 x 1e5 copies are refused at once. A part's drawing
+#: holds hundreds.
 MAX_DXF_ENTITIES = 100_000
 #: DXF curves that are not lines or circular arcs: refused (other entities, text,
 #: dimensions, hatches, points, are not outline and are ignored).
@@ -174,7 +175,9 @@ def _dxf_chains(entities, parent: Optional[str], chains: list, depth: int = 0) -
             points = [(v.dxf.location.x, v.dxf.location.y, v.dxf.get("bulge", 0.0)) for v in e.vertices]
             chains.append(bulge_chain(points, e.is_closed, _ocs_matrix(e, label), label))
         elif kind == "INSERT":
-            _dxf_chains(e.virtual_entities(), label, chains, depth + 1)
+            copies = e.multi_insert() if e.mcount > 1 else (e,)  # a MINSERT: its grid of copies
+            for copy in copies:
+                _dxf_chains(copy.virtual_entities(), label, chains, depth + 1)
         elif kind in DXF_REFUSED:
             raise OutlineFileError(f"{label}: a {kind} is not made of lines and circular arcs; "
                                    "convert it to arcs (or a polyline) in the CAD program")
@@ -197,7 +200,7 @@ def _expanded_count(doc) -> int:
                 if name not in sizes:
                     block = doc.blocks.get(name)
                     sizes[name] = 0 if block is None else size(block, f"block {name!r}", depth + 1)
-                total += sizes[name]
+                total += max(int(e.mcount), 1) * (sizes[name] + 1) - 1
             if total > MAX_DXF_ENTITIES:
                 raise OutlineFileError(f"{where} expands to more than {MAX_DXF_ENTITIES} entities through its "
                                        "INSERTed blocks (at most that many are read)")

@@ -148,7 +148,7 @@ def _mapping(value, where: str, allowed) -> dict:
 
 def _settings(value, where: str) -> dict:
     out = {}
-    for key, v in _mapping(value or {}, where, SETTINGS).items():
+    for key, v in _mapping({} if value is None else value, where, SETTINGS).items():
         if key == "weights":
             if not isinstance(v, list) or len(v) != 2:
                 raise InvalidParameterError(f"suite {where}.weights must be [w1, w2], got {quoted(v)}")
@@ -331,8 +331,9 @@ def _expand(case, c: int, seed: int, verification: str, defaults: dict, base: Pa
         if kind == "example":
             return [make(0, name)]
         poses = _count(case.get("poses", 1), f"{where}.poses", room)
+        given = case.get("camera_noise")
         noise = {k: _number(v, f"{where}.camera_noise.{k}", high=CAMERA_NOISE_MAX[k])
-                 for k, v in _mapping(case.get("camera_noise") or {}, f"{where}.camera_noise", CAMERA_NOISE).items()}
+                 for k, v in _mapping({} if given is None else given, f"{where}.camera_noise", CAMERA_NOISE).items()}
         return [make(i, name, noise) for i in range(poses)]
     if kind in ("image", "outline"):
         target = case[kind]

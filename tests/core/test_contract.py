@@ -117,6 +117,12 @@ def files(tmp_path_factory):
         block = f"B{level}"
     doc.modelspace().add_blockref(block, (0, 0))
     doc.saveas(d / "fan-out.dxf")
+    doc = ezdxf.new()  # one MINSERT of 1e5 x 1e5 copies of a line
+    doc.blocks.new("L").add_line((0, 0), (1, 1))
+    grid = doc.modelspace().add_blockref("L", (0, 0))
+    grid.dxf.column_count = grid.dxf.row_count = 100_000
+    grid.dxf.column_spacing = grid.dxf.row_spacing = 2.0
+    doc.saveas(d / "minsert.dxf")
     os.mkfifo(d / "pipe.dxf")
     os.mkfifo(d / "pipe.svg")
     (d / "a-file").write_text("in the way")
@@ -178,6 +184,7 @@ def _cases(d):
         ("outline Bezier of huge control points", ["plan", d / "huge-bezier.svg"], "1e+300"),
         ("outline negative width", ["plan", d / "mirrored.svg"], "width='-40mm'"),
         ("outline DXF INSERT fan-out", ["plan", d / "fan-out.dxf"], "expands to more than"),
+        ("outline DXF MINSERT fan-out", ["plan", d / "minsert.dxf"], "expands to more than"),
         ("outline a pipe (DXF)", ["plan", d / "pipe.dxf"], "not a regular file"),
         ("outline a pipe (SVG)", ["plan", d / "pipe.svg"], "not a regular file"),
         ("outline missing", ["plan", d / "missing.svg"], "missing.svg"),

@@ -218,6 +218,20 @@ def test_blocks_2d_polylines_and_mirrored_arcs(tmp_path):
                                            pytest.approx((30 * MM, 12 * MM, 6 * MM))]
 
 
+def test_a_minsert_gives_each_of_its_copies(tmp_path):
+    """A MINSERT (an INSERT of rows x columns) is its grid of copies, not one copy."""
+    doc = ezdxf.new("R2010", units=4)
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (60, 0), (60, 30), (0, 30)], close=True)
+    doc.blocks.new("HOLE").add_circle((0, 0), 3)
+    grid = msp.add_blockref("HOLE", (10, 10))
+    grid.dxf.column_count, grid.dxf.row_count, grid.dxf.column_spacing, grid.dxf.row_spacing = 3, 2, 20, 10
+    doc.saveas(tmp_path / "grid.dxf")
+    shape = load_outline(tmp_path / "grid.dxf")
+    centres = sorted(tuple(round(v / MM, 6) for v in h[0].center) for h in shape.holes)
+    assert centres == [(x, y) for x in (10, 30, 50) for y in (10, 20)]
+
+
 # --- an SVG written by hand -----------------------------------------------------------
 
 #: 100 x 50 mm drawing of 200 x 100 user units: 0.5 mm per user unit. The outline, in

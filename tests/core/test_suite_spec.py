@@ -61,6 +61,10 @@ def test_a_suite_expands_into_runs_with_seeds_of_their_own(tmp_path):
     ("defaults: {spacing: -1}\ncases: [{example: disc}]", "spacing"),
     ("defaults: {sparkle: 1}\ncases: [{example: disc}]", "sparkle"),
     ("extra: 1\ncases: [{example: disc}]", "extra"),
+    ("defaults: []\ncases: [{example: disc}]", "defaults must be a mapping"),
+    ("defaults: 0\ncases: [{example: disc}]", "defaults must be a mapping"),
+    ("cases: [{part: part1, camera_noise: []}]", "camera_noise must be a mapping"),
+    ("cases: [{example: disc, settings: false}]", "settings must be a mapping"),
     ("cases: {{{", "YAML"),
     ("- just a list", "mapping"),
 ])

@@ -215,7 +215,7 @@ def _image_model(image: str, pixel_size, intrinsics, camera_height, depth: bool,
 
 def load_depth_array(path: str) -> np.ndarray:
     """A ``.npy`` depth image (metres) as floats; any other content, dtype or rank is an ImageError."""
-    from drakegrasp.vision.mask import load_image
+    from drakegrasp.vision.mask import MAX_IMAGE_PIXELS, load_image
 
     if not os.path.isfile(path):
         return load_image(path, depth=True)  # its own errors: not found, not a readable file
@@ -234,6 +234,9 @@ def load_depth_array(path: str) -> np.ndarray:
                          "(integers or floats, metres)")
     if data.ndim != 2:
         raise ImageError(f"depth array {path!r} must be 2D (rows x columns), got shape {data.shape}")
+    if data.size > MAX_IMAGE_PIXELS:  # before the copy: the file's header says the shape
+        raise ImageError(f"depth array {path!r} has {data.shape[1]} x {data.shape[0]} pixels, more than the "
+                         f"{MAX_IMAGE_PIXELS} an image may have")
     return np.array(data, dtype=float)
 
 

@@ -138,6 +138,14 @@ def workspace(root: Path, command: str) -> dict:
                                             for i in range(9))
                                   + ']><svg xmlns="http://www.w3.org/2000/svg"><title>&j;</title></svg>')
     (o / "empty.svg").write_text("")
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    (s / "bomb.png").write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 60_000, 60_000, 8, 0, 0, 0, 0))
+                                 + chunk(b"IDAT", zlib.compress(b"\0" * 1000)) + chunk(b"IEND", b""))
     (o / "binary.dxf").write_bytes(bytes(range(256)) * 40)
 
     def dxf(name, fill):
@@ -251,6 +259,7 @@ def cases(root: Path, names: dict, servers: dict) -> list[tuple[str, str, list[s
                        ("cases: [{image: ../outside.png, pixel_size: 1.0e-4}]", "relative path outside"),
                        ("cases: [{image: link.png, pixel_size: 1.0e-4}]", "link out of the folder"),
                        ("cases: [{image: pipe.png, pixel_size: 1.0e-4}]", "image a pipe"),
+                       ("cases: [{image: bomb.png, pixel_size: 1e-4}]", "image declaring 3.6e9 pixels"),
                        ("cases: [{outline: pipe.svg}]", "outline a pipe"),
                        ("cases: [{outline: folder.svg}]", "outline a folder"),
                        ("cases: [{image: missing.png, pixel_size: 1.0e-4}]", "image missing"),
@@ -279,7 +288,7 @@ def cases(root: Path, names: dict, servers: dict) -> list[tuple[str, str, list[s
         out.append(("bounded work", name, ["suite", quick, "--out", str(root / "out-y"), *flags]))
     for path in sorted(o.iterdir()):
         out.append(("outline numbers", path.name, ["plan", str(path)]))
-    for path in ("pipe.png", "pipe.svg", "pipe.dxf", "folder.svg"):
+    for path in ("pipe.png", "pipe.svg", "pipe.dxf", "folder.svg", "bomb.png"):
         out.append(("outline numbers", f"plan {path}", ["plan", str(s / path), "--pixel-size", "1e-4"]
                     if path.endswith(".png") else ["plan", str(s / path)]))
     ex = ["plan", "--example", "square-1"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 
 import numpy as np
 
@@ -11,6 +12,40 @@ from drakegrasp.errors import ImageError
 
 #: Smallest image side (pixels) that can hold a part with a border of table.
 MIN_IMAGE_SIDE_PX = 8
+#: Most pixels of an image file read (a 10000 x 10000 image; the largest cameras' are about
+#: 1e8): judged from the file's header before it is decoded, so that a small file that declares
+#: a huge image (a PNG of 60000 x 60000 zeros is a few kilobytes) is refused at once.
+MAX_IMAGE_PIXELS = 100_000_000
+
+
+def image_size(path: str):
+    """(width, height) that the image file's header declares, or None if Pillow (matplotlib's
+    own) does not know the format (OpenCV reads more)."""
+    import warnings
+
+    try:
+        from PIL import Image, UnidentifiedImageError
+    except ImportError:  # pragma: no cover - a dependency of matplotlib
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # Pillow's DecompressionBombWarning: the bound is ours
+        try:
+            with Image.open(path) as image:
+                return tuple(image.size)
+        except Image.DecompressionBombError as error:  # beyond twice Pillow's own limit: (pixels, 1)
+            found = re.search(r"\d+", str(error))
+            return (int(found[0]) if found else MAX_IMAGE_PIXELS + 1, 1)
+        except (UnidentifiedImageError, OSError, ValueError, SyntaxError):
+            return None
+
+
+def check_image_size(path: str) -> None:
+    """An ImageError if the image file declares more than ``MAX_IMAGE_PIXELS`` pixels."""
+    size = image_size(path)
+    if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
+        shown = f"{size[0]} x {size[1]} pixels" if size[1] > 1 else f"{size[0]} pixels"
+        raise ImageError(f"image file {path!r} declares {shown}, more than the {MAX_IMAGE_PIXELS} "
+                         "an image may have")
 
 
 def load_image(path: str, depth: bool = False) -> np.ndarray:
@@ -31,7 +66,12 @@ def load_image(path: str, depth: bool = False) -> np.ndarray:
         except (OSError, ValueError) as error:
             raise ImageError(f"not a depth array: {path!r} ({error})") from None
         return np.asarray(data, dtype=float)
-    image = cv2.imread(path, cv2.IMREAD_UNCHANGED if depth else cv2.IMREAD_GRAYSCALE)
+    check_image_size(path)
+    try:
+        image = cv2.imread(path, cv2.IMREAD_UNCHANGED if depth else cv2.IMREAD_GRAYSCALE)
+    except cv2.error as error:  # a header Pillow does not read that OpenCV's own limits refuse
+        reason = str(error).strip().splitlines()[-1] if str(error).strip() else "cv2.error"
+        raise ImageError(f"cannot decode the image file {path!r}: {reason}") from None
     if image is None:
         raise ImageError(f"not an image (or an unsupported format): {path!r}")
     if depth:

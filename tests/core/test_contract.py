@@ -15,7 +15,9 @@ import json
 import math
 import os
 import shutil
+import struct
 import time
+import zlib
 from pathlib import Path
 
 import cv2
@@ -59,6 +61,16 @@ def assert_refused(capsys, argv, needle):
     return lines[0]
 
 
+def png_declaring(width: int, height: int) -> bytes:
+    """A PNG file of a few bytes whose header declares a ``width`` x ``height`` grey image."""
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(b"\0" * 1000)) + \
+        chunk(b"IEND", b"")
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """Inputs good and bad, written once: images, depth arrays, outline drawings."""
@@ -67,6 +79,9 @@ def files(tmp_path_factory):
     cv2.imwrite(str(d / "part.png"), render_shape(ex.shape, ex.render_pixel_size).image)
     cv2.imwrite(str(d / "dark.png"), np.zeros((40, 40), np.uint8))
     (d / "notes.png").write_text("not an image")
+    (d / "bomb.png").write_bytes(png_declaring(60_000, 60_000))
+    (d / "large.png").write_bytes(png_declaring(12_000, 9_000))
+    np.lib.format.open_memmap(d / "d_large.npy", mode="w+", dtype=np.float32, shape=(12_000, 9_000))._mmap.close()  # sparse
     depth = np.full((60, 60), 0.30)
     depth[20:40, 20:40] = 0.29
     np.save(d / "depth.npy", depth)
@@ -168,6 +183,9 @@ def _cases(d):
         ("depth booleans", ["plan", d / "d_bool.npy", "--depth", *pix], "bool"),
         ("depth 3D", ["plan", d / "d_3d.npy", "--depth", *pix], "(60, 60, 2)"),
         ("depth archive", ["plan", d / "d_zip.npy", "--depth", *pix], ".npz"),
+        ("depth of 1e8 pixels", ["plan", d / "d_large.npy", "--depth", *pix], "9000 x 12000 pixels"),
+        ("image declaring 3.6e9 pixels", ["plan", d / "bomb.png", *pix], "3600000000 pixels"),
+        ("image declaring 1e8 pixels", ["plan", d / "large.png", *pix], "12000 x 9000 pixels"),
         ("depth truncated", ["plan", d / "d_short.npy", "--depth", *pix], "d_short.npy"),
         # outline drawings
         ("outline bow tie", ["plan", d / "bowtie.dxf"], "intersects itself"),

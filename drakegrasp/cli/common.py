@@ -11,6 +11,7 @@ and written atomically (:func:`write_atomically`): a failed write is one
 from __future__ import annotations
 
 import argparse
+import errno
 import math
 import os
 import re
@@ -253,7 +254,15 @@ def write_atomically(path: str, write: Callable[[str], None], flag: str = "outpu
         try:
             write(tmp)
             if special:
-                with open(tmp, "rb") as source, open(path, "ab") as target:
+                try:  # not blocking on a pipe that no one reads (its open would wait for a reader)
+                    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_NONBLOCK)
+                except OSError as error:
+                    if error.errno == errno.ENXIO:
+                        raise InvalidParameterError(f"cannot write the {flag} file {path!r}: it is a pipe that "
+                                                    "no program reads") from None
+                    raise
+                os.set_blocking(fd, True)
+                with open(tmp, "rb") as source, open(fd, "ab") as target:
                     while chunk := source.read(1 << 20):
                         target.write(chunk)
                 return

@@ -350,6 +350,22 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(capsys, tmp_path, m
     assert [p.name for p in tmp_path.iterdir()] == ["plot.png"]
 
 
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="named pipes")
+def test_a_plot_into_a_pipe_is_written_to_its_reader_and_refused_without_one(capsys, tmp_path):
+    import threading
+
+    pipe = tmp_path / "plot.png"
+    os.mkfifo(pipe)
+    assert_refused(capsys, ["plan", "--example", "square-1", "--plot", pipe], "a pipe that no program reads")
+    got = []
+    reader = threading.Thread(target=lambda: got.append(pipe.read_bytes()), daemon=True)
+    reader.start()
+    time.sleep(0.5)  # the reader waits in open()
+    code, _, err, _ = run(capsys, ["plan", "--example", "square-1", "--plot", pipe])
+    reader.join(CASE_SECONDS)
+    assert code == 0 and err == "" and got and got[0].startswith(b"\x89PNG")
+
+
 def test_an_unwritable_folder_is_refused_before_the_work(capsys, tmp_path, monkeypatch):
     monkeypatch.setattr("drakegrasp.planning.plan", lambda *a, **k: pytest.fail("planned before refusing"))
     if os.geteuid() == 0:  # root writes into read-only folders: /proc takes no new file

@@ -14,7 +14,19 @@ DRAKE_LOGGER = "drake"
 
 def scenario_from_args(args):
     """The Drake scenario of --scene NAME (or --scenario-name) and the placement flags."""
+    import os
+    import stat
+
     from drakegrasp.catalog import get_example
+
+    if args.scenario is not None:  # a pipe or device would be waited on or read without end
+        try:
+            mode = os.stat(args.scenario).st_mode
+        except OSError as error:
+            raise InvalidParameterError(f"--scenario {args.scenario!r}: {error.strerror or error}") from None
+        if not stat.S_ISREG(mode):
+            raise InvalidParameterError(f"--scenario {args.scenario!r} is not a regular file (a folder, pipe or "
+                                        "device)")
     from drakegrasp.cell.scenario import PlanarPose, load_scenario, validate_scenario
 
     if getattr(args, "scale", None) is not None:

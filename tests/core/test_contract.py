@@ -523,6 +523,12 @@ def test_bad_scene_flags_are_refused_before_drake_loads():
             "    with contextlib.redirect_stderr(err):\n"
             "        assert main(argv) == 2, argv\n"
             "    assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()\n"
-            "assert 'pydrake' not in sys.modules, 'pydrake was imported'\n")
+            "assert 'pydrake' not in sys.modules, 'pydrake was imported'\n"
+            "for argv in (['plan', '--scene', 'square-1', '--scenario', '/'],\n"  # not a regular file
+            "             ['execute', '--scene', 'square-1', '--scenario', '/dev/zero']):\n"
+            "    err = io.StringIO()\n"
+            "    with contextlib.redirect_stderr(err):\n"
+            "        assert main(argv) == 2, argv\n"
+            "    assert 'not a regular file' in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr

@@ -210,11 +210,13 @@ def test_any_flag_values_give_a_result_or_one_line(source, flags):
 #: Values a suite file's fields are drawn from (YAML texts) beside good ones: at the edges of every
 #: range and beyond them.
 SUITE_EDGES = ("0", "-1", "2.5", "1.0e-6", "1.0e-9", "0.0", ".nan", ".inf", "1.0e+300", "1e300", "a", "[]", "{}",
-               "null", "true", "1000000000", "9223372036854775808", "7" * 30, "7" * 4400)
+               "null", "true", "1000000000", "9223372036854775808", "7" * 30, "7" * 4400, "1e-3", "-5e-3", "-1E+2",
+               "1e400", "-1e400", "1e9")
 SUITE_FILES = ("part.png", "square.svg", "dark.png", "pipe.png", "missing.png", "../outside.png", "/etc/hostname",
                "link.png", "''", "5")
 #: States of the output folder before the suite runs (see _prepare_out).
-OUT_STATES = ("new", "empty", "user", "foreign", "linked-media", "linked-rows", "file", "under-file", "blank")
+OUT_STATES = ("new", "empty", "user", "foreign", "linked-media", "linked-rows", "file", "under-file", "blank",
+              "pipe-report", "stale-lock")
 
 
 def _value(good):
@@ -312,6 +314,10 @@ def _prepare_out(root: Path, state: str) -> str:
         os.symlink(root / "victim", out / MEDIA_FOLDER)
     elif state == "linked-rows":
         os.symlink(root / "victim" / "a.txt", out / "results.jsonl")
+    elif state == "pipe-report":  # a pipe where the report goes: never opened (it would wait for a reader)
+        os.mkfifo(out / "report.html")
+    elif state == "stale-lock":  # the lock of a suite that was killed: nobody holds it
+        (out / ".drakegrasp-suite.lock").write_text("999999\n")
     return str(out)
 
 

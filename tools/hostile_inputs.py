@@ -301,6 +301,9 @@ def cases(root: Path, names: dict, servers: dict) -> list[tuple[str, str, list[s
                 ["execute", "--scene", "nope", "--pose", "0.01", "-5e-3", "0.4"]))
     out.append(("values", "plan --scene --pose -1e300", ["plan", "--scene", "part1", "--pose", "0", "-1e300", "0"]))
     out.append(("values", "show --seed of 5000 digits", ["show", "--scene", "part1", "--seed", "9" * 5000]))
+    for flag, value in (("--sample", "1000000000"), ("--sample", "1001"), ("--density", "1e300"),
+                        ("--density", "-2.7e3"), ("--density", "1e-300")):
+        out.append(("verify bounds", f"verify {flag} {value}", ["verify", "--example", "square-1", flag, value]))
     return out
 
 

@@ -11,8 +11,10 @@ and written atomically (:func:`write_atomically`): a failed write is one
 from __future__ import annotations
 
 import argparse
+import errno
 import math
 import os
+import re
 import stat
 import tempfile
 from dataclasses import replace
@@ -21,7 +23,7 @@ from typing import Callable, Mapping, Optional
 from drakegrasp.config import (EQUILIBRIUM_TESTS, MAX_CANDIDATES, MAX_EDGE_POINTS, MAX_FINGERS, MAX_FRICTION_COEFFICIENT,
                                MAX_INTRINSICS_PX, MAX_LENGTH, MAX_SCALE, MIN_LENGTH, MIN_SCALE, PLANNER_NAMES,
                                SAMPLING_RULES, SEGMENT_MODES, PlannerParams)
-from drakegrasp.errors import InvalidParameterError
+from drakegrasp.errors import InvalidParameterError, quoted
 
 #: Exit status of every bad input.
 EXIT_BAD_INPUT = 2
@@ -31,8 +33,23 @@ class UsageError(Exception):
     """A command-line syntax error (argparse's), printed as one line."""
 
 
+#: What the command line reads as a negative number (a value, not an option): argparse's own
+#: rule knows plain decimals only (-5, -0.5), so ``--pose 0.01 -5e-3 0.4`` would take ``-5e-3``
+#: for a flag; exponents, ``-inf`` and ``-nan`` are numbers too (the flag's type then judges them).
+NEGATIVE_NUMBER = re.compile(r"^-(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf|infinity|nan)$", re.IGNORECASE)
+
+
+def shown(text) -> str:
+    """A flag's text as a message quotes it (:func:`drakegrasp.errors.quoted`: shortened when long)."""
+    return quoted(str(text))
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (exit status 2)."""
+    """argparse with one-line errors (exit status 2) and every number a value (``NEGATIVE_NUMBER``)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str):
         raise UsageError(f"{self.prog}: {' '.join(message.split())}")
@@ -42,21 +59,21 @@ def _number(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not a number: {shown(text)}") from None
     return value
 
 
 def positive_float(text: str) -> float:
     value = _number(text)
     if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {shown(text)}")
     return value
 
 
 def finite_float(text: str) -> float:
     value = _number(text)
     if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {shown(text)}")
     return value
 
 
@@ -65,7 +82,7 @@ def bounded_float(low: float, high: float, what: str, low_open: bool = False) ->
     def parse(text: str) -> float:
         value = _number(text)
         if not (math.isfinite(value) and (value > low if low_open else value >= low) and value <= high):
-            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be {what}, got {shown(text)}")
         return value
 
     parse.__name__ = what  # argparse names the type in some messages
@@ -82,11 +99,18 @@ pixel_coordinate = bounded_float(-MAX_INTRINSICS_PX, MAX_INTRINSICS_PX,
 grey_level = bounded_float(0.0, 255.0, "a grey level from 0 to 255")
 
 
+#: Most digits an integer flag is read with (every integer flag is far below it; Python itself
+#: refuses to read integers of more than 4300 digits).
+MAX_INTEGER_DIGITS = 30
+
+
 def _integer(text: str) -> int:
+    if len(text.strip().lstrip("+-")) > MAX_INTEGER_DIGITS:
+        raise argparse.ArgumentTypeError(f"not an integer of at most {MAX_INTEGER_DIGITS} digits: {shown(text)}")
     try:
         return int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not an integer: {shown(text)}") from None
 
 
 def fingers(text: str) -> int:
@@ -105,7 +129,7 @@ MAX_SEED = 2 ** 63 - 1
 def seed(text: str) -> int:
     value = _integer(text)
     if not 0 <= value <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f"must be an integer from 0 to {MAX_SEED}, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be an integer from 0 to {MAX_SEED}, got {shown(text)}")
     return value
 
 
@@ -113,8 +137,36 @@ def count(text: str) -> int:
     """A flag type: a whole number >= 1."""
     value = _integer(text)
     if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {shown(text)}")
     return value
+
+
+def bounded_count(high: int, what: str) -> Callable[[str], int]:
+    """A flag type: a whole number from 1 to ``high``; ``what`` says what the bound is."""
+    def parse(text: str) -> int:
+        value = count(text)
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be at most {high} ({what}), got {shown(text)}")
+        return value
+
+    parse.__name__ = "count"
+    return parse
+
+
+#: Most grasps of ``verify --sample K``: K immobilizing grasps and K rejected candidates, each a
+#: contact simulation of about 1.5 s on this class of machine (1000: under an hour), the rejected
+#: ones found among at most ``DRAWS_PER_SAMPLE`` K random candidates.
+MAX_SAMPLE = 1000
+#: Densities of a part's body (kg/m^3) that ``verify --density`` takes: from a light foam's to
+#: beyond osmium's (22,590), the densest element. The planar check's loads, preload and fingertip
+#: stiffness scale with the mass, so its verdict does not depend on the density within them;
+#: beyond them a value is a mistake (1e300 ends in an assertion of Drake's).
+MIN_DENSITY, MAX_DENSITY = 1.0, 30_000.0
+
+#: Flag type of ``--sample K`` (1 to ``MAX_SAMPLE``).
+sample_size = bounded_count(MAX_SAMPLE, "the most grasps a sample checks")
+#: Flag type of ``--density`` (kg/m^3, ``MIN_DENSITY`` to ``MAX_DENSITY``).
+density = bounded_float(MIN_DENSITY, MAX_DENSITY, f"a density from {MIN_DENSITY:g} to {MAX_DENSITY:g} kg/m^3")
 
 
 # --- output files -----------------------------------------------------------------------------
@@ -202,7 +254,15 @@ def write_atomically(path: str, write: Callable[[str], None], flag: str = "outpu
         try:
             write(tmp)
             if special:
-                with open(tmp, "rb") as source, open(path, "ab") as target:
+                try:  # not blocking on a pipe that no one reads (its open would wait for a reader)
+                    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_NONBLOCK)
+                except OSError as error:
+                    if error.errno == errno.ENXIO:
+                        raise InvalidParameterError(f"cannot write the {flag} file {path!r}: it is a pipe that "
+                                                    "no program reads") from None
+                    raise
+                os.set_blocking(fd, True)
+                with open(tmp, "rb") as source, open(fd, "ab") as target:
                     while chunk := source.read(1 << 20):
                         target.write(chunk)
                 return

@@ -21,18 +21,14 @@ from __future__ import annotations
 import json
 import os
 
-from drakegrasp.cli.common import (add_planner_flags, base_params, check_outputs, count, finite_float,
-                                   positive_float, seed)
+from drakegrasp.cli.common import (MAX_DENSITY, add_planner_flags, base_params, check_outputs, count, density,
+                                   finite_float, positive_float, sample_size, seed)
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.geometry.outline_dxf import UNITS
 from drakegrasp.verification.verdict import FINGERTIP_FRICTION, MAX_FINGERTIP_FRICTION
 
 #: Verification depths: the planar check, and the full check of the executed grasp in the cell.
 DEPTHS = ("planar", "full")
-#: Largest ``--sample K``: 2 K planar checks of a few seconds each (and as many with friction).
-MAX_SAMPLE = 200
-#: Largest ``--density`` (kg/m^3); the densest metal, osmium, is 22,590.
-MAX_DENSITY = 1.0e5
 
 
 def add_parser(sub) -> None:
@@ -63,7 +59,7 @@ def add_parser(sub) -> None:
     which.add_argument("--contacts", type=finite_float, nargs="+", metavar="X Y",
                        help="contact points X1 Y1 X2 Y2 ... in the model's frame (m), carried to the nearest "
                        "edge points")
-    which.add_argument("--sample", type=count, metavar="K",
+    which.add_argument("--sample", type=sample_size, metavar="K",
                        help="check K immobilizing grasps and K rejected candidates; report the agreement")
     p.add_argument("--seed", type=seed, default=None,
                    help="seed of --sample (default 0); with --scene, of the part's random pose")
@@ -72,7 +68,7 @@ def add_parser(sub) -> None:
                    "executed in the cell (--scene), the part lifted, loaded in and out of the plane and shaken")
     p.add_argument("--html", metavar="FILE", help="with --depth full: write the simulation as a Meshcat "
                    "recording in one HTML file")
-    p.add_argument("--density", type=positive_float, metavar="KG_M3",
+    p.add_argument("--density", type=density, metavar="KG_M3",
                    help=f"density of the part (default: the catalog's; at most {MAX_DENSITY:g})")
     p.add_argument("--with-friction", type=finite_float, default=FINGERTIP_FRICTION, metavar="MU",
                    help="with --depth planar: check each grasp again with this fingertip friction, beside the "
@@ -123,10 +119,6 @@ def _check_flags(args) -> None:
         raise InvalidParameterError(f"--plot {args.plot!r}: verify draws no figure")
     if args.seed is not None and args.sample is None and not _is_scene(args):
         raise InvalidParameterError(f"--seed {args.seed} goes with --sample K or --scene NAME")
-    if args.sample is not None and args.sample > MAX_SAMPLE:
-        raise InvalidParameterError(f"--sample {args.sample}: at most {MAX_SAMPLE} (each is two contact simulations)")
-    if args.density is not None and args.density > MAX_DENSITY:
-        raise InvalidParameterError(f"--density {args.density:g}: at most {MAX_DENSITY:g} kg/m^3")
     if not 0 <= args.with_friction <= MAX_FINGERTIP_FRICTION:
         raise InvalidParameterError(f"--with-friction {args.with_friction:g}: must be from 0 to "
                                     f"{MAX_FINGERTIP_FRICTION:g}")

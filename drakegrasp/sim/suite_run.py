@@ -120,6 +120,18 @@ def _best_geometry(result):
     return found[0] if found else (None, None)
 
 
+class _NotSimulatedVerdict:
+    """The row's ``simulation`` of a grasp that no try of the contact solver could simulate."""
+
+    def __init__(self, reason: str):
+        self.reason = reason
+
+    def to_dict(self) -> dict:
+        from drakegrasp.suites.report import NOT_SIMULATED
+
+        return {"verdict": NOT_SIMULATED, "reasons": [self.reason]}
+
+
 def _check(verification: str, body, geometry, finger_radius: float, n_fingers: int, media=None, params=None):
     """The verdict of the suite's ``verification`` on ``geometry`` (None for ``none``), and with
     ``media`` its recording. The one place a run's check is chosen: a 3D check after the
@@ -128,13 +140,20 @@ def _check(verification: str, body, geometry, finger_radius: float, n_fingers: i
     if verification == "none" or geometry is None:
         return None
     from drakegrasp.sim.planar_check import PlanarCheck
+    from drakegrasp.verification.verdict import NotSimulated
 
     if media is None:
-        return PlanarCheck(body, finger_radius, n_fingers, params).check(geometry)
+        try:
+            return PlanarCheck(body, finger_radius, n_fingers, params).check(geometry)
+        except NotSimulated as error:  # a verdict of its own (the report counts it apart), not a failed run
+            return _NotSimulatedVerdict(str(error))
     from pydrake.geometry import Meshcat
 
     meshcat = Meshcat()  # a server on a free port, closed when it is no longer referenced
-    verdict = PlanarCheck(body, finger_radius, n_fingers, params, meshcat=meshcat).check(geometry)
+    try:
+        verdict = PlanarCheck(body, finger_radius, n_fingers, params, meshcat=meshcat).check(geometry)
+    except NotSimulated as error:
+        return _NotSimulatedVerdict(str(error))
     _frame_recording(meshcat, body, geometry, finger_radius)
     media["recording.html"] = meshcat.StaticHtml()
     return verdict

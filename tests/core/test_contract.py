@@ -15,7 +15,9 @@ import json
 import math
 import os
 import shutil
+import struct
 import time
+import zlib
 from pathlib import Path
 
 import cv2
@@ -59,6 +61,16 @@ def assert_refused(capsys, argv, needle):
     return lines[0]
 
 
+def png_declaring(width: int, height: int) -> bytes:
+    """A PNG file of a few bytes whose header declares a ``width`` x ``height`` grey image."""
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(b"\0" * 1000)) + \
+        chunk(b"IEND", b"")
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """Inputs good and bad, written once: images, depth arrays, outline drawings."""
@@ -67,6 +79,9 @@ def files(tmp_path_factory):
     cv2.imwrite(str(d / "part.png"), render_shape(ex.shape, ex.render_pixel_size).image)
     cv2.imwrite(str(d / "dark.png"), np.zeros((40, 40), np.uint8))
     (d / "notes.png").write_text("not an image")
+    (d / "bomb.png").write_bytes(png_declaring(60_000, 60_000))
+    (d / "large.png").write_bytes(png_declaring(12_000, 9_000))
+    np.lib.format.open_memmap(d / "d_large.npy", mode="w+", dtype=np.float32, shape=(12_000, 9_000))._mmap.close()  # sparse
     depth = np.full((60, 60), 0.30)
     depth[20:40, 20:40] = 0.29
     np.save(d / "depth.npy", depth)
@@ -96,6 +111,35 @@ def files(tmp_path_factory):
     (d / "inf.svg").write_text(svg.format('<polygon points="0,0 1e999,0 10,10"/>'))
     (d / "deep.svg").write_text(svg.format("<g>" * 3000 + '<rect width="10" height="10"/>' + "</g>" * 3000))
     (d / "ellipse.svg").write_text(svg.format('<ellipse cx="5" cy="5" rx="4" ry="2"/>'))
+    (d / "rotate.svg").write_text(svg.format('<rect width="10" height="10" transform="rotate(1e400)"/>'))
+    (d / "skew.svg").write_text(svg.format('<rect width="10" height="10" transform="skewY(1e999)"/>'))
+    (d / "speck.svg").write_text(svg.format('<circle cx="5" cy="5" r="1e-320"/>'))
+    (d / "huge-bezier.svg").write_text(svg.format('<path d="M 0 0 C 1e300 1e300 -1e300 1e300 10 0 Z"/>'))
+    (d / "mirrored.svg").write_text('<svg xmlns="http://www.w3.org/2000/svg" width="-40mm" height="-40mm" '
+                                    'viewBox="0 0 40 40"><rect width="10" height="10"/></svg>')
+    doc = ezdxf.new()
+    doc.modelspace().add_circle((0, 0), 1e-320)
+    doc.saveas(d / "speck.dxf")
+    doc = ezdxf.new()  # ten levels of ten INSERTs each: 1e10 lines in a few kilobytes
+    block = None
+    for level in range(10):
+        layout = doc.blocks.new(f"B{level}")
+        for i in range(10):
+            if block is None:
+                layout.add_line((0, 0), (1, i + 1))
+            else:
+                layout.add_blockref(block, (i, 0))
+        block = f"B{level}"
+    doc.modelspace().add_blockref(block, (0, 0))
+    doc.saveas(d / "fan-out.dxf")
+    doc = ezdxf.new()  # one MINSERT of 1e5 x 1e5 copies of a line
+    doc.blocks.new("L").add_line((0, 0), (1, 1))
+    grid = doc.modelspace().add_blockref("L", (0, 0))
+    grid.dxf.column_count = grid.dxf.row_count = 100_000
+    grid.dxf.column_spacing = grid.dxf.row_spacing = 2.0
+    doc.saveas(d / "minsert.dxf")
+    os.mkfifo(d / "pipe.dxf")
+    os.mkfifo(d / "pipe.svg")
     (d / "a-file").write_text("in the way")
     return d
 
@@ -139,6 +183,9 @@ def _cases(d):
         ("depth booleans", ["plan", d / "d_bool.npy", "--depth", *pix], "bool"),
         ("depth 3D", ["plan", d / "d_3d.npy", "--depth", *pix], "(60, 60, 2)"),
         ("depth archive", ["plan", d / "d_zip.npy", "--depth", *pix], ".npz"),
+        ("depth of 1e8 pixels", ["plan", d / "d_large.npy", "--depth", *pix], "9000 x 12000 pixels"),
+        ("image declaring 3.6e9 pixels", ["plan", d / "bomb.png", *pix], "3600000000 pixels"),
+        ("image declaring 1e8 pixels", ["plan", d / "large.png", *pix], "12000 x 9000 pixels"),
         ("depth truncated", ["plan", d / "d_short.npy", "--depth", *pix], "d_short.npy"),
         # outline drawings
         ("outline bow tie", ["plan", d / "bowtie.dxf"], "intersects itself"),
@@ -148,6 +195,16 @@ def _cases(d):
         ("outline infinite number", ["plan", d / "inf.svg"], "not a finite number"),
         ("outline nested too deep", ["plan", d / "deep.svg"], "deep"),
         ("outline ellipse", ["plan", d / "ellipse.svg"], "not that of a circle"),
+        ("outline rotate 1e400", ["plan", d / "rotate.svg"], "'1e400'"),
+        ("outline skewY 1e999", ["plan", d / "skew.svg"], "'1e999'"),
+        ("outline radius 1e-320", ["plan", d / "speck.svg"], "radius 9.99989e-321"),
+        ("outline DXF radius 1e-320", ["plan", d / "speck.dxf"], "radius 9.99989e-321"),
+        ("outline Bezier of huge control points", ["plan", d / "huge-bezier.svg"], "1e+300"),
+        ("outline negative width", ["plan", d / "mirrored.svg"], "width='-40mm'"),
+        ("outline DXF INSERT fan-out", ["plan", d / "fan-out.dxf"], "expands to more than"),
+        ("outline DXF MINSERT fan-out", ["plan", d / "minsert.dxf"], "expands to more than"),
+        ("outline a pipe (DXF)", ["plan", d / "pipe.dxf"], "not a regular file"),
+        ("outline a pipe (SVG)", ["plan", d / "pipe.svg"], "not a regular file"),
         ("outline missing", ["plan", d / "missing.svg"], "missing.svg"),
         ("outline in feet", ["plan", d / "square.dxf", "--units", "ft"], "'ft'"),
         ("outline in metres: too large", ["plan", d / "square.dxf", "--units", "m"], "--max-edge-points"),
@@ -163,6 +220,10 @@ def _cases(d):
         ("finger radius 1e300", ["plan", *ex, "--finger-radius", "1e300"], "--finger-radius"),
         ("finger radius 1e-300", ["plan", *ex, "--finger-radius", "1e-300"], "--finger-radius"),
         ("spacing negative", ["plan", *ex, "--spacing=-1e-3"], "'-1e-3'"),
+        ("spacing negative, as a value", ["plan", *ex, "--spacing", "-1e-3"], "'-1e-3'"),
+        ("spacing -inf, as a value", ["plan", *ex, "--spacing", "-inf"], "'-inf'"),
+        ("finger radius of 5000 digits", ["plan", *ex, "--finger-radius", "9" * 5000], "5000 characters"),
+        ("candidates of 5000 digits", ["plan", *ex, "--max-candidates", "9" * 5000], "5000 characters"),
         ("spacing 1e300", ["plan", *ex, "--spacing", "1e300"], "--spacing"),
         ("spacing 1e-300", ["plan", *ex, "--spacing", "1e-300"], "--spacing"),
         ("tiny spacing", ["plan", *ex, "--spacing", "1e-5"], "--max-candidates"),
@@ -228,6 +289,17 @@ def test_bad_input_is_one_line_and_exit_2(capsys, files, monkeypatch, case):
     assert after == before  # nothing written, nothing overwritten, no temporary file left
 
 
+def test_negative_numbers_in_any_form_are_values():
+    from drakegrasp.cli import build_parser
+
+    parser = build_parser()
+    for text, value in (("-5e-3", -5e-3), ("-5E-3", -5e-3), ("-.5", -0.5), ("-5.", -5.0), ("-5e+2", -500.0)):
+        args = parser.parse_args(["execute", "--scene", "part1", "--pose", "0.01", text, "0.4"])
+        assert args.pose == [0.01, value, 0.4], text
+    args = parser.parse_args(["plan", "--example", "square-1", "--weights", "-0.5", "1.5"])
+    assert args.weights == [-0.5, 1.5]  # read as numbers, refused later by their own check
+
+
 def test_the_matrix_has_forty_cases_at_least():
     assert len(CASE_IDS) >= 40 and len(set(CASE_IDS)) == len(CASE_IDS)
 
@@ -276,6 +348,22 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(capsys, tmp_path, m
     assert os.strerror(errno.ENOSPC) in line
     assert plot.read_bytes() == b"the old plot"
     assert [p.name for p in tmp_path.iterdir()] == ["plot.png"]
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="named pipes")
+def test_a_plot_into_a_pipe_is_written_to_its_reader_and_refused_without_one(capsys, tmp_path):
+    import threading
+
+    pipe = tmp_path / "plot.png"
+    os.mkfifo(pipe)
+    assert_refused(capsys, ["plan", "--example", "square-1", "--plot", pipe], "a pipe that no program reads")
+    got = []
+    reader = threading.Thread(target=lambda: got.append(pipe.read_bytes()), daemon=True)
+    reader.start()
+    time.sleep(0.5)  # the reader waits in open()
+    code, _, err, _ = run(capsys, ["plan", "--example", "square-1", "--plot", pipe])
+    reader.join(CASE_SECONDS)
+    assert code == 0 and err == "" and got and got[0].startswith(b"\x89PNG")
 
 
 def test_an_unwritable_folder_is_refused_before_the_work(capsys, tmp_path, monkeypatch):
@@ -438,6 +526,12 @@ def test_bad_scene_flags_are_refused_before_drake_loads():
             "    with contextlib.redirect_stderr(err):\n"
             "        assert main(argv) == 2, argv\n"
             "    assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()\n"
-            "assert 'pydrake' not in sys.modules, 'pydrake was imported'\n")
+            "assert 'pydrake' not in sys.modules, 'pydrake was imported'\n"
+            "for argv in (['plan', '--scene', 'square-1', '--scenario', '/'],\n"  # not a regular file
+            "             ['execute', '--scene', 'square-1', '--scenario', '/dev/zero']):\n"
+            "    err = io.StringIO()\n"
+            "    with contextlib.redirect_stderr(err):\n"
+            "        assert main(argv) == 2, argv\n"
+            "    assert 'not a regular file' in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr

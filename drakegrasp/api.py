@@ -9,6 +9,7 @@ matching command's JSON:
   executed grasp in the full check (``depth="full"``) -> ``FullCheckResult`` (``verify --depth full``);
 - :func:`plan_scene` a part in the cell through its palm camera (``plan --scene``);
 - :func:`execute` the best executable grasp of a scene (``execute``);
+- :func:`run_suite` a suite file into a folder (``suite``) -> the report (report.json);
 - :func:`load_scenario`, :class:`Scenario` and :func:`make_station` for the cell itself.
 
 A scene is a :class:`~drakegrasp.cell.scenario.Scenario` or the name of a part or example on the
@@ -109,3 +110,21 @@ def execute(scene, rank: Optional[int] = None, meshcat=None):
     from drakegrasp.sim.execute import execute as execute_scene
 
     return execute_scene(_scenario(scene), rank=rank, meshcat=meshcat)
+
+
+def run_suite(suite, out, *, workers: Optional[int] = None, scheduler: Optional[str] = None,
+              resume: bool = False, overwrite: bool = False, media: bool = True, data_root=None) -> dict:
+    """Run a suite file into the folder ``out`` as ``drakegrasp suite`` does (the folder owned, the
+    work bounded, everything checked before a file is touched); returns its report (report.json)."""
+    from drakegrasp.sim.suite_run import capture_media, run_one
+    from drakegrasp.suites.runner import SuiteSession
+    from drakegrasp.suites.spec import load_suite
+
+    spec = load_suite(str(suite), data_root=None if data_root is None else str(data_root))
+    inputs = [os.path.join(r.base_dir, r.target) for r in spec.runs if r.kind in ("image", "outline")]
+    with SuiteSession(spec, str(out), spec.runs, mode="resume" if resume else "fresh", overwrite=overwrite,
+                      workers=workers, scheduler=scheduler, dask_local=False, inputs=inputs) as session:
+        session.run(run_one, progress=False)
+        if media:
+            session.media(capture_media)
+        return session.report(media=media)

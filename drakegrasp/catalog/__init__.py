@@ -1,6 +1,6 @@
 """The catalog of built-in shapes: the numerical examples, the benchmark plate and the real parts.
 
-A static table, name -> builder, in the order the README lists them:
+A static table, name -> builder, in the order docs/cli.md lists them:
 :func:`get_example` builds one (scaled on request) as an
 :class:`~drakegrasp.catalog.example.Example`; :data:`PARTS` holds the real
 parts' full specifications (:class:`~drakegrasp.catalog.parts.PartSpec`:

@@ -310,13 +310,15 @@ def add_planner_flags(p: argparse.ArgumentParser, outline_defaults: Optional[Map
                    "(paper, the default) or about its middle (centred: the same for either direction of a "
                    "loop and wherever it starts)")
     p.add_argument("--equilibrium", choices=EQUILIBRIUM_TESTS,
-                   help="step-4 equilibrium test (default ceva: frictionless, three fingers)")
+                   help="step-4 equilibrium test (default settled: the squeezed part settles within tolerance; "
+                   "ceva: the paper's test; both frictionless, three fingers)")
     p.add_argument("--mu", type=friction, metavar="MU", help="friction coefficient of --equilibrium friction")
     p.add_argument("--ceva-margin", type=finite_float, metavar="M",
-                   help="choose the optimum among grasps whose Ceva residual is at most tau - M (default 0)")
+                   help="with --equilibrium ceva: choose the optimum among grasps whose Ceva residual is at most "
+                   "tau - M (default 0)")
     p.add_argument("--ceva-tangent-error", type=finite_float, metavar="RAD",
                    help="choose the optimum among grasps that pass Ceva's test with every tangent turned "
-                   "by RAD either way (default 0, the paper's ranking; for image input see README)")
+                   "by RAD either way, with --equilibrium ceva (default 0, the paper's ranking; see docs/limits.md)")
     p.add_argument("--planner", choices=PLANNER_NAMES, default="fast",
                    help="planner implementation (all return the same result)")
     p.add_argument("--max-candidates", type=count, metavar="N",

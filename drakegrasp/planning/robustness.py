@@ -35,7 +35,7 @@ ANALYTIC_POSITION_ERROR = 0.1e-3
 #: Normal direction error (rad, standard deviation) of analytic input.
 ANALYTIC_NORMAL_ERROR = math.radians(0.25)
 #: Normal direction error (rad) of image input: the tangents of the palm camera's edges err by
-#: 0.1 to 0.7 degrees (part2), README's Known limits.
+#: 0.1 to 0.7 degrees (part2), docs/limits.md.
 IMAGE_NORMAL_ERROR = math.radians(0.5)
 #: Grasps evaluated together while looking for the robust optimum.
 ROBUST_BATCH = 16

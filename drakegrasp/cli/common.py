@@ -314,8 +314,7 @@ def add_planner_flags(p: argparse.ArgumentParser, outline_defaults: Optional[Map
                    "ceva: the paper's test; both frictionless, three fingers)")
     p.add_argument("--mu", type=friction, metavar="MU", help="friction coefficient of --equilibrium friction")
     p.add_argument("--ceva-margin", type=finite_float, metavar="M",
-                   help="with --equilibrium ceva: choose the optimum among grasps whose Ceva residual is at most "
-                   "tau - M (default 0)")
+                   help="choose the optimum among grasps whose Ceva residual is at most tau - M (default 0)")
     p.add_argument("--ceva-tangent-error", type=finite_float, metavar="RAD",
                    help="choose the optimum among grasps that pass Ceva's test with every tangent turned "
                    "by RAD either way, with --equilibrium ceva (default 0, the paper's ranking; see docs/limits.md)")

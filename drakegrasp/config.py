@@ -293,6 +293,11 @@ class PlannerParams:
     random outlines with straight sides only: all 8 sampled immobilizing grasps that escaped had a
     contact within margin + slide of a corner (they turned 0.12 to 0.22 rad, where the model
     predicted 0.02 to 0.03: the contact ran off its side), against 26 of the 97 that held."""
+    lowering_clearance: float = 3e-3
+    """Robust choice (m): a finger is lowered beside its contact, on its normal through g, at the
+    offset up to this with the most room (the cell's Drop point, ``ExecutionParams.drop_clearance``);
+    a perturbed copy whose grasp, shifted as a whole by the position error, would lower a fingertip
+    onto the part fails (a fingertip in a hole barely wider than itself: part1's holes)."""
     robust_samples: int = 64
     """The robust choice (an extension; 0 = off, the paper's optimum by Q_g alone): perturbed copies
     of a grasp whose share accepted by the planner's own tests is its robustness
@@ -318,7 +323,7 @@ class PlannerParams:
     which rule its points followed. Images follow the vision stage's own rule."""
 
     def __post_init__(self):
-        _positive(self, "finger_radius", "path_displacement", "clearance_tolerance", "ceva_tolerance",
+        _positive(self, "finger_radius", "path_displacement", "clearance_tolerance", "ceva_tolerance", "lowering_clearance",
                   "friction_coefficient")
         if not (isinstance(self.ceva_margin, (int, float)) and 0 <= self.ceva_margin < self.ceva_tolerance):
             raise InvalidParameterError(

@@ -5,7 +5,10 @@ accept: a contact near a corner, a settle just inside its tolerance. The robustn
 the share of ``robust_samples`` perturbed copies of it that the planner's own tests still accept:
 each contact slid along its edge by a normal draw of ``contact_position_error`` (m) and its
 normal turned by one of ``contact_normal_error`` (rad), then steps 1 to 4, the stiffness step and
-the feasibility steps applied to the copy (a contact slid off its segment fails). The errors
+the feasibility steps applied to the copy (a contact slid off its segment fails, and so does a
+copy one of whose fingertip discs cuts into the part elsewhere, as in a bay barely wider than
+the fingertip, or where the whole grasp shifted by a two-dimensional draw of the same error
+would lower a fingertip onto the part, as in a hole barely wider than the fingertip). The errors
 default to the model's resolution: one pixel footprint and half a degree for an image, a drawing
 tolerance for analytic input (``ANALYTIC_POSITION_ERROR``, ``ANALYTIC_NORMAL_ERROR``). The draws of
 a grasp come from a generator seeded with ``robust_seed`` and the grasp's enumeration key, so a
@@ -37,8 +40,10 @@ ANALYTIC_NORMAL_ERROR = math.radians(0.25)
 #: Normal direction error (rad) of image input: the tangents of the palm camera's edges err by
 #: 0.1 to 0.7 degrees (part2), docs/limits.md.
 IMAGE_NORMAL_ERROR = math.radians(0.5)
+#: Offsets tried, from 0 to ``PlannerParams.lowering_clearance``, for where a finger is lowered.
+LOWERING_STEPS = 4
 #: Grasps evaluated together while looking for the robust optimum.
-ROBUST_BATCH = 16
+ROBUST_BATCH = 8
 
 
 def error_model(ctx) -> tuple[float, float]:
@@ -122,6 +127,18 @@ def accepted(ctx, copies, sigma: np.ndarray) -> np.ndarray:
     return ok
 
 
+def _lowering_points(ctx, rows: np.ndarray) -> np.ndarray:
+    """(M, n, 2): where each finger of the grasps ``rows`` is lowered: on its normal through g, at
+    the one of ``LOWERING_STEPS`` offsets from 0 to ``lowering_clearance`` with the most room."""
+    pts, p = ctx.points, ctx.params
+    g, nrm = pts.g[rows], pts.normals[rows]
+    offsets = np.linspace(0.0, p.lowering_clearance, LOWERING_STEPS)
+    candidates = g[:, :, None, :] + offsets[None, None, :, None] * nrm[:, :, None, :]
+    room = ctx.grown.clearance(candidates.reshape(-1, 2)).reshape(candidates.shape[:3])
+    best = np.argmax(room, axis=2)
+    return np.take_along_axis(candidates, best[:, :, None, None], axis=2)[:, :, 0, :]
+
+
 def robustness(ctx, found, indices) -> np.ndarray:
     """The robustness (share of accepted copies, module docstring) of the immobilizing grasps
     ``indices`` of ``found`` (an ImmobilizingSet over ``ctx``'s points)."""
@@ -133,13 +150,20 @@ def robustness(ctx, found, indices) -> np.ndarray:
     n, P = p.n_fingers, p.robust_samples
     slides = np.empty((len(indices), P, n))
     turns = np.empty((len(indices), P, n))
+    shifts = np.empty((len(indices), P, 2))
     for j, i in enumerate(indices.tolist()):
         rng = np.random.default_rng([p.robust_seed, int(found.key[i])])
         slides[j] = rng.normal(0.0, position, (P, n))
         turns[j] = rng.normal(0.0, normal, (P, n))
+        shifts[j] = rng.normal(0.0, position, (P, 2))
     copies, on_segment = perturbed_points(ctx.points, found.points[indices], slides, turns, p)
     sigma = np.repeat(np.where(found.inside_out[indices], -1, +1), P)
-    good = on_segment.copy()
+    # the hand lowers each fingertip beside its contact where the room is largest (up to
+    # lowering_clearance out along the normal, as the cell's Drop point), off by the same error for
+    # all fingers (a camera that is off moves the whole grasp): no fingertip may land on the part
+    lowered = (_lowering_points(ctx, found.points[indices])[:, None, :, :] + shifts[:, :, None, :]).reshape(-1, 2)
+    fit = ctx.grown.fits(lowered).reshape(-1, n).all(axis=1) & ctx.grown.fits(copies.g).reshape(-1, n).all(axis=1)
+    good = on_segment & fit
     if good.any():
         keep = np.flatnonzero(good)
         sub_rows = (keep[:, None] * n + np.arange(n)).reshape(-1)

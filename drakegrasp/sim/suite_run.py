@@ -280,7 +280,15 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     seen = replace(view, image=image)
     if media is not None:  # the grey image, which is what the vision gets
         media["input.png"] = _png_of_image(image.gray)
-    overrides = {k: v for k, v in (("finger_radius", spec.settings.get("finger_radius")),
+    from drakegrasp.execution.facts import fingertip_of, part_facts
+    from drakegrasp.sim.execute import depth_heights
+
+    # the fingertip's radius where it meets this part, as the cell's execution plans with it (a
+    # sheet in a grooved tip touches at the groove's flanks, not at the tip's radius)
+    cell = station.cell
+    facts = part_facts(spec.target, cell.part_body.default_mass(), cell.fingertip, depth_heights(seen.image)[1])
+    contact_radius = fingertip_of(cell.fingertip).contact_radius(facts)
+    overrides = {k: v for k, v in (("finger_radius", spec.settings.get("finger_radius", contact_radius)),
                                    ("path_displacement", spec.settings.get("delta_g")),
                                    ("spacing", spec.settings.get("spacing")),
                                    ("n_fingers", spec.settings.get("fingers"))) if v is not None}

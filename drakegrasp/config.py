@@ -205,7 +205,9 @@ class PlannerParams:
     ``friction_coefficient`` with zero net force and moment), or 'none'. Over 383 grasps of 47
     random outlines checked in the planar contact simulation, Ceva's relative residual told held
     from mobile badly both ways (grasps with residuals of 0.4 to 1.5 held after settling 0.1 to
-    0.8 mm; one of 0.12 settled 3.6 mm before it escaped), the settled model in 97 % of them."""
+    0.8 mm; one of 0.12 settled 3.6 mm before it escaped), the settled model in 97 % of them.
+    On 48 other random outlines, never used to tune it, the planner's verdicts with this test
+    (and the steps after it) agreed with the check on 97.7 % of 348 sampled grasps."""
     friction_coefficient: float = 0.3
     """mu of the 'friction' equilibrium test (> 0; use 'ceva' for frictionless fingers)."""
     min_push_fraction: float = 0.05

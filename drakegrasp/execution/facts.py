@@ -30,8 +30,8 @@ def part_facts(part: str, mass: float, fingertip: str, top: float,
                fingertip_friction: Optional[float] = None) -> PartFacts:
     """The part's kind and thickness from the catalog (a built-in example is a solid plate), its
     mass (kg), the friction with ``fingertip`` (of coefficient ``fingertip_friction`` where
-    given), and the estimate of its top's height (m)."""
+    given), the estimate of its top's height (m), and the friction of the hardware's fingertip."""
     spec = PARTS.get(part)
     kind = spec.kind if spec is not None else "solid"
     return PartFacts(kind, spec.thickness if spec is not None else 0.0, mass,
-                     combined_friction(fingertip, fingertip_friction), top)
+                     combined_friction(fingertip, fingertip_friction), top, combined_friction(fingertip))

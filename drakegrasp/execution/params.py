@@ -6,6 +6,7 @@ Every length in metres, every force in newtons, every speed in m/s.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Optional
 
 from drakegrasp.errors import InvalidParameterError
 
@@ -38,6 +39,12 @@ class ExecutionParams:
     friction could hold this many times the weight. At 2, part3's best grasps held the lift but
     slipped by 0.7 mm under the full check's quarter-g push down and by up to 2.8 mm under its
     tilting moments; at 3, by 0.2 mm at most."""
+    min_grip_friction: float = 0.05
+    """The least Coulomb coefficient a friction grip is planned with. The grip divides the weight
+    by the friction, so a nearly frictionless fingertip (a negative control of the full check)
+    would ask for a push of metres; below this coefficient the grip is planned at the
+    fingertips' nominal friction (the hardware's, ``PartFacts.nominal_friction``) instead, so the
+    control runs with the push of the real grasp and only the friction differs."""
     servo_stiffness: float = 1.0e5
     """Stiffness (N/m) of a finger axis' position servo: force = stiffness x push."""
     solid_grip_height_fraction: float = 0.5
@@ -73,7 +80,7 @@ class ExecutionParams:
                     or value in (float("inf"), float("-inf")):
                 raise InvalidParameterError(f"execution parameter {name} must be a finite number, got {value!r}")
             if value < 0 or (value == 0 and name in ("servo_stiffness", "probe_speed", "yaw_steps",
-                                                      "probe_force", "grip_safety")):
+                                                      "probe_force", "grip_safety", "min_grip_friction")):
                 raise InvalidParameterError(f"execution parameter {name} must be positive, got {value!r}")
 
 
@@ -84,7 +91,8 @@ class PartFacts:
     ``kind``: ``"sheet"`` (held by the fingertip's groove) or ``"solid"`` (held by friction);
     ``thickness`` (m) of a sheet; ``mass`` (kg); ``friction`` the Coulomb coefficient at the
     fingertips; ``top`` (m) the highest top surface above the table (an estimate: the probes
-    measure the true heights).
+    measure the true heights); ``nominal_friction`` the coefficient of the hardware's fingertips
+    (None: ``friction`` is the hardware's).
     """
 
     kind: str
@@ -92,6 +100,7 @@ class PartFacts:
     mass: float
     friction: float
     top: float
+    nominal_friction: Optional[float] = None
 
     def __post_init__(self):
         if self.kind not in ("sheet", "solid"):

@@ -19,7 +19,7 @@ import shapely
 from drakegrasp.execution.palm import PalmPlacement, finger_joint_positions, place_palm, to_palm
 from drakegrasp.execution.params import ExecutionParams, Fingertip, PartFacts
 from drakegrasp.hardware import hand
-from drakegrasp.execution.positions import POSITION_NAMES, FingerPlan, MaterialQueries, finger_plan
+from drakegrasp.execution.positions import POSITION_NAMES, FingerPlan, MaterialQueries, finger_plan, grip_friction
 
 #: How many of the best grasps are tried before giving up.
 MAX_GRASPS_TRIED = 20
@@ -31,7 +31,10 @@ class ExecutionPlan:
 
     ``grasp_rank`` is the rank (0 = the planner's optimum) of the grasp executed; ``skipped`` says
     why each better grasp could not be executed. ``fingers`` is empty and ``palm`` None when no
-    grasp can be (``reason`` then says why the last one tried failed).
+    grasp can be (``reason`` then says why the last one tried failed). ``grip_basis`` and
+    ``grip_friction`` say how the grip force was planned
+    (:func:`~drakegrasp.execution.positions.grip_friction`), ``fingertip_friction`` the
+    fingertips' own friction with the part.
     """
 
     palm: Optional[PalmPlacement]
@@ -40,6 +43,9 @@ class ExecutionPlan:
     skipped: list[dict] = field(default_factory=list)
     reason: str = ""
     seconds: float = 0.0
+    grip_basis: str = ""
+    grip_friction: Optional[float] = None
+    fingertip_friction: Optional[float] = None
 
     @property
     def executable(self) -> bool:
@@ -56,6 +62,8 @@ class ExecutionPlan:
     def to_dict(self) -> dict:
         return {"executable": self.executable, "grasp_rank": self.grasp_rank, "skipped": self.skipped,
                 "reason": self.reason, "palm": None if self.palm is None else self.palm.to_dict(),
+                "grip": {"basis": self.grip_basis, "friction": self.grip_friction,
+                         "fingertip_friction": self.fingertip_friction},
                 "fingers": [f.to_dict() for f in self.fingers]}
 
 
@@ -136,10 +144,12 @@ def plan_execution(grasps_T: list[tuple[np.ndarray, np.ndarray]], material_T, pa
     skipped = []
     why = "the planner found no immobilizing grasp"
     queries = MaterialQueries(material_T, tip.radius + params.probe_margin)
+    mu, basis = grip_friction(part, tip, params)
+    grip = {"grip_basis": basis, "grip_friction": mu, "fingertip_friction": part.friction}
     for rank, (contacts, normals) in enumerate(grasps_T[:MAX_GRASPS_TRIED]):
         palm, plans, why = plan_grasp_execution(np.asarray(contacts), np.asarray(normals), queries, part, tip,
                                                 height_at, params, q_reference)
         if palm is not None:
-            return ExecutionPlan(palm, plans, rank, skipped, "", time.perf_counter() - t)
+            return ExecutionPlan(palm, plans, rank, skipped, "", time.perf_counter() - t, **grip)
         skipped.append({"rank": rank, "reason": why})
-    return ExecutionPlan(None, [], None, skipped, why, time.perf_counter() - t)
+    return ExecutionPlan(None, [], None, skipped, why, time.perf_counter() - t, **grip)

@@ -74,20 +74,50 @@ class FingerPlan:
 
 def grasp_height(top: float, part: PartFacts, tip: Fingertip, params: ExecutionParams) -> float:
     """Height (m) of the fingertip's bottom at Approach and Grasp, from the top's height there."""
-    if part.kind == "sheet" and tip.groove_depth > 0:
+    if held_by_groove(part, tip):
         z = top - 0.5 * part.thickness - tip.groove_center
     else:
         z = params.solid_grip_height_fraction * top - 0.5 * tip.length
     return max(z, params.table_clearance)
 
 
+#: Standard gravity (m/s^2), for the weight a friction grip holds.
+GRAVITY = 9.81
+#: How a grasp's grip is planned (:func:`grip_friction`): by the groove, by friction at the
+#: fingertips' own coefficient, or at the hardware's nominal one (the fingertips' own being
+#: below ``ExecutionParams.min_grip_friction``).
+GRIP_GROOVE = "groove"
+GRIP_FRICTION = "friction"
+GRIP_NOMINAL_FRICTION = "nominal friction"
+
+
+def held_by_groove(part: PartFacts, tip: Fingertip) -> bool:
+    """A sheet part in a grooved fingertip: the groove holds it, not friction."""
+    return part.kind == "sheet" and tip.groove_depth > 0
+
+
+def grip_friction(part: PartFacts, tip: Fingertip, params: ExecutionParams) -> tuple[Optional[float], str]:
+    """(Coulomb coefficient, basis) the grip is planned with: (None, ``GRIP_GROOVE``) for a sheet
+    in a groove; the fingertips' own friction (``GRIP_FRICTION``); or, where that is below
+    ``min_grip_friction``, the hardware's nominal friction (``GRIP_NOMINAL_FRICTION``; the
+    minimum itself if the nominal one is lower too). Never zero: the grip divides by it."""
+    if held_by_groove(part, tip):
+        return None, GRIP_GROOVE
+    if part.friction >= params.min_grip_friction:
+        return part.friction, GRIP_FRICTION
+    nominal = part.nominal_friction if part.nominal_friction is not None else part.friction
+    return max(nominal, params.min_grip_friction), GRIP_NOMINAL_FRICTION
+
+
 def push_and_force(part: PartFacts, tip: Fingertip, n_fingers: int, params: ExecutionParams) -> tuple[float, float]:
     """Push (m) past the contact and the servo force (N) it gives: the groove holds a sheet part;
-    a solid part needs a friction grip of ``grip_safety`` times its weight."""
-    if part.kind == "sheet" and tip.groove_depth > 0:
+    a solid part needs a friction grip of ``grip_safety`` times its weight, at the friction of
+    :func:`grip_friction`."""
+    mu, _ = grip_friction(part, tip, params)
+    if mu is None:
         push = params.push_sheet
     else:
-        needed = params.grip_safety * part.mass * 9.81 / (n_fingers * max(part.friction, 1e-6))
+        needed = params.grip_safety * part.mass * GRAVITY / (n_fingers * mu)
         push = max(params.push_solid_min, needed / params.servo_stiffness)
     return push, push * params.servo_stiffness
 

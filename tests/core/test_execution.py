@@ -156,3 +156,41 @@ def test_bad_execution_parameters_are_refused():
         ExecutionParams(push_sheet=float("nan"))
     with pytest.raises(InvalidParameterError, match="kind"):
         PartFacts("liquid", 0.0, 1.0, 0.3, 0.01)
+
+
+def test_a_grip_is_planned_at_the_fingertips_friction_or_the_hardwares_when_that_is_nearly_nil():
+    """A negative control runs with the push of the real grasp: frictionless fingertips on a
+    solid part plan the grip at the hardware's friction (not a push of metres), and say so."""
+    from dataclasses import replace
+
+    from drakegrasp.execution.positions import (GRIP_FRICTION, GRIP_GROOVE, GRIP_NOMINAL_FRICTION, grip_friction,
+                                                push_and_force)
+
+    solid, tip = facts_for("part3"), tip_for("part3")
+    nominal = replace(solid, nominal_friction=0.4)
+    assert grip_friction(nominal, tip, PARAMS) == (0.35, GRIP_FRICTION)
+    frictionless = replace(nominal, friction=0.0)
+    assert grip_friction(frictionless, tip, PARAMS) == (0.4, GRIP_NOMINAL_FRICTION)
+    assert push_and_force(frictionless, tip, 3, PARAMS) == push_and_force(replace(nominal, friction=0.4), tip, 3, PARAMS)
+    # with no nominal friction known, the documented minimum
+    assert grip_friction(replace(solid, friction=0.0), tip, PARAMS) == (PARAMS.min_grip_friction,
+                                                                        GRIP_NOMINAL_FRICTION)
+    push, _ = push_and_force(replace(solid, friction=0.0), tip, 3, PARAMS)
+    assert push < 0.05  # centimetres, not the metres dividing by a nil friction gives
+    # a sheet in a grooved tip is held by the groove whatever the friction; in a plain tip by friction
+    sheet = replace(facts_for("part2"), friction=0.0, nominal_friction=0.4)
+    assert grip_friction(sheet, tip_for("part2"), PARAMS) == (None, GRIP_GROOVE)
+    assert grip_friction(sheet, tip, PARAMS) == (0.4, GRIP_NOMINAL_FRICTION)
+
+
+def test_frictionless_fingertips_on_a_solid_part_still_give_an_executable_plan_that_says_how_it_grips():
+    grasps, material, height_at = planned("part3")
+    from dataclasses import replace
+
+    facts = replace(facts_for("part3"), friction=0.0, nominal_friction=0.4)
+    ep = plan_execution(grasps, material, facts, tip_for("part3"), height_at, PARAMS)
+    assert ep.executable, ep.reason
+    grip = ep.to_dict()["grip"]
+    assert grip == {"basis": "nominal friction", "friction": 0.4, "fingertip_friction": 0.0}
+    normal = plan_execution(grasps, material, facts_for("part3"), tip_for("part3"), height_at, PARAMS)
+    assert [f.to_dict() for f in ep.fingers] != [] and ep.grasp_rank == normal.grasp_rank

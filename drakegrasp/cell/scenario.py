@@ -40,6 +40,7 @@ from pydrake.systems.sensors import CameraConfig
 from pydrake.visualization import VisualizationConfig
 
 from drakegrasp.catalog import example_names
+from drakegrasp.cell.contact_mesh import CONTACT_MESH_CELL
 from drakegrasp.errors import InvalidParameterError, ModelFileError
 from drakegrasp.hardware import hand, package, table
 from drakegrasp.hardware.fingertips import FINGERTIPS
@@ -79,6 +80,11 @@ MAX_YAW = 1e3
 MAX_SEED = 2 ** 63 - 1
 #: Largest fingertip friction coefficient a scenario may set (rubber on metal is about 1).
 MAX_FRICTION = 2.0
+#: Range (m) of the grid cell of the fingertips' contact mesh a scenario may set (0 also: the
+#: model file's mesh; the default is drakegrasp.cell.contact_mesh.CONTACT_MESH_CELL): below 1 mm
+#: a part's mesh grows past a million triangles.
+MIN_CONTACT_CELL = 1e-3
+MAX_CONTACT_CELL = 1.0
 #: Range (m) of the first image's camera height (the station also checks it against the part's top).
 MIN_CAMERA_HEIGHT = 0.01
 MAX_CAMERA_HEIGHT = CAMERA_FAR
@@ -165,6 +171,10 @@ class Scenario:
       ``None`` keeps them. Drake combines it with the part's as 2 mu_a mu_b /
       (mu_a + mu_b), so 0 makes every fingertip contact frictionless (the full
       check's test of a sheet part held by its grooves alone).
+    - ``fingertip_contact_cell``: grid cell (m) of the part's surface as the
+      fingertips meet it (:mod:`drakegrasp.cell.contact_mesh`: the collision body
+      with no triangle wider than a cell, about half the contact cost of the model
+      file's mesh); 0 gives the fingertips the model file's collision mesh itself.
     - ``finger_servo``: the PD gains of every finger axis; ``arm_servos``: of each
       arm joint (six). They are set on the plant's actuators before it is finalized
       (Drake cannot change them after); the model files hold the same defaults.
@@ -181,6 +191,7 @@ class Scenario:
     camera_xy: list[float] = field(default_factory=lambda: [0.0, 0.0])
     supersampling: int = SUPERSAMPLING
     fingertip_friction: Optional[float] = None
+    fingertip_contact_cell: float = CONTACT_MESH_CELL
     finger_servo: ServoGains = field(default_factory=default_finger_servo)
     arm_servos: list[ServoGains] = field(default_factory=default_arm_servos)
     plant_config: MultibodyPlantConfig = field(default_factory=default_plant_config)
@@ -437,6 +448,9 @@ def validate_scenario(scenario: Scenario) -> None:
     mu = scenario.fingertip_friction
     if mu is not None and not (_finite(mu, "fingertip_friction") >= 0 and mu <= MAX_FRICTION):
         raise InvalidParameterError(f"scenario fingertip_friction must be from 0 to {MAX_FRICTION}, got {mu!r}")
+    cell = scenario.fingertip_contact_cell
+    if _finite(cell, "fingertip_contact_cell") != 0:
+        _within(cell, MIN_CONTACT_CELL, MAX_CONTACT_CELL, "fingertip_contact_cell (or 0)", "m")
     k = scenario.supersampling
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= 8:
         raise InvalidParameterError(f"scenario supersampling must be an integer from 1 to 8, got {k!r}")

@@ -140,6 +140,8 @@ class Station(Diagram):
         except RuntimeError as error:
             raise ModelFileError(f"cell of part {scenario.part!r}: {str(error).strip().splitlines()[0]}") from None
         instances = _instances(plant, scenario.part)
+        if scenario.fingertip_contact_cell > 0:
+            _register_fingertip_contact(plant, scene_graph, instances["part"], scenario)
         _check_position_controlled(plant, (instances["arm"], instances["hand"]))
         _set_servo_gains(plant, scenario, instances)
         plant.Finalize()
@@ -234,14 +236,38 @@ def _set_fingertip_friction(plant, scene_graph, hand_instance, mu: float) -> Non
             scene_graph.AssignRole(plant.get_source_id(), geometry, properties, RoleAssign.kReplace)
 
 
+def _register_fingertip_contact(plant, scene_graph, part_instance, scenario: Scenario) -> None:
+    """Give the part its fingertip contact mesh (:mod:`drakegrasp.cell.contact_mesh`, at the
+    scenario's ``fingertip_contact_cell``), with the contact properties of the model file's mesh."""
+    from pydrake.geometry import ProximityProperties
+    from pydrake.math import RigidTransform as Pose
+
+    from drakegrasp.cell.contact_mesh import FINGERTIP_CONTACT_GEOMETRY, drake_mesh
+
+    body = plant.GetBodyByName(package.PART_BODY, part_instance)
+    inspector = scene_graph.model_inspector()
+    full = [g for g in plant.GetCollisionGeometriesForBody(body)
+            if inspector.GetName(g).endswith(package.PART_MESH_COLLISION)]
+    if len(full) != 1:
+        raise ModelFileError(f"part {scenario.part!r}: its model has no collision geometry named "
+                             f"{package.PART_MESH_COLLISION!r} for the fingertips")
+    properties = ProximityProperties(inspector.GetProximityProperties(full[0]))
+    plant.RegisterCollisionGeometry(body, Pose(), drake_mesh(scenario.part, scenario.fingertip_contact_cell),
+                                    FINGERTIP_CONTACT_GEOMETRY, properties)
+
+
 def _filter_collisions(plant, scene_graph, instances) -> None:
-    """Keep the part's two collision geometries to their partners, and the hand's carriages apart.
+    """Keep the part's collision geometries to their partners, and the hand's carriages apart.
 
     The part's full mesh meets the fingertips (and the palm), never the table; its coarse foot
-    meets the table only (modelgen/part_sdf.py says why). The palm and the finger carriages meet
+    meets the table only (modelgen/part_sdf.py says why). Where the part has a fingertip contact
+    mesh (:mod:`drakegrasp.cell.contact_mesh`), that mesh alone meets the fingertips, and the
+    full mesh the palm and carriages. The palm and the finger carriages meet
     the part and the table, not the hand itself (the slides overlap by design, and a retracted
     fingertip reaches up into the carriages' layer); the fingertips still meet each other.
     """
+    from drakegrasp.cell.contact_mesh import FINGERTIP_CONTACT_GEOMETRY
+
     from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 
     inspector = scene_graph.model_inspector()
@@ -263,6 +289,16 @@ def _filter_collisions(plant, scene_graph, instances) -> None:
                   .ExcludeBetween(part_mesh, geometries(instances["table"]))
                   .ExcludeBetween(part_foot, geometries(instances["hand"]))
                   .ExcludeBetween(slides, geometries(instances["hand"])))
+    contact = [g for index in plant.GetBodyIndices(instances["part"])
+               for g in plant.GetCollisionGeometriesForBody(plant.get_body(index))
+               if inspector.GetName(g).endswith(FINGERTIP_CONTACT_GEOMETRY)]
+    if contact:
+        tips = GeometrySet([g for i in range(1, hand.N_FINGERS + 1) for g in
+                            plant.GetCollisionGeometriesForBody(plant.GetBodyByName(f"finger{i}", instances["hand"]))])
+        manager.Apply(CollisionFilterDeclaration()
+                      .ExcludeBetween(part_mesh, tips)
+                      .ExcludeBetween(GeometrySet(contact), geometries(instances["table"]))
+                      .ExcludeBetween(GeometrySet(contact), slides))
 
 
 def _actuators(plant, model) -> list:

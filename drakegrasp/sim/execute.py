@@ -55,6 +55,11 @@ LIFT_PATH_CLEARANCE = 1e-3
 LIFTED_FRACTION = 0.875
 #: Force (N) of a fingertip's contact that counts as a touch in the checks.
 TOUCH_FORCE = 0.05
+#: How far (m) the part moves relative to the palm during the lift before the monitor records
+#: how it moved (down out of the fingers, or in the plane) and how hard each finger still presses
+#: on it (:attr:`ExecutionResult.lift_record`): a groove's half width, and the full check's
+#: largest displacement under a load.
+LIFT_RECORD_DISPLACEMENT = 2e-3
 
 
 @dataclass
@@ -92,6 +97,11 @@ class ExecutionResult:
     lift_path_collisions: list[str] = field(default_factory=list)
     timings_s: dict = field(default_factory=dict)
     message: str = ""
+    lift_record: Optional[dict] = None
+    """Where the part moved ``LIFT_RECORD_DISPLACEMENT`` relative to the palm during the lift (None
+    if it never did): ``time`` (s), ``down`` (m, along -Z of the palm), ``in_plane`` (m, in the
+    palm's plane), ``force_fractions`` (each finger's contact force then, as a fraction of its
+    force when the lift began, in finger order)."""
 
     def to_dict(self) -> dict:
         execution = self.plan.to_dict()
@@ -102,7 +112,8 @@ class ExecutionResult:
                 "probes": [p.to_dict() for p in self.probes],
                 "outcome": {"lifted": self.lifted, "lift_height_m": self.lift_height_m, "slip_m": self.slip_m,
                             "touches_before_grasp": self.touches_before_grasp,
-                            "lift_path_collisions": self.lift_path_collisions, "message": self.message},
+                            "lift_path_collisions": self.lift_path_collisions, "message": self.message,
+                            "lift_record": self.lift_record},
                 "timings_s": self.timings_s}
 
 
@@ -164,6 +175,8 @@ class _Watch:
         self.max_force = 0.0
         self.slip_from = None
         self.slip = 0.0
+        self.lift_forces: Optional[np.ndarray] = None
+        self.lift_record: Optional[dict] = None
         servo = cell.scenario.finger_servo
         self.gains = (servo.p, servo.d)
         self.time_step = plant.time_step()
@@ -184,13 +197,28 @@ class _Watch:
         if self.check_touches:
             self._touches(context)
         if self.slip_from is not None:
-            self.slip = max(self.slip, float(np.linalg.norm(self._X_HP(context)[:3, 3] - self.slip_from[:3, 3])))
+            d_H = self._X_HP(context)[:3, 3] - self.slip_from[:3, 3]
+            self.slip = max(self.slip, float(np.linalg.norm(d_H)))
+            if self.lift_record is None and self.slip > LIFT_RECORD_DISPLACEMENT:
+                self._record_lift(context, d_H)
         if self.guarded is not None and context.get_time() >= self.guarded_from:
             force = self.z_force(context, self.guarded)
             self.max_force = max(self.max_force, force)
             if force > self.probe_force:
                 return EventStatus.ReachedTermination(self.diagram, "contact made")
         return EventStatus.DidNothing()
+
+    def finger_forces(self, context) -> np.ndarray:
+        """Each finger's contact force magnitude (N) on the part, in finger order."""
+        results = self.station.GetOutputPort("contact_results").Eval(self.station.GetMyContextFromRoot(context))
+        return finger_forces(results, self.tips, self.part)
+
+    def _record_lift(self, context, d_H: np.ndarray) -> None:
+        forces = self.finger_forces(context)
+        start = np.where(self.lift_forces > 0, self.lift_forces, np.inf)
+        self.lift_record = {"time": context.get_time(), "down": float(-d_H[2]),
+                            "in_plane": float(np.linalg.norm(d_H[:2])),
+                            "force_fractions": [float(f) for f in forces / start]}
 
     def _X_HP(self, context) -> np.ndarray:
         plant, cell = self.cell.plant, self.cell
@@ -216,6 +244,28 @@ class _Watch:
         kind = text.split(" at t")[0]
         if not any(t.startswith(kind) for t in self.touches):
             self.touches.append(text)
+
+
+def finger_forces(results, tips: dict, part: set) -> np.ndarray:
+    """Each finger's contact force magnitude (N) on the part from a ``ContactResults``, in the order
+    of ``tips`` (finger -> its collision geometry ids; ``part``: the part's)."""
+    fingers = sorted(tips)
+    out = np.zeros(len(fingers))
+    for k in range(results.num_hydroelastic_contacts()):
+        info = results.hydroelastic_contact_info(k)
+        pair = {info.contact_surface().id_M(), info.contact_surface().id_N()}
+        if pair & part:
+            for j, i in enumerate(fingers):
+                if pair & tips[i]:
+                    out[j] += float(np.linalg.norm(info.F_Ac_W().translational()))
+    for k in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(k)
+        pair = {info.point_pair().id_A, info.point_pair().id_B}
+        if pair & part:
+            for j, i in enumerate(fingers):
+                if pair & tips[i]:
+                    out[j] += float(np.linalg.norm(info.contact_force()))
+    return out
 
 
 def path_collisions(station, q_arms, q_hand, skip_tips_on_part: bool = False,
@@ -406,6 +456,7 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
         watch.allowed_touch = None
         q_hand = drop
     timings["simulated_probing_s"] = now()
+    timings["probing"] = time.perf_counter() - t2
     if len(probed) == len(plan.fingers):
         plan.fingers[:] = probed
         approach = plan.hand_joint_positions("approach")
@@ -415,10 +466,13 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
         watch.check_touches = False  # from here on the fingertips touch the part on purpose
         source.set_hand(smooth_move(now(), _duration(grasp - approach, FINGER_SPEED / 3), approach, grasp))
         run(source.hand.end_time() - now() + SETTLE_TIME)
+        timings["grasp"] = time.perf_counter() - t2 - timings["probing"]
         result.lifted, result.lift_height_m, result.slip_m = _lift(simulator, source, watch, station, plan, params,
                                                                    grasp, result)
         result.message = ("lifted" if result.lifted else "not lifted") + \
             f" {result.lift_height_m * 1e3:.1f} mm, slip {result.slip_m * 1e3:.2f} mm"
+        timings["lift"] = time.perf_counter() - t2 - timings["probing"] - timings["grasp"]
+        timings["simulated_lift_end_s"] = now()
         if result.lifted and after_lift is not None:
             X_TH = plan.palm.X_TH.copy()
             X_TH[2, 3] += params.lift_height
@@ -451,10 +505,12 @@ def _lift(simulator, source, watch, station, plan, params, q_hand, result) -> tu
                                                   clearance=LIFT_PATH_CLEARANCE)
     result.timings_s["lift_path_check"] = time.perf_counter() - t
     watch.slip_from = watch._X_HP(context)
+    watch.lift_forces = watch.finger_forces(context)
     source.set_arm(through(context.get_time(), [LIFT_TIME / (LIFT_WAYPOINTS - 1)] * (LIFT_WAYPOINTS - 1), q))
     simulator.AdvanceTo(source.arm.end_time() + HOLD_TIME)
     plant_context = cell.plant.GetMyContextFromRoot(context)
     rise = float(cell.plant.EvalBodyPoseInWorld(plant_context, cell.part_body).translation()[2]) - z0
     slip = watch.slip
     watch.slip_from = None
+    result.lift_record = watch.lift_record
     return rise >= LIFTED_FRACTION * params.lift_height, rise, slip

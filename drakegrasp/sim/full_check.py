@@ -3,7 +3,9 @@
 :func:`full_check` runs :func:`drakegrasp.sim.execute.execute` on the scenario (first image,
 plan, probing, grasp, lift) with the fingertips' friction of
 :class:`~drakegrasp.verification.full.FullCheckParams` (none for a sheet part: its grooves alone
-must hold it out of the plane), and once the part is held up:
+must hold it out of the plane), and once the part is held up hands it over to a plant of the
+hand and the part alone (:class:`~drakegrasp.sim.held_plant.HandPlant`; ``held_model: cell``
+keeps it in the cell), where it:
 
 1. settles it and measures its drift relative to the palm H (every phase's duration is in
    T_n, the period of the part on the fingers' servos; see
@@ -15,20 +17,22 @@ must hold it out of the plane), and once the part is held up:
    :mod:`drakegrasp.sim.disturbance`), and measures each (:class:`PhaseMetrics`);
 3. shakes it: the palm runs ``shake_cycles`` turns of a horizontal circle of radius
    ``shake_amplitude`` at ``shake_frequency`` (the radius ramping up over the first half turn
-   and down over the last), each waypoint placed by the closed-form arm IK;
-4. reads what is left after a last rest, and judges (:func:`~drakegrasp.verification.full.judge_full`).
+   and down over the last);
+4. reads what is left after a last rest, and judges (:func:`~drakegrasp.verification.full.judge_full`);
+5. with ``margins``, ramps every load family up from the settled grasp until it fails or its
+   ceiling (:mod:`drakegrasp.sim.margins`).
 
 Every pose is the part's relative to the palm; a displacement is the largest over the grasp's
-contact points (taken at the height of the centre of mass) and the centre of mass; angles are the rotation about the vertical and the tilt
-of the part's plane, both in the world frame.
+contact points (taken at the height of the centre of mass) and the centre of mass; angles are the
+rotation about the vertical and the tilt of the part's plane, both in the world frame. A part
+that is not lifted is ``mobile``, and the verdict says from the lift's record why it fell.
 """
 
 from __future__ import annotations
 
 import math
-import statistics
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import numpy as np
@@ -38,7 +42,8 @@ from drakegrasp.execution.palm import arm_posture
 from drakegrasp.hardware import hand
 from drakegrasp.sim.commands import through
 from drakegrasp.sim.disturbance import disturbance_schedule, out_of_plane_schedule
-from drakegrasp.verification.full import NOT_EXECUTED, FullCheckParams, FullVerdict, PhaseMetrics, judge_full
+from drakegrasp.verification.full import (HELD_IN_CELL, HELD_IN_HAND, NOT_EXECUTED, FullCheckParams, FullVerdict,
+                                          PhaseMetrics, judge_full, not_lifted_reason)
 from drakegrasp.verification.verdict import MOBILE
 
 
@@ -49,6 +54,9 @@ class FullCheckResult:
     execution: object
     verdict: FullVerdict
     params: FullCheckParams
+    timings_s: dict = field(default_factory=dict)
+    """Wall times (s): the execution until the hand-off (``execution``), the nominal loads and
+    shake (``held``) and the margins (``margins``), and simulated times (``*_simulated``)."""
 
     def to_dict(self) -> dict:
         return {"execution": self.execution.to_dict(), "simulation": self.verdict.to_dict(),
@@ -74,28 +82,62 @@ def full_check(scenario, params: Optional[FullCheckParams] = None, execution_par
         scenario = replace(scenario, fingertip_friction=mu)
     t0 = time.perf_counter()
     measured = {}
-    execution = execute(scenario, execution_params, planner_params, meshcat,
-                        after_lift=lambda held: measured.update(_Holding(held, p).run()), rank=rank,
+
+    timings = {}
+
+    def after_lift(held) -> None:
+        t = time.perf_counter()
+        timings.update(execution=t - t0, execution_simulated=held.simulator.get_context().get_time())
+        view = _cell_view(held) if p.held_model == HELD_IN_CELL else _hand_view(held, p)
+        holding = _Holding(view, held.plan, held.station.cell, p)
+        measured.update(holding.run())
+        timings.update(held=time.perf_counter() - t,
+                       held_simulated=view.context.get_time() - timings["execution_simulated"])
+        if p.margins and p.held_model == HELD_IN_HAND and "margins_from" in measured:
+            from drakegrasp.sim.margins import measure_margins
+
+            t = time.perf_counter()
+            measured["margins"], timings["margins_simulated"] = measure_margins(holding, measured["margins_from"],
+                                                                                measured["phases"])
+            timings["margins"] = time.perf_counter() - t
+        measured["end_time"] = view.context.get_time()
+
+    execution = execute(scenario, execution_params, planner_params, meshcat, after_lift=after_lift, rank=rank,
                         perceive=perceive)
     wall = time.perf_counter() - t0
-    sim_time = execution.timings_s.get("simulated_s", 0.0)
+    sim_time = max(execution.timings_s.get("simulated_s", 0.0), measured.get("end_time", 0.0))
+    plan = execution.plan
+    grip = {"grip_basis": plan.grip_basis, "grip_friction": plan.grip_friction}
     if "phases" not in measured:
         lifted = execution.lifted
-        verdict_name = MOBILE if execution.probes and len(execution.probes) == len(execution.plan.fingers) \
-            and execution.plan.executable and not lifted else NOT_EXECUTED
-        reason = f"not lifted: {execution.message}" if verdict_name == MOBILE else execution.message
+        verdict_name = MOBILE if execution.probes and len(execution.probes) == len(plan.fingers) \
+            and plan.executable and not lifted else NOT_EXECUTED
+        reason = not_lifted_reason(execution.message, execution.lift_record, grip["grip_basis"],
+                                   scenario.fingertip_friction, p) if verdict_name == MOBILE else execution.message
         verdict = FullVerdict(verdict_name, (reason,), scenario.fingertip_friction, lifted,
                               execution.lift_height_m, execution.slip_m, 0.0, (), (), None, None,
-                              *_scales(None, p, 0, 0.0), None, sim_time, wall)
-        return FullCheckResult(execution, verdict, p)
+                              *_scales(None, p, 0, 0.0), None, sim_time, wall, **grip,
+                              margins=_unmeasured_margins(p, "the part was not held up"
+                                                          if verdict_name == MOBILE else "the grasp was not executed"))
+        return FullCheckResult(execution, verdict, p, timings)
     m = measured
     verdict_name, reasons = judge_full(m["settle_displacement"], m["phases"], p, m["n_expected"], m["residual"])
+    margins = m.get("margins") or _unmeasured_margins(
+        p, "margins are off (FullCheckParams.margins)" if not p.margins else
+        "margins are measured in the hand's plant (held_model: hand)" if p.held_model != HELD_IN_HAND else
+        "the part was lost while settling")
     verdict = FullVerdict(verdict_name, reasons, scenario.fingertip_friction, execution.lifted,
                           execution.lift_height_m, execution.slip_m, m["settle_displacement"], m["settle_forces"],
                           tuple(m["phases"]), None if m["residual"] is None else m["residual"][0],
                           None if m["residual"] is None else m["residual"][1], *m["scales"], m["escaped_during"],
-                          sim_time, wall)
-    return FullCheckResult(execution, verdict, p)
+                          sim_time, wall, **grip, margins=margins, held_model=p.held_model)
+    return FullCheckResult(execution, verdict, p, timings)
+
+
+def _unmeasured_margins(p: FullCheckParams, why: str) -> dict:
+    from drakegrasp.sim.margins import unmeasured
+
+    return unmeasured(p, why)
 
 
 def _scales(body, p: FullCheckParams, n_fingers: int, servo_stiffness: float) -> tuple:
@@ -114,39 +156,78 @@ def _scales(body, p: FullCheckParams, n_fingers: int, servo_stiffness: float) ->
     return mass, r_g, period, force, force * r_g, vertical, vertical * r_g, shake
 
 
-class _Holding:
-    """Drives the simulation of a :class:`~drakegrasp.sim.execute.HeldPart` through the full check."""
+class _CellView:
+    """The held part in the cell itself (``held_model: cell``): the arm moves the palm for the shake."""
 
-    def __init__(self, held, params: FullCheckParams):
-        self.held, self.p = held, params
+    def __init__(self, held):
+        self.held = held
         cell = held.station.cell
-        self.cell, self.plant = cell, cell.plant
-        self.simulator = held.simulator
+        self.plant, self.simulator = cell.plant, held.simulator
         self.context = held.simulator.get_mutable_context()
         self.palm = self.plant.GetBodyByName(hand.PALM_BODY, cell.hand)
+        self.part_body = cell.part_body
+        self.tips, self.part, self.loads = held.watch.tips, held.watch.part, held.loads
+
+    def contact_results(self):
+        station = self.held.station
+        return station.GetOutputPort("contact_results").Eval(station.GetMyContextFromRoot(self.context))
+
+    def poses(self) -> tuple[np.ndarray, np.ndarray]:
+        plant_context = self.plant.GetMyContextFromRoot(self.context)
+        X_WH = self.plant.EvalBodyPoseInWorld(plant_context, self.palm)
+        X_WP = self.plant.EvalBodyPoseInWorld(plant_context, self.part_body)
+        return (X_WH.inverse() @ X_WP).GetAsMatrix4(), X_WH.rotation().matrix()
+
+    def start_shake(self, p: FullCheckParams) -> float:
+        """Command the arm through the shake's palm path (closed-form IK at each waypoint); its end time."""
+        held = self.held
+        q = [held.commands.arm_at(self.context.get_time())]
+        from drakegrasp.sim.held_plant import shake_offsets
+
+        for offset in shake_offsets(p)[1:-1]:
+            X_k = held.X_TH.copy()
+            X_k[:2, 3] += offset
+            q.append(arm_posture(X_k, q[-1]))
+        q.append(q[0])
+        n = p.shake_waypoints_per_cycle
+        held.commands.set_arm(through(self.context.get_time(), [1.0 / (p.shake_frequency * n)] * (len(q) - 1), q))
+        return held.commands.arm.end_time()
+
+    def stop_shake(self) -> None:
+        pass
+
+
+def _cell_view(held) -> _CellView:
+    return _CellView(held)
+
+
+def _hand_view(held, p: FullCheckParams):
+    from drakegrasp.sim.held_plant import HandPlant
+
+    return HandPlant(held, p.held_time_step)
+
+
+class _Holding:
+    """Drives a held part's simulation (the cell's, or a :class:`HandPlant`'s) through the full check."""
+
+    def __init__(self, view, plan, cell, params: FullCheckParams):
+        self.view, self.p = view, params
+        self.simulator, self.context = view.simulator, view.context
         X_PT = np.linalg.inv(cell.X_TP.GetAsMatrix4())
         com = np.asarray(cell.part_body.default_com(), float).reshape(3)
-        contacts_P = [X_PT[:2, :2] @ np.asarray(f.contact_T) + X_PT[:2, 3] for f in held.plan.fingers]
+        contacts_P = [X_PT[:2, :2] @ np.asarray(f.contact_T) + X_PT[:2, 3] for f in plan.fingers]
         #: Tracked points of the part, in P: its planned contacts (at the height of the centre of
         #: mass) and its centre of mass.
         self.points_P = np.array([[c[0], c[1], com[2]] for c in contacts_P] + [list(com)], float)
-        self.tips, self.part = held.watch.tips, held.watch.part
-        self.scales = _scales(cell.part_body, params, len(held.plan.fingers), cell.scenario.finger_servo.p)
+        self.scales = _scales(cell.part_body, params, len(plan.fingers), cell.scenario.finger_servo.p)
 
     # -- measurements --------------------------------------------------------------------------
-
-    def poses(self) -> tuple[np.ndarray, np.ndarray]:
-        """(X_HP, R_WH) now, as 4x4 and 3x3 arrays."""
-        plant_context = self.plant.GetMyContextFromRoot(self.context)
-        X_WH = self.plant.EvalBodyPoseInWorld(plant_context, self.palm)
-        X_WP = self.plant.EvalBodyPoseInWorld(plant_context, self.cell.part_body)
-        return (X_WH.inverse() @ X_WP).GetAsMatrix4(), X_WH.rotation().matrix()
 
     def moved(self, X_ref: np.ndarray) -> dict:
         """How the part moved relative to the palm from X_ref (its X_HP): the largest displacement
         of the tracked points, the displacement of the centre of mass and the rotation vector (in
         W), the rotation about the vertical and the tilt."""
-        X_now, R_WH = self.poses()
+        X_now, R_WH = self.view.poses()
         p = np.column_stack([self.points_P, np.ones(len(self.points_P))]).T
         d_H = (X_now @ p - X_ref @ p)[:3]
         R_W = R_WH @ (X_now[:3, :3] @ X_ref[:3, :3].T) @ R_WH.T
@@ -157,36 +238,20 @@ class _Holding:
 
     def forces(self) -> np.ndarray:
         """Each finger's contact force magnitude (N) on the part."""
-        station = self.held.station
-        results = station.GetOutputPort("contact_results").Eval(station.GetMyContextFromRoot(self.context))
-        out = np.zeros(len(self.tips))
-        fingers = sorted(self.tips)
-        for k in range(results.num_hydroelastic_contacts()):
-            info = results.hydroelastic_contact_info(k)
-            pair = {info.contact_surface().id_M(), info.contact_surface().id_N()}
-            if pair & self.part:
-                for j, i in enumerate(fingers):
-                    if pair & self.tips[i]:
-                        out[j] += float(np.linalg.norm(info.F_Ac_W().translational()))
-        for k in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(k)
-            pair = {info.point_pair().id_A, info.point_pair().id_B}
-            if pair & self.part:
-                for j, i in enumerate(fingers):
-                    if pair & self.tips[i]:
-                        out[j] += float(np.linalg.norm(info.contact_force()))
-        return out
+        from drakegrasp.sim.execute import finger_forces
+
+        return finger_forces(self.view.contact_results(), self.view.tips, self.view.part)
 
     def advance(self, t_end: float, X_ref: np.ndarray, on_sample=None) -> bool:
         """Advance to ``t_end`` (s) sampling every ``sample_period``; True (and stop) once the part
-        moved past ``escape_displacement``."""
+        moved past ``escape_displacement``, or once ``on_sample`` returns True."""
         t = self.context.get_time()
         steps = max(1, int(math.ceil((t_end - t) / self.p.sample_period - 1e-9)))
         for k in range(1, steps + 1):
             self.simulator.AdvanceTo(t + (t_end - t) * k / steps)
             moved = self.moved(X_ref)
-            if on_sample is not None:
-                on_sample(moved)
+            if on_sample is not None and on_sample(moved):
+                return True
             if moved["displacement"] > self.p.escape_displacement:
                 return True
         return False
@@ -196,13 +261,13 @@ class _Holding:
     def run(self) -> dict:
         p = self.p
         mass, r_g, T_n, force, torque, vertical, tilt, shake = self.scales
-        X_start, _ = self.poses()
+        X_start, _ = self.view.poses()
         drift = [0.0]
         now = self.context.get_time()
         settle, ramp, hold, rest = p.durations(T_n)
         escaped = self.advance(now + settle, X_start,
                                lambda m: drift.__setitem__(0, max(drift[0], m["displacement"])))
-        X_ref, _ = self.poses()
+        X_ref, _ = self.view.poses()
         settled = self.forces()
         out = {"settle_displacement": drift[0], "settle_forces": tuple(float(f) for f in settled), "phases": [],
                "residual": None, "escaped_during": "settling" if escaped else None, "scales": self.scales}
@@ -213,14 +278,15 @@ class _Holding:
         out["n_expected"] = len(schedule) + 1
         if escaped:
             return out
-        self.held.loads.set_schedule(schedule)
+        out["margins_from"] = (self.context.Clone(), X_ref, settled)
+        self.view.loads.set_schedule(schedule)
         for d in schedule:
             metrics = self._load(d, X_ref, settled)
             out["phases"].append(metrics)
             if metrics.escaped:
                 out["escaped_during"] = d.name
                 return out
-        self.held.loads.set_schedule(())
+        self.view.loads.set_schedule(())
         metrics = self._shake(X_ref, settled, mass * shake, rest)
         out["phases"].append(metrics)
         if metrics.escaped:
@@ -230,11 +296,9 @@ class _Holding:
         out["residual"] = (end["displacement"], max(end["rotation"], end["tilt"]))
         return out
 
-    def _phase(self, t_held: float, t_end: float, X_ref, settled) -> tuple:
-        """Run a phase to ``t_end``: (peaks dict, least force fractions, escaped, motion at t_held
-        from the pose at the start, motion at the end from the settled pose X_ref and from the
-        pose at the start). Peaks are from X_ref."""
-        X_before, _ = self.poses()
+    def sampler(self, X_ref, settled):
+        """(peaks dict, least force fractions, ``sample(moved)``): the peaks from X_ref and each
+        finger's least contact force as a fraction of ``settled``, updated by every sample."""
         peak = {"displacement": 0.0, "rotation": 0.0, "tilt": 0.0, "vertical": 0.0}
         least = np.full(len(settled), np.inf)
         reference = np.where(settled > 0, settled, np.inf)
@@ -245,6 +309,14 @@ class _Holding:
             peak["vertical"] = max(peak["vertical"], abs(float(m["com_W"][2])))
             np.minimum(least, self.forces() / reference, out=least)
 
+        return peak, least, sample
+
+    def _phase(self, t_held: float, t_end: float, X_ref, settled) -> tuple:
+        """Run a phase to ``t_end``: (peaks dict, least force fractions, escaped, motion at t_held
+        from the pose at the start, motion at the end from the settled pose X_ref and from the
+        pose at the start). Peaks are from X_ref."""
+        X_before, _ = self.view.poses()
+        peak, least, sample = self.sampler(X_ref, settled)
         escaped = self.advance(t_held, X_ref, sample)
         at_held = self.moved(X_before)  # the load's own effect: a friction grip may have crept before it
         if not escaped:
@@ -273,41 +345,7 @@ class _Holding:
         return self._metrics(d.name, d.kind, d.direction, d.magnitude, peak, least, escaped, end, slip, stiffness)
 
     def _shake(self, X_ref, settled, peak_force: float, rest: float) -> PhaseMetrics:
-        p, held = self.p, self.held
-        n = p.shake_waypoints_per_cycle
-        total = n * p.shake_cycles
-        q, X = [held.commands.arm_at(self.context.get_time())], held.X_TH
-        for k in range(1, total + 1):
-            s = k / n  # turns done
-            envelope = min(1.0, 2.0 * s, 2.0 * (p.shake_cycles - s))
-            theta = 2 * math.pi * s
-            X_k = X.copy()
-            X_k[:2, 3] += p.shake_amplitude * envelope * np.array([math.cos(theta), math.sin(theta)])
-            q.append(arm_posture(X_k, q[-1]))
-        q[-1] = q[0]
-        start = self.context.get_time()
-        held.commands.set_arm(through(start, [1.0 / (p.shake_frequency * n)] * total, q))
-        end_of_shake = held.commands.arm.end_time()
+        end_of_shake = self.view.start_shake(self.p)
         peak, least, escaped, _, end, slip = self._phase(end_of_shake, end_of_shake + 2 * rest, X_ref, settled)
+        self.view.stop_shake()
         return self._metrics("shake", "shake", 0.0, peak_force, peak, least, escaped, end, slip, 0.0)
-
-
-def time_full_check(names=("part1", "part2", "part3"), params: Optional[FullCheckParams] = None) -> dict:
-    """Wall time of the full check of each part at its named scenario's pose (``models/scenarios.yaml``
-    where there is one, else the default scenario): per name, the wall time (s) of the whole
-    check and of its parts (the first image and plans, the simulation), the simulated time (s),
-    the wall time per simulated second, and the verdict; the median wall time over the names.
-    One run each (a check takes about a minute); for a person at a terminal, not a timed test."""
-    from drakegrasp.cell.scenario import Scenario, load_scenario, named_scenarios
-
-    out = {}
-    for name in names:
-        scenario = load_scenario(scenario_name=name) if name in named_scenarios() else Scenario(part=name)
-        checked = full_check(scenario, params)
-        v, t = checked.verdict, checked.execution.timings_s
-        out[name] = {"wall_s": v.wall_time_s, "first_image_and_plans_s": t.get("first_image_and_plans"),
-                     "simulation_s": t.get("simulation"), "simulated_s": v.sim_time_s,
-                     "wall_per_simulated_s": (t.get("simulation") or 0.0) / v.sim_time_s if v.sim_time_s else None,
-                     "verdict": v.verdict, "reasons": list(v.reasons)}
-    walls = [r["wall_s"] for r in out.values()]
-    return {"parts": out, "median_wall_s": statistics.median(walls) if walls else None}

@@ -29,6 +29,18 @@ from drakegrasp.verification.verdict import IMMOBILIZED, MOBILE
 #: The full check's verdict where the grasp could not be executed (no executable grasp, a probe
 #: that found nothing, a blocked path): the check has nothing to judge.
 NOT_EXECUTED = "not executed"
+#: Where the lifted part is held for the loads (``FullCheckParams.held_model``): a plant of the
+#: hand and the part alone, or the whole cell.
+HELD_IN_HAND = "hand"
+HELD_IN_CELL = "cell"
+#: The load families of the margins, with the unit their capacities are given in: g (a force of
+#: m g, or a palm acceleration of g) or m g r_g (a moment).
+MARGIN_FAMILIES = {"in_plane_force": "g", "torque": "m g r_g", "vertical_force": "g", "tilting_moment": "m g r_g",
+                   "shake": "g"}
+#: Standard gravity (m/s^2): the unit g of the margins.
+GRAVITY = 9.81
+#: Longest time step (s) of the hand's plant: the sheet parts' T_n is 9 ms.
+MAX_HELD_TIME_STEP = 0.01
 
 
 @dataclass(frozen=True)
@@ -114,6 +126,35 @@ class FullCheckParams:
     the end of settling."""
     escape_displacement: float = 0.02
     """m: displacement relative to the palm at which the simulation stops: the part is lost."""
+    held_model: str = HELD_IN_HAND
+    """Where the lifted part is held for the loads, the shake and the margins: ``"hand"``, a
+    plant of the hand (its palm welded where the arm holds it) and the part alone
+    (:mod:`drakegrasp.sim.held_plant`; the shake as the palm's inertial load), or ``"cell"``, the
+    whole cell that lifted it (the arm moving the palm for the shake; no margins)."""
+    held_time_step: float = 0.004
+    """s: the time step of the hand's plant (``held_model: hand``): the table is out of contact
+    and the arm out of the model, so it can be longer than the cell's 1 ms. Measured on the held
+    grasps of the tests' poses (0.1 s settled, then m g pushed in x for 0.2 s and released), the
+    cell against the hand's plant at 2, 4 and 5 ms: part1's push 51.2, 51.1, 51.3 um and its
+    residual 30.8, 30.9, 30.6 um, at 8.2, 3.0 and 1.5 s of wall time per simulated second (at 4
+    ms); part3's (a friction grip, whose creep grows with the step) push 170, 170, 173, 174 um,
+    residual 5.9, 7.4, 10.3, 11.4 um and settling drift 0.3, 0.6, 2.1, 3.9 um, at 2.4, 0.96,
+    0.46, 0.39 s per simulated second: at 4 ms every difference is some um, against the
+    verdict's limits of tenths of a millimetre, for 5 times the cell's speed."""
+    margins: bool = True
+    """Whether the margins are measured after the nominal loads: every load family ramped up
+    from the settled grasp until it fails or reaches ``margin_ceiling``
+    (:mod:`drakegrasp.sim.margins`)."""
+    margin_ceiling: float = 25.0
+    """The ramps' ceiling, in g for the forces and the shake's palm acceleration and in m g r_g
+    for the moments. Grooved part1's vertical capacity was measured between 6 and 20 g (held at
+    60 m/s^2, failed at 200 m/s^2), so the ceiling lies above it."""
+    margin_doubling: float = 8.0
+    """The ramps' rate: the load doubles every this many T_n (after rising smoothly to the nominal
+    load over a ``load_ramp``), slow against the part's own dynamics, so that the capacity is
+    the quasi-static one within about the load's growth over a T_n (9 % here)."""
+    min_margin_doubling: float = 0.05
+    """s: the least doubling time of a ramp."""
     sheet_fingertip_friction: Optional[float] = 0.0
     """Fingertip friction coefficient for a sheet part (None: the cell model's)."""
     solid_fingertip_friction: Optional[float] = None
@@ -125,7 +166,8 @@ class FullCheckParams:
                     "shake_amplitude", "shake_frequency", "sample_period",
                     "max_settle_displacement", "max_displacement", "max_rotation", "max_tilt",
                     "max_release_displacement", "max_release_angle", "max_residual_displacement",
-                    "max_residual_angle", "escape_displacement")
+                    "max_residual_angle", "escape_displacement", "held_time_step", "margin_ceiling",
+                    "margin_doubling", "min_margin_doubling")
         for name in positive:
             value = getattr(self, name)
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -137,6 +179,18 @@ class FullCheckParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise InvalidParameterError(f"{name} must be an integer >= {low}, got {value!r}")
+        if self.held_model not in (HELD_IN_HAND, HELD_IN_CELL):
+            raise InvalidParameterError(f"held_model must be {HELD_IN_HAND!r} or {HELD_IN_CELL!r}, "
+                                        f"got {self.held_model!r}")
+        if not isinstance(self.margins, bool):
+            raise InvalidParameterError(f"margins must be true or false, got {self.margins!r}")
+        if self.held_time_step > MAX_HELD_TIME_STEP:
+            raise InvalidParameterError(f"held_time_step must be at most {MAX_HELD_TIME_STEP} s, "
+                                        f"got {self.held_time_step!r}")
+        nominal = min(self.disturbance_acceleration, self.out_of_plane_acceleration, self.shake_peak) / GRAVITY
+        if self.margin_ceiling <= nominal:
+            raise InvalidParameterError(f"margin_ceiling must lie above the nominal loads ({nominal:.3g} g), "
+                                        f"got {self.margin_ceiling!r}")
         for name in ("sheet_fingertip_friction", "solid_fingertip_friction"):
             value = getattr(self, name)
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
@@ -147,6 +201,17 @@ class FullCheckParams:
         """(settle, ramp, hold, rest) in s for a part of period ``T_n`` (s)."""
         return (max(self.settle_time * T_n, self.min_settle_time), max(self.load_ramp * T_n, self.min_load_ramp),
                 max(self.load_hold * T_n, self.min_load_hold), max(self.rest_time * T_n, self.min_rest_time))
+
+    @property
+    def shake_peak(self) -> float:
+        """m/s^2: the shake's peak palm acceleration, (2 pi f)^2 A."""
+        return (2 * math.pi * self.shake_frequency) ** 2 * self.shake_amplitude
+
+    def nominal_levels(self) -> dict:
+        """Each margin family's nominal load in its unit (see ``MARGIN_FAMILIES``)."""
+        a, a_z = self.disturbance_acceleration / GRAVITY, self.out_of_plane_acceleration / GRAVITY
+        return {"in_plane_force": a, "torque": a, "vertical_force": a_z, "tilting_moment": a_z,
+                "shake": self.shake_peak / GRAVITY}
 
     def fingertip_friction(self, kind: str) -> Optional[float]:
         """The fingertip friction the check runs a part of ``kind`` (``"sheet"`` or ``"solid"``) with."""
@@ -220,6 +285,16 @@ class FullVerdict:
     escaped_during: Optional[str]
     sim_time_s: float
     wall_time_s: float
+    grip_basis: str = ""
+    """How the grip was planned: ``groove``, ``friction`` (the fingertips' own) or ``nominal
+    friction`` (the hardware's: the fingertips' own is too low to plan a grip with)."""
+    grip_friction: Optional[float] = None
+    """The friction coefficient the grip force was planned with (None: the groove holds)."""
+    margins: Optional[dict] = None
+    """Per load family (``MARGIN_FAMILIES``): the capacity (None where above the ceiling or not
+    measured), its unit, the ceiling, whether the ramp reached it, why it failed, the nominal
+    load and each ramp (:mod:`drakegrasp.sim.margins`)."""
+    held_model: str = HELD_IN_HAND
 
     @property
     def held(self) -> bool:
@@ -247,6 +322,8 @@ class FullVerdict:
                 "fingers_kept_contact": self.fingers_kept_contact,
                 "residual_displacement": self.residual_displacement, "residual_angle": self.residual_angle,
                 "escaped_during": self.escaped_during,
+                "grip": {"basis": self.grip_basis, "friction": self.grip_friction},
+                "margins": self.margins, "held_model": self.held_model,
                 "scales": {"mass": self.mass, "radius_of_gyration": self.radius_of_gyration,
                            "time_unit": self.time_unit, "force": self.force,
                            "torque": self.torque, "vertical_force": self.vertical_force,
@@ -289,3 +366,32 @@ def judge_full(settle_displacement: float, phases: Sequence[PhaseMetrics], param
     if len(phases) < n_expected and not reasons:
         reasons.append("the loads did not all run")
     return (MOBILE if reasons else IMMOBILIZED), tuple(reasons)
+
+
+def not_lifted_reason(message: str, record: Optional[dict], grip_basis: str, fingertip_friction: Optional[float],
+                      params: FullCheckParams) -> str:
+    """Why a part was not lifted, from the lift's record (``ExecutionResult.lift_record``: how the
+    part had moved relative to the palm when it had moved a groove's half width, and how hard each
+    finger still pressed on it then): it slid down out of fingers that all still pressed on it
+    (nothing holds it out of the plane), a finger let go first, or it slid in the plane."""
+    mm = lambda x: f"{x * 1e3:.3g} mm"  # noqa: E731
+    if record is None:
+        return f"not lifted: {message}"
+    fractions = record["force_fractions"]
+    lost = [i + 1 for i, f in enumerate(fractions) if not f > params.min_contact_force]
+    moved = f"{mm(record['down'])} down and {mm(record['in_plane'])} in the plane of the palm"
+    if lost:
+        return (f"not lifted: finger {', '.join(map(str, lost))} lost contact by the time the part had moved {moved}: "
+                f"the grasp let go; {message}")
+    least = min(fractions) if fractions else 0.0
+    if record["down"] >= record["in_plane"]:
+        if grip_basis == "groove":
+            holder = "the grooves did not keep the edges"
+        elif fingertip_friction == 0:
+            holder = "frictionless fingertips and no groove"
+        else:
+            holder = "the fingertips' friction was too low for the grip"
+        return (f"not lifted: the part slid {moved} while every finger still pressed on it (the least at "
+                f"{least:.0%} of its force as the lift began): nothing holds it out of the plane ({holder}); {message}")
+    return (f"not lifted: the part slid {moved} while every finger still pressed on it: it gave way in the "
+            f"plane; {message}")

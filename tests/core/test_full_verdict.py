@@ -69,3 +69,44 @@ def test_phase_durations_scale_with_the_parts_period_above_their_floors():
     heavy = p.durations(0.025)  # part3
     assert light == (p.min_settle_time, p.min_load_ramp, p.min_load_hold, p.min_rest_time)
     assert heavy == pytest.approx((0.25, 0.075, 0.1, 0.1))
+
+
+@pytest.mark.parametrize("field, value", [("held_model", "arm"), ("margins", 1), ("held_time_step", 0.02),
+                                          ("margin_ceiling", 0.1), ("margin_doubling", 0.0)])
+def test_bad_held_and_margin_parameters_are_refused_by_name(field, value):
+    with pytest.raises(InvalidParameterError, match=field):
+        FullCheckParams(**{field: value})
+
+
+def test_why_a_part_was_not_lifted_is_read_from_the_lifts_record():
+    from drakegrasp.verification.full import not_lifted_reason
+
+    slid = {"time": 8.3, "down": 2.05e-3, "in_plane": 5e-6, "force_fractions": [0.99, 0.98, 0.97]}
+    why = not_lifted_reason("not lifted 0.0 mm", slid, "nominal friction", 0.0, PARAMS)
+    assert "nothing holds it out of the plane (frictionless fingertips and no groove)" in why and "2.05 mm down" in why
+    assert "the grooves did not keep the edges" in not_lifted_reason("m", slid, "groove", 0.0, PARAMS)
+    assert "friction was too low" in not_lifted_reason("m", slid, "friction", 0.2, PARAMS)
+    let_go = dict(slid, force_fractions=[0.99, 0.0, 0.97])
+    assert "finger 2 lost contact" in not_lifted_reason("m", let_go, "friction", 0.2, PARAMS)
+    sideways = dict(slid, down=1e-4, in_plane=2.1e-3)
+    assert "gave way in the plane" in not_lifted_reason("m", sideways, "groove", 0.0, PARAMS)
+    assert not_lifted_reason("not lifted 1.0 mm", None, "groove", 0.0, PARAMS) == "not lifted: not lifted 1.0 mm"
+
+
+def test_a_margin_ramp_rises_smoothly_to_the_nominal_load_then_doubles_up_to_its_ceiling():
+    from drakegrasp.sim.margins import RampLoad, family_ramps, unmeasured
+
+    ramp = RampLoad("force 0 deg", "force", 0.0, (1.0, 0.0), 0.0, 0.0, (0.0, 0.0), start=1.0, rise=0.1,
+                    initial=0.25, doubling=0.2, ceiling=4.0, hold=0.1)
+    assert ramp.level(1.0) == 0.0 and ramp.level(1.05) == pytest.approx(0.125)
+    assert ramp.level(1.1) == pytest.approx(0.25) and ramp.level(1.3) == pytest.approx(0.5)
+    assert ramp.at_ceiling == pytest.approx(1.1 + 4 * 0.2) and ramp.level(ramp.at_ceiling + 0.05) == 4.0
+    assert ramp.end == pytest.approx(ramp.at_ceiling + 0.1)
+    ramps = family_ramps(PARAMS, 0.1, 0.02)
+    assert [len(ramps[f]) for f in ("in_plane_force", "torque", "vertical_force", "tilting_moment", "shake")] == \
+        [PARAMS.n_force_directions, 2, 2, 4, 1]
+    down = {name: wrench for name, _, _, wrench in ramps["vertical_force"]}
+    assert down["force down"]["force_z"] == pytest.approx(-0.1 * 9.81)
+    off = unmeasured(PARAMS, "the part was not held up")
+    assert off["torque"]["unit"] == "m g r_g" and off["shake"]["not_measured"] == "the part was not held up"
+    assert off["vertical_force"]["nominal"] == pytest.approx(PARAMS.out_of_plane_acceleration / 9.81)

@@ -126,12 +126,33 @@ def _summary(out: dict) -> str:
     if shake is not None:
         lines.append(f"    shake ({s['scales']['shake_peak_acceleration']:.2g} m/s^2): displacement "
                      f"{shake['peak_displacement'] * 1e3:.3g} mm")
+    grip = s.get("grip") or {}
+    if grip.get("basis") == "nominal friction":
+        lines.append(f"    grip planned at the hardware's friction {grip['friction']:.2g} (the fingertips' own is "
+                     f"too low to plan with)")
+    margins = _margins_line(s.get("margins") or {})
+    if margins:
+        lines.append(f"    margins: {margins}")
     if s["reasons"]:
         lines.append(f"    why: {'; '.join(s['reasons'][:3])}")
     if "html" in out:
         lines.append(f"recording written to {out['html']}")
     lines.append(f"time: {out['timings_s']['total']:.1f} s ({s['sim_time_s']:.1f} s simulated)")
     return "\n".join(lines)
+
+
+def _margins_line(margins: dict) -> str:
+    """Each load family's capacity beside its nominal load, or why the margins were not measured."""
+    if not margins:
+        return ""
+    first = next(iter(margins.values()))
+    if first.get("not_measured"):
+        return f"not measured ({first['not_measured']})"
+    parts = []
+    for family, m in margins.items():
+        held = f"above the ceiling {m['ceiling']:.3g}" if m["above_ceiling"] else f"{m['capacity']:.3g}"
+        parts.append(f"{family.replace('_', ' ')} {held} {m['unit']} (nominal {m['nominal']:.2g})")
+    return "; ".join(parts)
 
 
 def _planar_line(v: dict) -> str:

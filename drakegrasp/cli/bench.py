@@ -47,8 +47,9 @@ def add_parser(sub) -> None:
     stage.add_argument("--planar-check", action="store_true",
                        help="time the planar contact check on the examples and parts instead")
     stage.add_argument("--full-check", action="store_true",
-                       help="time the full check (execution, lift, loads, shake) of part1, part2 and part3 in the "
-                       "cell instead (one run each, about a minute each)")
+                       help="time the full check (execution, lift, loads, shake, margins) of part1, part2 and part3 "
+                       "instead, as it was (held in the cell) and as it is (held in the hand's plant), side by side "
+                       "(one run each, about a minute each)")
     stage.add_argument("--fingers", action="store_true",
                        help="time three, four and five fingers (fast planner against the vectorized and reference "
                        "planners) and the friction test alone, instead; --plot draws time against candidates")
@@ -106,13 +107,10 @@ def _run_stage(args) -> int:
                     f"simulated, lifted {c['lifted']}, slip {c['slip_m'] * 1e3:.2f} mm" if args.simulate else "")
                  for c in report["cases"]]
     elif args.full_check:
-        from drakegrasp.sim.full_check import time_full_check
+        from drakegrasp.bench_execution import full_check_lines, run_full_check_bench
 
-        report = time_full_check()
-        lines = [f"{name:6s} full check {r['wall_s']:.1f} s wall (first image and plans {r['first_image_and_plans_s']:.1f} s, "
-                 f"simulation {r['simulation_s']:.1f} s for {r['simulated_s']:.1f} s simulated), {r['verdict']}"
-                 for name, r in report["parts"].items()]
-        lines.append(f"median {report['median_wall_s']:.1f} s wall per check")
+        report = run_full_check_bench()
+        lines = full_check_lines(report)
     else:
         from drakegrasp.sim.planar_check import time_planar_check
 

@@ -88,7 +88,8 @@ def full_check(scenario, params: Optional[FullCheckParams] = None, execution_par
     def after_lift(held) -> None:
         t = time.perf_counter()
         timings.update(execution=t - t0, execution_simulated=held.simulator.get_context().get_time())
-        view = _cell_view(held) if p.held_model == HELD_IN_CELL else _hand_view(held, p)
+        view = _cell_view(held) if p.held_model == HELD_IN_CELL else \
+            _hand_view(held, p, frictionless=scenario.fingertip_friction == 0)
         holding = _Holding(view, held.plan, held.station.cell, p)
         measured.update(holding.run())
         timings.update(held=time.perf_counter() - t,
@@ -201,10 +202,12 @@ def _cell_view(held) -> _CellView:
     return _CellView(held)
 
 
-def _hand_view(held, p: FullCheckParams):
+def _hand_view(held, p: FullCheckParams, frictionless: bool):
+    """The hand's plant at ``held_time_step`` for frictionless fingertips, else at
+    ``friction_held_time_step`` (a friction grip's creep grows with the step)."""
     from drakegrasp.sim.held_plant import HandPlant
 
-    return HandPlant(held, p.held_time_step)
+    return HandPlant(held, p.held_time_step if frictionless else p.friction_held_time_step)
 
 
 class _Holding:

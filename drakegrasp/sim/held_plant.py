@@ -17,9 +17,11 @@ the cell's (the same waypoints, a smooth spline through them in x and y), its ac
 spline's second derivative (:class:`HeldLoads`).
 
 Without the table and the arm the plant's step can be longer than the cell's
-(``FullCheckParams.held_time_step``); the plant is also small enough to copy its state, so that
-the margins (:mod:`drakegrasp.sim.margins`) can start each ramp from the settled grasp. It has no
-visualizer: a Meshcat recording of the full check shows the cell up to the hand-off.
+(``FullCheckParams.held_time_step``, ``friction_held_time_step``); the plant is also small
+enough to copy its state, so that the margins (:mod:`drakegrasp.sim.margins`) can start each
+ramp from the settled grasp. It has no visualizer: a Meshcat recording of the full check shows
+the cell up to the hand-off. At the cell's own step it gives the cell's motions (part3's worst
+creep under the nominal loads 172 um here, 173 um in the cell).
 """
 
 from __future__ import annotations

@@ -132,15 +132,19 @@ class FullCheckParams:
     (:mod:`drakegrasp.sim.held_plant`; the shake as the palm's inertial load), or ``"cell"``, the
     whole cell that lifted it (the arm moving the palm for the shake; no margins)."""
     held_time_step: float = 0.004
-    """s: the time step of the hand's plant (``held_model: hand``): the table is out of contact
-    and the arm out of the model, so it can be longer than the cell's 1 ms. Measured on the held
-    grasps of the tests' poses (0.1 s settled, then m g pushed in x for 0.2 s and released), the
-    cell against the hand's plant at 2, 4 and 5 ms: part1's push 51.2, 51.1, 51.3 um and its
-    residual 30.8, 30.9, 30.6 um, at 8.2, 3.0 and 1.5 s of wall time per simulated second (at 4
-    ms); part3's (a friction grip, whose creep grows with the step) push 170, 170, 173, 174 um,
-    residual 5.9, 7.4, 10.3, 11.4 um and settling drift 0.3, 0.6, 2.1, 3.9 um, at 2.4, 0.96,
-    0.46, 0.39 s per simulated second: at 4 ms every difference is some um, against the
-    verdict's limits of tenths of a millimetre, for 5 times the cell's speed."""
+    """s: the time step of the hand's plant (``held_model: hand``) where the fingertips are
+    frictionless (a sheet part in its grooves): the table is out of contact and the arm out of
+    the model, so it can be longer than the cell's 1 ms. Measured on the held grasp of part1
+    at the tests' pose (0.1 s settled, then m g pushed in x for 0.2 s and released), the cell
+    against the hand's plant at 1, 2 and 4 ms: push 51.2, 51.2, 51.1, 51.3 um, residual 30.8,
+    30.8, 30.9, 30.6 um, at 8.2, 8.3, 3.0 and 1.5 s of wall time per simulated second."""
+    friction_held_time_step: float = 0.002
+    """s: the hand plant's time step where the fingertips have friction (a solid part), whose
+    creep under load grows with the step. Measured on part3's held grasp at its shipped
+    scenario's pose, the nominal loads from one lifted state: the worst creep (under the tilt
+    about -x) 173 um in the cell, 172, 204 and 545 um in the hand's plant at 1, 2 and 4 ms (the
+    last past the verdict's 0.5 mm: the verdict changed), its peak displacement 251, 249, 317
+    and 898 um, at 28.5, 19.9, 11.5 and 6.5 s of wall time."""
     margins: bool = True
     """Whether the margins are measured after the nominal loads: every load family ramped up
     from the settled grasp until it fails or reaches ``margin_ceiling``
@@ -166,7 +170,8 @@ class FullCheckParams:
                     "shake_amplitude", "shake_frequency", "sample_period",
                     "max_settle_displacement", "max_displacement", "max_rotation", "max_tilt",
                     "max_release_displacement", "max_release_angle", "max_residual_displacement",
-                    "max_residual_angle", "escape_displacement", "held_time_step", "margin_ceiling",
+                    "max_residual_angle", "escape_displacement", "held_time_step", "friction_held_time_step",
+                    "margin_ceiling",
                     "margin_doubling", "min_margin_doubling")
         for name in positive:
             value = getattr(self, name)
@@ -184,9 +189,10 @@ class FullCheckParams:
                                         f"got {self.held_model!r}")
         if not isinstance(self.margins, bool):
             raise InvalidParameterError(f"margins must be true or false, got {self.margins!r}")
-        if self.held_time_step > MAX_HELD_TIME_STEP:
-            raise InvalidParameterError(f"held_time_step must be at most {MAX_HELD_TIME_STEP} s, "
-                                        f"got {self.held_time_step!r}")
+        for name in ("held_time_step", "friction_held_time_step"):
+            if getattr(self, name) > MAX_HELD_TIME_STEP:
+                raise InvalidParameterError(f"{name} must be at most {MAX_HELD_TIME_STEP} s, "
+                                            f"got {getattr(self, name)!r}")
         nominal = min(self.disturbance_acceleration, self.out_of_plane_acceleration, self.shake_peak) / GRAVITY
         if self.margin_ceiling <= nominal:
             raise InvalidParameterError(f"margin_ceiling must lie above the nominal loads ({nominal:.3g} g), "

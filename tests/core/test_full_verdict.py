@@ -72,7 +72,8 @@ def test_phase_durations_scale_with_the_parts_period_above_their_floors():
 
 
 @pytest.mark.parametrize("field, value", [("held_model", "arm"), ("margins", 1), ("held_time_step", 0.02),
-                                          ("margin_ceiling", 0.1), ("margin_doubling", 0.0)])
+                                          ("margin_ceiling", 0.1), ("margin_doubling", 0.0),
+                                          ("friction_held_time_step", 0.011)])
 def test_bad_held_and_margin_parameters_are_refused_by_name(field, value):
     with pytest.raises(InvalidParameterError, match=field):
         FullCheckParams(**{field: value})

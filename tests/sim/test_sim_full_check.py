@@ -104,3 +104,46 @@ def test_a_scenario_sets_the_fingertips_friction(make_cached_station):
             assert friction.static_friction() == 0.0 and friction.dynamic_friction() == 0.0
     palm = plant.GetCollisionGeometriesForBody(plant.GetBodyByName("palm", cell.hand))[0]
     assert inspector.GetProximityProperties(palm).GetProperty("material", "coulomb_friction").static_friction() > 0
+
+
+def test_the_margins_of_each_part_are_measured_and_the_grooves_hold_far_above_the_nominal_load(full_checked):
+    """Every load family ramped up from the settled grasp: a capacity or above the ceiling, never
+    below the nominal load the grasp held; part1's grooves hold it vertically at least ten times
+    the nominal load (the sheet held at 60 m/s^2 and let go at 200 m/s^2 when tried by hand)."""
+    from drakegrasp.verification.full import MARGIN_FAMILIES
+
+    for part in PARTS:
+        d = json.loads(json.dumps(full_checked(part).to_dict()))
+        margins = d["simulation"]["margins"]
+        assert set(margins) == set(MARGIN_FAMILIES), part
+        for family, m in margins.items():
+            assert m["unit"] == MARGIN_FAMILIES[family] and "not_measured" not in m, (part, family, m)
+            if m["above_ceiling"]:
+                assert m["capacity"] is None and all(r["failed_because"] is None for r in m["ramps"])
+            else:
+                assert math.isfinite(m["capacity"]) and m["failed_because"], (part, family, m)
+                assert m["nominal"] <= m["capacity"] <= m["ceiling"], (part, family, m)
+    vertical = full_checked("part1").verdict.margins["vertical_force"]
+    assert vertical["above_ceiling"] or vertical["capacity"] >= 10 * vertical["nominal"], vertical
+
+
+@pytest.mark.parametrize("part, fingertip", [("part3", None), ("part2", "plain")])
+def test_frictionless_fingertips_with_nothing_to_hold_the_part_out_of_the_plane_drop_it(tmp_path, capsys, part,
+                                                                                          fingertip):
+    """The negative controls, from the command line: a solid part, or a sheet in plain tips, with
+    frictionless fingertips is executed with the grip of the real grasp and falls out of the
+    fingers as they lift, and the verdict says why."""
+    from drakegrasp.cli import main
+
+    scenario = tmp_path / "frictionless.yaml"
+    scenario.write_text(f"part: {part}\nfingertip_friction: 0\n")
+    argv = ["verify", "--scene", part, "--scenario", str(scenario), "--pose", "0.004", "-0.006", "1.1",
+            "--depth", "full", "--json"] + (["--fingertip", fingertip] if fingertip else [])
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    (v,) = out["verdicts"]
+    s = v["simulation"]
+    assert s["verdict"] == "mobile" and s["fingertip_friction"] == 0.0 and not s["lift"]["slip"] < 0.01, s
+    assert s["grip"]["basis"] == "nominal friction" and s["grip"]["friction"] > 0.1
+    assert "nothing holds it out of the plane" in s["reasons"][0], s["reasons"]
+    assert out["execution"]["execution"]["grip"]["fingertip_friction"] == 0.0

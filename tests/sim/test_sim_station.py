@@ -204,3 +204,29 @@ def test_servo_gains_come_from_the_scenario_before_the_plant_is_finalized():
     q_hand[2] -= 0.02
     context = _simulate(station, cell.q_arm, q_hand, 0.5)
     assert abs(station.GetOutputPort("hand.state_estimated").Eval(context)[2] - q_hand[2]) < FINGER_TOLERANCE
+
+
+def test_the_fingertips_meet_the_gridded_contact_mesh_and_nothing_else_of_the_part(station_part2_grooved,
+                                                                                   make_cached_station):
+    from drakegrasp.cell.contact_mesh import FINGERTIP_CONTACT_GEOMETRY
+    from drakegrasp.hardware import package
+
+    def geometries(station):
+        cell, plant = station.cell, station.cell.plant
+        inspector = station.GetOutputPort("query_object").Eval(station.CreateDefaultContext()).inspector()
+        part = {inspector.GetName(g).rpartition("::")[2]: g
+                for g in plant.GetCollisionGeometriesForBody(cell.part_body)}
+        tips = [g for i in range(1, hand.N_FINGERS + 1)
+                for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(f"finger{i}", cell.hand))]
+        palm = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(hand.PALM_BODY, cell.hand))
+        return inspector, part, tips, palm
+
+    inspector, part, tips, palm = geometries(station_part2_grooved)
+    contact, full = part[FINGERTIP_CONTACT_GEOMETRY], part[package.PART_MESH_COLLISION]
+    assert all(not inspector.CollisionFiltered(contact, g) and inspector.CollisionFiltered(full, g) for g in tips)
+    assert all(inspector.CollisionFiltered(contact, g) and not inspector.CollisionFiltered(full, g) for g in palm)
+    # a cell of 0: the model file's mesh meets the fingertips, as before
+    inspector, part, tips, _ = geometries(make_cached_station(Scenario(part="part2", pose=PlanarPose(0.0, 0.0, 0.3),
+                                                                       fingertip="grooved", fingertip_contact_cell=0.0)))
+    assert FINGERTIP_CONTACT_GEOMETRY not in part
+    assert all(not inspector.CollisionFiltered(part[package.PART_MESH_COLLISION], g) for g in tips)

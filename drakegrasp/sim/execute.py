@@ -24,6 +24,7 @@ from typing import Callable, Optional
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.trajectories import PiecewisePolynomial
 
 from drakegrasp.execution.palm import arm_posture, to_palm
 from drakegrasp.execution.facts import fingertip_of, part_facts
@@ -55,6 +56,13 @@ LIFT_PATH_CLEARANCE = 1e-3
 LIFTED_FRACTION = 0.875
 #: Force (N) of a fingertip's contact that counts as a touch in the checks.
 TOUCH_FORCE = 0.05
+#: Time (s) the part is left to settle on the table before the first probe where the arm starts
+#: at the probing pose. The arm's transit from the first image's posture touches nothing (its
+#: path is checked before, :func:`path_collisions`) and nothing it does reaches the part resting
+#: on the table, so it is simulated only for a Meshcat recording: it was 3.4 s of part3's 9.7 s
+#: simulated, 12.7 of its 41 s of wall time. A part comes to rest on the compliant table within
+#: 0.2 s (tests/sim/test_sim_station.py).
+ARM_TRANSIT_SETTLE_TIME = 0.4
 #: How far (m) the part moves relative to the palm during the lift before the monitor records
 #: how it moved (down out of the fingers, or in the plane) and how hard each finger still presses
 #: on it (:attr:`ExecutionResult.lift_record`): a groove's half width, and the full check's
@@ -388,10 +396,15 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
     def run(seconds: float) -> None:
         simulator.AdvanceTo(now() + seconds)
 
-    # arm to the probing pose
+    # arm to the probing pose: moved there only for a recording (see ARM_TRANSIT_SETTLE_TIME)
     q_probe = plan.palm.q_arm
-    source.set_arm(smooth_move(now(), _duration(q_probe - cell.q_arm, ARM_SPEED), cell.q_arm, q_probe))
-    run(source.arm.end_time() - now() + 0.1)
+    if meshcat is not None:
+        source.set_arm(smooth_move(now(), _duration(q_probe - cell.q_arm, ARM_SPEED), cell.q_arm, q_probe))
+        run(source.arm.end_time() - now() + 0.1)
+    else:
+        cell.plant.SetPositions(cell.plant.GetMyMutableContextFromRoot(context), cell.arm, q_probe)
+        source.set_arm(PiecewisePolynomial(np.asarray(q_probe, float).reshape(-1, 1)))
+        run(ARM_TRANSIT_SETTLE_TIME)
     q_hand = cell.q_hand.copy()
     X_TH = plan.palm.X_TH
     probed = []

@@ -77,20 +77,22 @@ def run_execution_bench(repeats: int = 7, simulate: bool = False) -> dict:
 
 
 #: The full check's configurations :func:`run_full_check_bench` sets side by side: as it was (the
-#: held phases in the cell at its 1 ms step, the fingertips on the model file's collision mesh, no
-#: margins) and as it is (the defaults: the hand's plant, the gridded contact mesh, the margins).
+#: arm's transit simulated, the held phases in the cell at its 1 ms step, the fingertips on the
+#: model file's collision mesh, no margins) and as it is (the defaults: the arm starting at the
+#: probing pose, the hand's plant, the gridded contact mesh, the margins).
 FULL_CHECK_CONFIGS = ("cell", "hand")
 
 
 def _full_check_config(name: str, scenario):
-    """(scenario, FullCheckParams) of configuration ``name`` (see ``FULL_CHECK_CONFIGS``)."""
+    """(scenario, FullCheckParams, arm_transit) of configuration ``name`` (see ``FULL_CHECK_CONFIGS``)."""
     from dataclasses import replace
 
     from drakegrasp.verification.full import HELD_IN_CELL, FullCheckParams
 
     if name == "cell":
-        return replace(scenario, fingertip_contact_cell=0.0), FullCheckParams(held_model=HELD_IN_CELL, margins=False)
-    return scenario, FullCheckParams()
+        return (replace(scenario, fingertip_contact_cell=0.0), FullCheckParams(held_model=HELD_IN_CELL, margins=False),
+                True)
+    return scenario, FullCheckParams(), None
 
 
 def run_full_check_bench(names=("part1", "part2", "part3"), configs=FULL_CHECK_CONFIGS) -> dict:
@@ -109,8 +111,8 @@ def run_full_check_bench(names=("part1", "part2", "part3"), configs=FULL_CHECK_C
         base = load_scenario(scenario_name=name) if name in named_scenarios() else Scenario(part=name)
         runs = {}
         for config in configs:
-            scenario, params = _full_check_config(config, base)
-            checked = full_check(scenario, params)
+            scenario, params, arm_transit = _full_check_config(config, base)
+            checked = full_check(scenario, params, arm_transit=arm_transit)
             v, t = checked.verdict, checked.timings_s
             margins = t.get("margins", 0.0)
             runs[config] = {"wall_s": v.wall_time_s, "check_s": v.wall_time_s - margins, "margins_s": margins,

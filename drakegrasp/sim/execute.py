@@ -321,13 +321,15 @@ GRASPS_TRIED = 20
 
 def execute(scenario, params: ExecutionParams | None = None, planner_params=None, meshcat=None,
             after_lift: Optional[Callable[[HeldPart], None]] = None, rank: Optional[int] = None,
-            perceive: Optional[Callable] = None) -> ExecutionResult:
+            perceive: Optional[Callable] = None, arm_transit: Optional[bool] = None) -> ExecutionResult:
     """Plan and execute the grasp of ``scenario``'s part in its station (see the module docstring);
     ``after_lift`` is called with the :class:`HeldPart` once the part is lifted. ``rank`` (1 =
     the planner's optimum) executes that grasp of the camera plan or none; by default the best
     executable one of the ``GRASPS_TRIED`` best. ``perceive(view) -> view`` turns the rendered
     first view into what the planner gets (a suite's camera errors: a noisy image, a believed
-    camera pose that is off); everything is then planned on what it returns."""
+    camera pose that is off); everything is then planned on what it returns.
+    ``arm_transit`` simulates the arm's move to the probing pose (by default only with
+    ``meshcat``; see ``ARM_TRANSIT_SETTLE_TIME``)."""
     from drakegrasp.catalog.bodies import top_height_at
     from drakegrasp.cell.camera import view_of
     from drakegrasp.cell.camera_planning import plan_through_camera
@@ -398,7 +400,7 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
 
     # arm to the probing pose: moved there only for a recording (see ARM_TRANSIT_SETTLE_TIME)
     q_probe = plan.palm.q_arm
-    if meshcat is not None:
+    if arm_transit or (arm_transit is None and meshcat is not None):
         source.set_arm(smooth_move(now(), _duration(q_probe - cell.q_arm, ARM_SPEED), cell.q_arm, q_probe))
         run(source.arm.end_time() - now() + 0.1)
     else:

@@ -70,10 +70,11 @@ def part_kind(part: str) -> str:
 
 
 def full_check(scenario, params: Optional[FullCheckParams] = None, execution_params=None, planner_params=None,
-               meshcat=None, rank: Optional[int] = None, perceive=None) -> FullCheckResult:
+               meshcat=None, rank: Optional[int] = None, perceive=None,
+               arm_transit: Optional[bool] = None) -> FullCheckResult:
     """Execute ``scenario``'s best executable grasp (or the camera plan's grasp of ``rank``, 1 the
-    best; ``perceive`` as in :func:`~drakegrasp.sim.execute.execute`) and check it held up (see
-    the module docstring)."""
+    best; ``perceive`` and ``arm_transit`` as in :func:`~drakegrasp.sim.execute.execute`) and
+    check it held up (see the module docstring)."""
     from drakegrasp.sim.execute import execute
 
     p = params or FullCheckParams()
@@ -104,7 +105,7 @@ def full_check(scenario, params: Optional[FullCheckParams] = None, execution_par
         measured["end_time"] = view.context.get_time()
 
     execution = execute(scenario, execution_params, planner_params, meshcat, after_lift=after_lift, rank=rank,
-                        perceive=perceive)
+                        perceive=perceive, arm_transit=arm_transit)
     wall = time.perf_counter() - t0
     sim_time = max(execution.timings_s.get("simulated_s", 0.0), measured.get("end_time", 0.0))
     plan = execution.plan

@@ -36,6 +36,7 @@ import statistics
 from typing import Optional
 
 from drakegrasp.suites.folder import MEDIA, REPORT_HTML, REPORT_JSON, SuiteFolder, claimed
+from drakegrasp.suites.margins import margins_figure, margins_table
 from drakegrasp.suites.spec import CAMERA_ERRORS
 
 #: How many of the worst runs the page lists.
@@ -200,6 +201,7 @@ def _build_report(spec, folder: SuiteFolder, media: bool) -> dict:
                    "not_simulated": sum(outcome(r) == "not_simulated" for r in rows),
                    "not_checked": sum(outcome(r) == "not_checked" for r in rows)},
         "cases": cases, "agreement": matrix, "success_by_error": success_by_error(rows),
+        "margins": margins_table(rows),
         "worst_runs": worst,
         "timings_s": {"median_run": statistics.median(run_times) if run_times else None,
                       "total_run": sum(run_times), "media_runs": len(media_times), "total_media": sum(media_times)},
@@ -261,6 +263,8 @@ def _figures(report: dict, rows: list[dict]) -> list[tuple[str, str]]:
     out.append(("Agreement", _png(fig)))
     if report["success_by_error"]:
         out.append(("Success against each camera error", _png(_error_figure(report["success_by_error"]))))
+    if report["margins"]:
+        out.append(("Holding margins per part", _png(margins_figure(rows))))
     return out
 
 

@@ -1,4 +1,4 @@
-# Quick start: `make demo` plans a built-in example; `make test` runs the whole suite.
+# Quick start: `make demo` sees, plans, executes and checks part1; `make test` runs the whole suite.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -14,10 +14,14 @@ $(STAMP): $(BIN)/python pyproject.toml setup.py drakegrasp/planning/_kernel.c
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# The card's pipeline on part1: the palm camera's image, the plan and its plot, then the best
+# grasp executed in the cell (probing, six finger positions, lift), loaded, shaken and judged,
+# with its Meshcat recording (about a minute on a 2-core machine).
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/drakegrasp plan --example square-1 --plot out/square-1.png
-	@echo "plot written to out/square-1.png"
+	$(BIN)/drakegrasp plan --scene part1 --save-image out/camera.png --plot out/plan.png
+	$(BIN)/drakegrasp verify --scene part1 --depth full --html out/demo.html
+	@echo "camera image out/camera.png, plan plot out/plan.png, recording out/demo.html"
 
 # Headless Chromium for the Meshcat export test (Debian package; needs root or sudo).
 system-deps:

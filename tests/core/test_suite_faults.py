@@ -453,7 +453,7 @@ def test_an_interrupt_ends_the_workers_at_once_and_keeps_the_rows(capsys, suite,
     finally:
         if main_process.poll() is None:
             os.killpg(main_process.pid, signal.SIGKILL)
-            main_process.wait()
+            main_process.communicate()  # reaps it and closes its pipes (no file left for a later test)
     deadline = time.monotonic() + WORKER_END_SECONDS
     while time.monotonic() < deadline and any(_alive(pid) for pid in children):
         time.sleep(0.2)

@@ -71,10 +71,13 @@ def test_real_part_through_the_camera_plans_like_its_outline(name, min_potential
                                                               max_unmatched_non_concave):
     """The camera sees each bay and hole of the outline as one concave segment, in its place,
     and the best grasp's metrics within 3 % (measured: 2.1 % at most), its contacts within a
-    pixel of the true outline (measured 0.47, 0.27 and 0.25 px)."""
+    pixel of the true outline (measured 0.47, 0.27 and 0.25 px). The paper's optimum is compared
+    (no robust choice): the robust figure's error model is the camera's pixel on one side and a
+    drawing tolerance on the other, so the two robust choices may be different grasps."""
     from drakegrasp.cell.camera_planning import plan_through_camera
+    from drakegrasp.config import PlannerParams
 
-    result = plan_through_camera(Scenario(part=name, seed=1))
+    result = plan_through_camera(Scenario(part=name, seed=1), PlannerParams(robust_samples=0))
     c = result.comparison
     used = c["segments_used"]
     assert used["camera"]["concave"] == used["outline"]["concave"]

@@ -61,14 +61,14 @@ def test_the_json_has_the_out_of_plane_metrics(full_checked):
 
 
 def test_a_grasp_loaded_past_what_it_holds_is_found_mobile():
-    """The check can fail: part2's best grasp, one finger of which carries a sixth of the squeeze,
-    holds the cell's handling loads but not four times as much in the plane (1 g): that finger
-    lets go and the sheet leaves its grooves."""
+    """The check can fail: part2's best grasp holds the cell's handling loads (0.25 g) and, by its
+    margins, 5.7 g in the plane before a finger lets go; at 10 g in the plane that finger lets go
+    and the sheet leaves its grooves."""
     from drakegrasp.cell.scenario import Scenario
     from drakegrasp.sim.full_check import full_check
     from drakegrasp.verification.full import FullCheckParams
 
-    v = full_check(Scenario(part="part2"), FullCheckParams(disturbance_acceleration=10.0)).verdict
+    v = full_check(Scenario(part="part2"), FullCheckParams(disturbance_acceleration=100.0, margins=False)).verdict
     assert v.lifted and v.verdict == "mobile", v.reasons
     assert v.escaped_during is not None and v.escaped_during.startswith("force"), v.escaped_during
     assert not v.phases[-1].kept_contact

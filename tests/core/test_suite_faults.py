@@ -435,9 +435,12 @@ def _alive(pid: int) -> bool:
 def test_an_interrupt_ends_the_workers_at_once_and_keeps_the_rows(capsys, suite, finished, tmp_path):
     before = folder_state(finished)
     support = Path(__file__).resolve().parents[1] / "suite_support.py"
+    # a terminal's Ctrl-C: the command starts with SIGINT's default disposition even where this
+    # test runs in the background of a shell without job control (which starts it ignored)
     main_process = subprocess.Popen([sys.executable, str(support), "slow", "suite", str(suite), "--out",
                                      str(finished), "--workers", "2", "--no-progress"], start_new_session=True,
-                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                    preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         children = []
         deadline = time.monotonic() + 60

@@ -455,10 +455,18 @@ def test_the_vision_benchmark_reports_both_implementations_agreeing():
 
 
 @pytest.mark.slow
-def test_the_vision_benchmark_times_plan_as_a_process():
-    from drakegrasp.bench_vision import stored_images, time_process
+def test_the_vision_benchmark_times_plan_as_a_process(capsys):
+    import json
+
+    from drakegrasp.bench_vision import plan_command, stored_images, time_process
+    from drakegrasp.cli import main
 
     meta = next(m for m in stored_images() if m["name"] == "square-plain")
     result = time_process(meta, runs=1)
-    assert result["process_s"] > 0 and result["process_inherited_env_s"] > 0
-    assert {"vision", "grasp_points"} <= set(result["timings_s"]) and result["n_potential"] > 0
+    # the process is the command's own plan: the same count as the same command in this process
+    assert main(plan_command(meta)[3:]) == 0
+    assert result["n_potential"] == json.loads(capsys.readouterr().out)["n_potential"] > 0
+    # and its wall time holds the stages it reports (interpreter start and imports come on top)
+    stages = sum(v for v in result["timings_s"].values() if isinstance(v, (int, float)))
+    assert {"vision", "grasp_points"} <= set(result["timings_s"])
+    assert result["process_s"] > stages and result["process_inherited_env_s"] > stages

@@ -212,6 +212,6 @@ def test_a_full_run_executes_the_grasp_in_the_cell(tmp_path):
     assert row["error"] is None, row
     assert row["execution"]["executable"] and row["camera_errors"]["x_error"] != 0.0
     sim = row["simulation"]
-    assert sim["verdict"] in ("immobilized", "mobile") and sim["lift"]["lifted"] is True
+    assert sim["verdict"] == "immobilized" and sim["lift"]["lifted"] is True, sim.get("reasons")
     assert {d["kind"] for d in sim["phases"]} == {"force", "torque", "vertical force", "tilt", "shake"}
     assert "wall_time_s" not in sim and row["timings_s"]["simulation_wall_time_s"] > 0

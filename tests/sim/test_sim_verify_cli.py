@@ -43,7 +43,10 @@ def test_verify_contacts_and_sample(capsys):
     assert run(["--example", "triangle", "--sample", "1", "--seed", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     a = out["agreement"]
-    assert a["n"] == len(out["verdicts"]) >= 2 and 0.0 <= a["rate"] <= 1.0
+    assert a["n"] == len(out["verdicts"]) >= 2
+    agreeing = sum(v["agrees"] for v in out["verdicts"])  # the rate is the verdicts' own, not a bound
+    assert a["rate"] == pytest.approx(agreeing / a["n"])
+    assert a["immobilizing_held"] + a["rejected_escaped"] == agreeing
     for key in ("immobilizing_held", "immobilizing_escaped", "rejected_held", "rejected_escaped",
                 "stiffness_rank_correlation", "disagreements", "confusion_matrix"):
         assert key in a

@@ -42,6 +42,20 @@ def grasp_quality(lambda_mean, area, lambda_max: float, area_max: float, params:
             + (w2 * area / area_max if area_max > 0 else 0.0))
 
 
+def ranking_eligible(found: ImmobilizingSet, params: PlannerParams) -> np.ndarray:
+    """bool[n_im]: the grasps the ranking may choose: those that keep ``ceva_margin`` to Ceva's
+    tolerance and stay within it under ``ceva_tangent_error``; all of them when none does."""
+    eligible = np.ones(len(found), dtype=bool)
+    if params.ceva_margin > 0 and len(found.ceva_residual) == len(found):
+        # NaN (step 4 is not Ceva's test) compares False: no grasp is excluded then
+        eligible = ~(found.ceva_residual > params.ceva_tolerance - params.ceva_margin)
+    if params.ceva_tangent_error > 0 and len(found.ceva_worst_residual) == len(found):
+        eligible &= ~(found.ceva_worst_residual > params.ceva_tolerance)
+    if not eligible.any():
+        eligible[:] = True
+    return eligible
+
+
 def rank(found: ImmobilizingSet, params: PlannerParams) -> int | None:
     """Fill ``found.quality`` with Q_g and return the index of the optimum (None if empty):
     among the grasps that keep ``ceva_margin`` to Ceva's tolerance, and stay within it under
@@ -56,13 +70,6 @@ def rank(found: ImmobilizingSet, params: PlannerParams) -> int | None:
     q = np.zeros(len(found)) + grasp_quality(found.lambda_mean, found.area, float(found.lambda_mean.max()),
                                              float(found.area.max()), params)
     found.quality = q
-    eligible = np.ones(len(found), dtype=bool)
-    if params.ceva_margin > 0 and len(found.ceva_residual) == len(found):
-        # NaN (step 4 is not Ceva's test) compares False: no grasp is excluded then
-        eligible = ~(found.ceva_residual > params.ceva_tolerance - params.ceva_margin)
-    if params.ceva_tangent_error > 0 and len(found.ceva_worst_residual) == len(found):
-        eligible &= ~(found.ceva_worst_residual > params.ceva_tolerance)
-    if not eligible.any():
-        eligible[:] = True
+    eligible = ranking_eligible(found, params)
     near_best = np.flatnonzero(eligible & (q >= q[eligible].max() - params.quality_tie_tolerance))
     return int(near_best[np.argmin(found.key[near_best])])

@@ -13,7 +13,7 @@ from drakegrasp.geometry.edges import EdgeModel
 from drakegrasp.geometry.mesh import area_moments
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.planning.context import PlanningContext
-from drakegrasp.planning.evaluation import Evaluation, rank, resolve_false_minimum_offset
+from drakegrasp.planning.evaluation import Evaluation, rank, ranking_eligible, resolve_false_minimum_offset
 from drakegrasp.planning.grasp_points import GrownObject, grasp_point_set, segment_combinations
 from drakegrasp.planning.result import INSIDE_OUT, OUTSIDE_IN, FingerContact, Grasp, PlanResult
 
@@ -90,13 +90,7 @@ def ranking_order(found, params, best_index: int) -> np.ndarray:
     (``best_index``, :func:`~drakegrasp.planning.evaluation.rank`), then every other grasp eligible
     under the ranking options by decreasing Q_g, ties in enumeration order."""
     order = np.lexsort((found.key, -found.quality))
-    eligible = np.ones(len(found), dtype=bool)
-    if params.ceva_margin > 0 and len(found.ceva_residual) == len(found):
-        eligible = ~(found.ceva_residual > params.ceva_tolerance - params.ceva_margin)
-    if params.ceva_tangent_error > 0 and len(found.ceva_worst_residual) == len(found):
-        eligible &= ~(found.ceva_worst_residual > params.ceva_tolerance)
-    if not eligible[best_index]:
-        eligible[:] = True
+    eligible = ranking_eligible(found, params)  # the optimum is eligible: rank chose it among these
     rest = order[(order != best_index) & eligible[order]]
     return np.concatenate([[best_index], rest]).astype(np.int64)
 
@@ -147,20 +141,6 @@ def best_index(result: PlanResult) -> int:
     return int(rank(found, ctx.params))
 
 
-def fill_robustness(ctx: PlanningContext, found, indices) -> None:
-    """Evaluate the robustness of the grasps ``indices`` of ``found`` that have none yet."""
-    if ctx.params.robust_samples <= 0 or not len(indices):
-        return
-    from drakegrasp.planning.robustness import robustness
-
-    if len(found.robustness) != len(found):
-        found.robustness = np.full(len(found), np.nan)
-    indices = np.asarray(indices, dtype=np.int64)
-    todo = indices[np.isnan(found.robustness[indices])]
-    if len(todo):
-        found.robustness[todo] = robustness(ctx, found, todo)
-
-
 def ranked_grasps(result: PlanResult, count: Optional[int] = None) -> list[Grasp]:
     """The immobilizing grasps of ``result`` best first, as Grasps in the model's frame.
 
@@ -175,6 +155,8 @@ def ranked_grasps(result: PlanResult, count: Optional[int] = None) -> list[Grasp
     order = [best] + [int(i) for i in np.lexsort((found.key, -found.quality)) if i != best]
     if count is not None:
         order = order[:count]
+    from drakegrasp.planning.robustness import fill_robustness
+
     fill_robustness(ctx, found, order)
     holder = Evaluation(n_potential=result.n_potential, n_trials=result.n_trials, rejected=result.rejected,
                         found=found)

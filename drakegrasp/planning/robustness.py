@@ -175,21 +175,30 @@ def robustness(ctx, found, indices) -> np.ndarray:
     return good.reshape(len(indices), P).mean(axis=1)
 
 
+def fill_robustness(ctx, found, indices) -> None:
+    """Evaluate the robustness of the grasps ``indices`` of ``found`` that have none yet (kept in
+    ``found.robustness``, NaN where not evaluated)."""
+    if ctx.params.robust_samples <= 0 or not len(indices):
+        return
+    if len(found.robustness) != len(found):
+        found.robustness = np.full(len(found), np.nan)
+    indices = np.asarray(indices, dtype=np.int64)
+    todo = indices[np.isnan(found.robustness[indices])]
+    if len(todo):
+        found.robustness[todo] = robustness(ctx, found, todo)
+
+
 def robust_choice(ctx, found, order: np.ndarray) -> tuple[int, bool]:
     """(index into ``found`` of the chosen grasp, whether it passes the threshold): the first of
     ``order`` (immobilizing grasps, best Q_g first) whose robustness reaches
     ``robustness_threshold``, evaluating at most ``robust_candidates``; else the most robust of
     those evaluated (the earlier in ``order`` on ties). Fills ``found.robustness`` where evaluated."""
     p = ctx.params
-    if len(found.robustness) != len(found):
-        found.robustness = np.full(len(found), np.nan)
     limit = min(len(order), p.robust_candidates)
     best, best_value = int(order[0]), -1.0
     for lo in range(0, limit, ROBUST_BATCH):
         batch = order[lo:min(lo + ROBUST_BATCH, limit)]
-        todo = batch[np.isnan(found.robustness[batch])]
-        if len(todo):
-            found.robustness[todo] = robustness(ctx, found, todo)
+        fill_robustness(ctx, found, batch)
         for i in batch.tolist():
             value = float(found.robustness[i])
             if value >= p.robustness_threshold:

@@ -119,8 +119,8 @@ def step4_rows(ctx: PlanningContext, rows: np.ndarray, compiled: bool = False) -
     """:func:`step4_mask` of grasps given as point rows, each grasp's Ceva residual (NaN where
     step 4 is neither Ceva's test nor the settled one), whether it passes the stiffness step
     (True where that does not apply) and the slide (m) the settled model predicts under its
-    disturbance (None where it predicts none: the segment-end step then keeps its fixed margin). For three frictionless fingers the coordinates are
-    gathered as (finger, grasp) arrays per axis, without (M, 3, 2) arrays; the friction test
+    disturbance (None where it predicts none: the segment-end step then keeps its fixed margin).
+    For three frictionless fingers the coordinates are gathered as (finger, grasp) arrays per axis, without (M, 3, 2) arrays; the friction test
     reads the point rows (in the compiled kernel with ``compiled``, the same verdicts)."""
     pts, test = ctx.points, ctx.params.equilibrium_test
     every = np.ones(len(rows), dtype=bool)
@@ -270,7 +270,8 @@ class FoundCollector:
     def finish_after_step4(self, ctx, rows, keys, residual, sigma, metrics=None, known=None, firm=None,
                            slide=None):
         """The stiffness step (``firm``: the rows that pass it; None: all) and the feasibility steps
-        (with each row's predicted ``slide`` under load, m, or None) on the survivors of steps 1 to 4, then the metrics of the immobilizing grasps, by ``metrics``
+        (with each row's predicted ``slide`` under load, m, or None) on the survivors of steps 1 to 4,
+        then the metrics of the immobilizing grasps, by ``metrics``
         (same signature as :func:`grasp_metrics`, its default), or ``known`` (lambda_mean, area) of
         every row where they were computed already."""
         if not len(rows):

@@ -79,7 +79,8 @@ def _why(c: Candidate) -> str:
 
 def planner_order(result, top: int) -> list[int]:
     """Indices into ``result.immobilizing`` of the first ``top`` grasps in the planner's order."""
-    from drakegrasp.planning.planner import best_index, fill_robustness
+    from drakegrasp.planning.planner import best_index
+    from drakegrasp.planning.robustness import fill_robustness
 
     found, ctx = result.immobilizing, result.context
     if found is None or ctx is None or len(found) == 0:

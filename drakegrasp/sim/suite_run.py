@@ -127,7 +127,7 @@ class _NotSimulatedVerdict:
         self.reason = reason
 
     def to_dict(self) -> dict:
-        from drakegrasp.suites.report import NOT_SIMULATED
+        from drakegrasp.verification.verdict import NOT_SIMULATED
 
         return {"verdict": NOT_SIMULATED, "reasons": [self.reason]}
 
@@ -142,18 +142,17 @@ def _check(verification: str, body, geometry, finger_radius: float, n_fingers: i
     from drakegrasp.sim.planar_check import PlanarCheck
     from drakegrasp.verification.verdict import NotSimulated
 
-    if media is None:
-        try:
-            return PlanarCheck(body, finger_radius, n_fingers, params).check(geometry)
-        except NotSimulated as error:  # a verdict of its own (the report counts it apart), not a failed run
-            return _NotSimulatedVerdict(str(error))
-    from pydrake.geometry import Meshcat
+    meshcat = None
+    if media is not None:
+        from pydrake.geometry import Meshcat
 
-    meshcat = Meshcat()  # a server on a free port, closed when it is no longer referenced
+        meshcat = Meshcat()  # a server on a free port, closed when it is no longer referenced
     try:
         verdict = PlanarCheck(body, finger_radius, n_fingers, params, meshcat=meshcat).check(geometry)
-    except NotSimulated as error:
+    except NotSimulated as error:  # a verdict of its own (the report counts it apart), not a failed run
         return _NotSimulatedVerdict(str(error))
+    if meshcat is None:
+        return verdict
     _frame_recording(meshcat, body, geometry, finger_radius)
     media["recording.html"] = meshcat.StaticHtml()
     return verdict

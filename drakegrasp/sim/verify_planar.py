@@ -13,8 +13,8 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Optional
 
-from drakegrasp.verification.verdict import (FINGERTIP_FRICTION, Agreement, NotSimulated, PlanarCheckParams,
-                                             VerifiedGrasp)
+from drakegrasp.verification.verdict import (FINGERTIP_FRICTION, NOT_SIMULATED, Agreement, NotSimulated,
+                                             PlanarCheckParams, VerifiedGrasp)
 
 
 @dataclass
@@ -86,7 +86,7 @@ def verify_planar(inp, name: str, *, result=None, contacts=None, sample: Optiona
             verified.append(VerifiedGrasp(label, geometry, verdict, frictionless,
                                           None if rough is None else rough.check(geometry)))
         except NotSimulated as error:  # every try of the contact solver gave up on it: say so, go on
-            failures.append({"label": label, "verdict": "not simulated", "reason": str(error)})
+            failures.append({"label": label, "verdict": NOT_SIMULATED, "reason": str(error)})
     timings["checks"] = [v.simulation.wall_time_s for v in verified]
     timings["total"] = time.perf_counter() - t_start
     agreement = Agreement.of(verified, check_params, params.ceva_tolerance) if sample is not None else None

@@ -38,6 +38,7 @@ from typing import Optional
 from drakegrasp.suites.folder import MEDIA, REPORT_HTML, REPORT_JSON, SuiteFolder, claimed
 from drakegrasp.suites.margins import margins_figure, margins_table
 from drakegrasp.suites.spec import CAMERA_ERRORS
+from drakegrasp.verification.verdict import NOT_SIMULATED
 
 #: How many of the worst runs the page lists.
 WORST_RUNS = 5
@@ -48,8 +49,6 @@ ERROR_BINS = 4
 MEDIA_FILES = {"input.png": "image the planner got", "plan.png": "plan", "recording.html": "planar check"}
 #: Order of the outcomes in :func:`worst_runs` (worst first).
 WORST_ORDER = ("escaped", "no_grasp", "failed", "not_simulated", "not_checked", "held")
-#: The verdict of a run whose simulation could not be carried out (with its reason).
-NOT_SIMULATED = "not simulated"
 #: Size (CSS pixels) of a recording's frame on the page.
 RECORDING_FRAME = (720, 420)
 

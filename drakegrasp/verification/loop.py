@@ -18,7 +18,7 @@ from typing import Optional
 import numpy as np
 
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.verification.verdict import GraspGeometry, NotSimulated, PlanarVerdict
+from drakegrasp.verification.verdict import NOT_SIMULATED, GraspGeometry, NotSimulated, PlanarVerdict
 
 #: Largest ``top``: each candidate is one contact simulation of a few seconds.
 MAX_VERIFY_TOP = 50
@@ -43,7 +43,7 @@ class Candidate:
 
     def to_dict(self) -> dict:
         return {"rank": self.rank, "quality": self.quality, "robustness": self.robustness,
-                "grasp": self.grasp.to_dict(), "verdict": "not simulated" if self.verdict is None
+                "grasp": self.grasp.to_dict(), "verdict": NOT_SIMULATED if self.verdict is None
                 else self.verdict.verdict,
                 "reasons": [self.reason] if self.verdict is None else list(self.verdict.reasons)}
 

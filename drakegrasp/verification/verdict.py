@@ -22,6 +22,8 @@ from drakegrasp.errors import DrakeGraspError, InvalidParameterError
 
 IMMOBILIZED = "immobilized"
 MOBILE = "mobile"
+#: The verdict of a grasp that no try of a check's contact solver could simulate.
+NOT_SIMULATED = "not simulated"
 #: Friction coefficient of the fingertips' material in the hand's model files, and of the parts'
 #: sides in the catalog's SDF files (the part bodies the planar check builds in memory get it too).
 FINGERTIP_FRICTION = 0.3

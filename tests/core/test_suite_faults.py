@@ -391,12 +391,7 @@ def test_the_pools_workers_and_its_resource_tracker_end_when_the_main_process_is
                                      str(tmp_path / "out"), "--workers", "2", "--no-progress"],
                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        children = []
-        deadline = time.monotonic() + 60
-        while len(children) < 3 and time.monotonic() < deadline:  # two workers and the resource tracker
-            time.sleep(0.2)
-            children = _children(main_process.pid)
-        assert len(children) >= 3, children
+        children = _pool_started(main_process.pid)
     finally:
         main_process.send_signal(signal.SIGKILL)
         main_process.wait()
@@ -408,6 +403,18 @@ def test_the_pools_workers_and_its_resource_tracker_end_when_the_main_process_is
         os.kill(pid, signal.SIGKILL)
     assert not alive, f"outlived the main process: {alive}"
     assert not (tmp_path / "out" / RESULTS).exists()
+
+
+def _pool_started(pid: int) -> list[int]:
+    """The children of ``pid`` once its pool has started (two workers and the resource tracker,
+    within a minute)."""
+    children = []
+    deadline = time.monotonic() + 60
+    while len(children) < 3 and time.monotonic() < deadline:
+        time.sleep(0.2)
+        children = _children(pid)
+    assert len(children) >= 3, children
+    return children
 
 
 def _children(pid: int) -> list[int]:
@@ -442,12 +449,7 @@ def test_an_interrupt_ends_the_workers_at_once_and_keeps_the_rows(capsys, suite,
                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                     preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
-        children = []
-        deadline = time.monotonic() + 60
-        while len(children) < 3 and time.monotonic() < deadline:  # two workers and the resource tracker
-            time.sleep(0.2)
-            children = _children(main_process.pid)
-        assert len(children) >= 3, children
+        children = _pool_started(main_process.pid)
         time.sleep(1.0)  # the workers have taken their runs
         t = time.monotonic()
         os.killpg(main_process.pid, signal.SIGINT)  # Ctrl-C: the whole process group

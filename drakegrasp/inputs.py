@@ -27,18 +27,18 @@ from typing import Optional, Sequence
 import numpy as np
 
 from drakegrasp.catalog import Example, get_example
-from drakegrasp.catalog.parts import PART_PATH_DISPLACEMENT, PART_SPACING
+from drakegrasp.catalog.settings import outline_settings
 from drakegrasp.config import (COMBINATION_WEIGHT, MAX_CANDIDATES, MAX_EDGE_POINTS, MAX_INTRINSICS_PX,
                                MAX_LENGTH, MAX_SCALE, MIN_LENGTH, MIN_SCALE, PlannerParams, VisionParams)
 from drakegrasp.errors import ImageError, InvalidParameterError
 from drakegrasp.geometry.edges import CONCAVE, EdgeModel, edge_model_from_shape, shape_point_counts
-from drakegrasp.hardware.fingertips import FINGERTIP_RADIUS
 
-#: Settings an outline drawing is planned with unless flags say otherwise: the real parts'
-#: (hardware-and-parts.md): s = 0.8 mm, dg = 1.6 mm, R_f = 3.3 mm (the grooved fingertip), m.
-OUTLINE_SPACING = PART_SPACING
-OUTLINE_PATH_DISPLACEMENT = PART_PATH_DISPLACEMENT
-OUTLINE_FINGER_RADIUS = FINGERTIP_RADIUS["grooved"]
+#: Settings an outline drawing is planned with unless flags say otherwise
+#: (:func:`~drakegrasp.catalog.settings.outline_settings`): the real parts' s = 0.8 mm and
+#: dg = 1.6 mm, R_f = 3.3 mm (the grooved fingertip on a solid part), m.
+OUTLINE_SPACING = outline_settings().spacing
+OUTLINE_PATH_DISPLACEMENT = outline_settings().path_displacement
+OUTLINE_FINGER_RADIUS = outline_settings().finger_radius
 #: File name endings read as outline drawings (anything else is an image).
 OUTLINE_SUFFIXES = (".dxf", ".svg")
 #: numpy dtype kinds a depth array may have: signed and unsigned integers, floats (real numbers).

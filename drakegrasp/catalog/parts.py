@@ -36,7 +36,7 @@ from typing import Optional, Sequence
 
 from drakegrasp.errors import InvalidParameterError, UnknownExampleError
 from drakegrasp.catalog.example import Example
-from drakegrasp.hardware.fingertips import FINGERTIP_RADIUS
+from drakegrasp.hardware.fingertips import FINGERTIP_RADIUS, contact_radius
 from drakegrasp.geometry.shapes import Arc, Line, Shape, circle_loop
 
 MM = 1e-3
@@ -90,7 +90,9 @@ class PartSpec:
     Lengths in metres. ``thickness`` is the sheet thickness of a ``"sheet"``
     part; a ``"solid"`` part is its outline extruded from the table to its one
     level's ``z_top``. ``fingertip`` names the fingertip the part's scenarios use
-    by default, which sets ``finger_radius``.
+    by default, which sets ``finger_radius``: the radius at which that fingertip meets the
+    part's edge (:func:`~drakegrasp.hardware.fingertips.contact_radius`), which the planner
+    grows the part by.
     """
 
     name: str
@@ -115,7 +117,7 @@ class PartSpec:
                                         f"got {self.fingertip!r}")
         if not self.levels or self.levels[0].region is not None:
             raise InvalidParameterError(f"{self.name}: the first level must cover the whole outline")
-        object.__setattr__(self, "finger_radius", FINGERTIP_RADIUS[self.fingertip])
+        object.__setattr__(self, "finger_radius", contact_radius(self.fingertip, self.kind, self.thickness))
 
     @property
     def height(self) -> float:

@@ -154,8 +154,8 @@ class FirstView:
 
     ``X_TP`` (4 x 4) is the part's true pose on the table, ``part_height`` its
     highest top surface (m), ``finger_radius`` the radius of the scenario's
-    fingertips (m) and ``planner_finger_radius`` the part's or example's own
-    planner setting (m).
+    fingertips (m) and ``planner_finger_radius`` the planner's R_f for this part and
+    fingertip (m; :func:`~drakegrasp.catalog.settings.grasp_settings`).
     """
 
     image: CameraImage
@@ -167,8 +167,8 @@ class FirstView:
     X_TP: np.ndarray
 
     def to_dict(self) -> dict:
-        return {"part": self.part, "fingertip": self.fingertip,
-                "finger_radius": self.finger_radius, "part_height": self.part_height,
+        return {"part": self.part, "fingertip": self.fingertip, "tip_radius": self.finger_radius,
+                "finger_radius": self.planner_finger_radius, "part_height": self.part_height,
                 "X_TP": self.X_TP.tolist(), "X_TC": self.image.X_TC.tolist(),
                 "intrinsics": self.image.intrinsics.to_dict()}
 

@@ -57,20 +57,20 @@ class CameraPlan:
 def planner_params_for(view: FirstView, base=None, finger_radius: Optional[float] = None,
                        path_displacement: Optional[float] = None, spacing: Optional[float] = None,
                        n_fingers: Optional[int] = None):
-    """Planner parameters (and the edge point spacing) of the scenario's part: its own settings,
-    the scenario's fingertip radius for a real part (an example keeps its own R_f); any length
-    given here (m) or finger count wins."""
-    from drakegrasp.catalog import get_example, is_real_part
+    """Planner parameters (and the edge point spacing) of the scenario's part held by the
+    scenario's fingertip, from :func:`~drakegrasp.catalog.settings.grasp_settings` (R_f the
+    fingertip's contact radius on a real part; an example keeps its own); any length given here
+    (m) or finger count wins."""
+    from drakegrasp.catalog.settings import grasp_settings
     from drakegrasp.config import PlannerParams
 
-    example = get_example(view.part)
-    radius = view.finger_radius if is_real_part(view.part) else example.finger_radius
+    own = grasp_settings(view.part, view.fingertip)
     base = base or PlannerParams()
     pick = lambda given, default: default if given is None else given
-    params = replace(base, finger_radius=pick(finger_radius, radius),
-                     path_displacement=pick(path_displacement, example.path_displacement),
-                     n_fingers=pick(n_fingers, example.n_fingers))
-    return params, pick(spacing, example.spacing)
+    params = replace(base, finger_radius=pick(finger_radius, own.finger_radius),
+                     path_displacement=pick(path_displacement, own.path_displacement),
+                     n_fingers=pick(n_fingers, own.n_fingers))
+    return params, pick(spacing, own.spacing)
 
 
 def _moved(result, R: np.ndarray, t: np.ndarray, frame: str):

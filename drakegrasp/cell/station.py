@@ -48,6 +48,7 @@ from pydrake.systems.primitives import StateInterpolatorWithDiscreteDerivative
 from pydrake.systems.sensors import RgbdSensor
 
 from drakegrasp.catalog import get_example, is_real_part
+from drakegrasp.catalog.settings import grasp_settings
 from drakegrasp.cell.arm_ik import solve_arm_ik
 from drakegrasp.cell.first_image import first_image_height, part_pose
 from drakegrasp.cell.scenario import RANDOM_XY_FRACTION, RANDOM_YAW_RANGE, Scenario, validate_scenario
@@ -77,8 +78,8 @@ class CellLayout:
 
     ``X_TP`` is the part's pose on the table, ``X_TC_first`` the palm camera's pose for the first
     image, ``q_arm`` (rad) the arm posture that realizes it and ``q_hand`` (m) the parked finger
-    joints; ``finger_radius`` (m) is the fingertips', ``planner_finger_radius`` (m) the part's own
-    planner setting.
+    joints; ``finger_radius`` (m) is the fingertips', ``planner_finger_radius`` (m) the planner's R_f
+    for this part and fingertip (:func:`~drakegrasp.catalog.settings.grasp_settings`).
     """
 
     scenario: Scenario
@@ -359,7 +360,7 @@ def _lay_out(scenario: Scenario, plant, scene_graph, instances) -> CellLayout:
                                 diagonal, example.height, hand.RETRACTED_TIP_BELOW_CAMERA,
                                 is_real_part(scenario.part), corners_T, scenario.part)
     X_TC, q_arm = _first_image_posture(plant, context, scenario, height, instances, table_frame)
-    planner_radius = FINGERTIP_RADIUS[fingertip] if is_real_part(scenario.part) else example.finger_radius
+    planner_radius = grasp_settings(scenario.part, fingertip).finger_radius
     return CellLayout(scenario, plant, scene_graph, None, instances["arm"], instances["hand"], instances["table"],
                       instances["part"], part_body, fingertip, FINGERTIP_RADIUS[fingertip], planner_radius,
                       example.height, X_TP, X_TC, q_arm, q_hand)

@@ -35,7 +35,7 @@ def _planar(args, scenario, planner_params):
     from drakegrasp.verification.verdict import PlanarCheckParams, VerifiedGrasp
 
     t = time.perf_counter()
-    camera_plan = plan_through_camera(scenario, planner_params, finger_radius=_contact_radius(scenario))
+    camera_plan = plan_through_camera(scenario, planner_params)
     result = camera_plan.camera
     timings = {"scene_and_plans": time.perf_counter() - t}
     chosen = select_grasps(result, contacts=args.contacts, rank=args.rank)
@@ -52,16 +52,6 @@ def _planar(args, scenario, planner_params):
                     "radius_of_gyration": check.radius_of_gyration},
            "check_params": check_params.to_dict(), "verdicts": [v.to_dict() for v in verified], "timings_s": timings}
     return out
-
-
-def _contact_radius(scenario) -> float:
-    """The fingertip's contact radius for the scene's part, as execution plans with it (a sheet
-    part in a grooved tip touches the groove's flanks, inside the tip's radius)."""
-    from drakegrasp.execution.facts import fingertip_of, part_facts
-    from drakegrasp.modelgen import default_fingertip
-
-    fingertip = scenario.fingertip or default_fingertip(scenario.part)
-    return fingertip_of(fingertip).contact_radius(part_facts(scenario.part, 1.0, fingertip, 0.0))
 
 
 def _plan_dict(result) -> dict:

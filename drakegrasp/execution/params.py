@@ -125,6 +125,6 @@ class Fingertip:
         radius plus t/2 (3.05 mm for a 1.5 mm sheet in the 3.3 mm tip with a 1 mm groove),
         not at the tip's radius.
         """
-        if part.kind == "sheet" and self.groove_depth > 0:
-            return self.radius - self.groove_depth + 0.5 * part.thickness
-        return self.radius
+        from drakegrasp.hardware.fingertips import groove_contact_radius
+
+        return groove_contact_radius(self.radius, self.groove_depth, part.kind, part.thickness)

@@ -24,13 +24,7 @@ from drakegrasp.hardware.hand import GROOVE_DEPTH
 
 #: Files of the package written by hand, not by the generator.
 HAND_WRITTEN = (package.SCENARIOS_YAML,)
-#: The fingertip of every example that is not a real part (planar sheet examples).
-EXAMPLE_FINGERTIP = "grooved"
-
-
-def default_fingertip(name: str) -> str:
-    """The fingertip that the cell holding catalog shape ``name`` uses by default."""
-    return PARTS[name].fingertip if name in PARTS else EXAMPLE_FINGERTIP
+from drakegrasp.catalog.settings import EXAMPLE_FINGERTIP, default_fingertip  # noqa: F401 (the cells' fingertips)
 
 
 def package_xml() -> str:

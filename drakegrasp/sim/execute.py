@@ -355,7 +355,7 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
     height_at, top = depth_heights(view.image)
     facts = part_facts(scenario.part, cell.part_body.default_mass(), cell.fingertip, top,
                        fingertip_friction=scenario.fingertip_friction)
-    camera_plan = plan_through_camera(scenario, planner_params, view=view, finger_radius=tip.contact_radius(facts))
+    camera_plan = plan_through_camera(scenario, planner_params, view=view)
     timings["first_image_and_plans"] = time.perf_counter() - t0
 
     t1 = time.perf_counter()

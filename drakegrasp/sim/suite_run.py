@@ -69,15 +69,12 @@ def _round(value):
 
 
 def _planner_params(settings: dict, example):
-    from drakegrasp.config import PlannerParams
+    """The run's PlannerParams and spacing: the example's own settings (a real part's from
+    :func:`~drakegrasp.catalog.settings.grasp_settings`), the suite's settings winning."""
+    from drakegrasp.suites.checks import planner_params
 
-    pick = lambda key, default: settings.get(key, default)  # noqa: E731
-    params = PlannerParams(finger_radius=pick("finger_radius", example.finger_radius if example else 3.3e-3),
-                           path_displacement=pick("delta_g", example.path_displacement if example else 1.6e-3),
-                           n_fingers=int(pick("fingers", example.n_fingers if example else 3)))
-    if "weights" in settings:
-        params = replace(params, weights=tuple(settings["weights"]))
-    return params, pick("spacing", example.spacing if example else 0.8e-3)
+    params = planner_params(settings, example.finger_radius, example.path_displacement, example.n_fingers)
+    return params, settings.get("spacing", example.spacing)
 
 
 def _noisy(image, noise: dict, rng):
@@ -279,15 +276,8 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     seen = replace(view, image=image)
     if media is not None:  # the grey image, which is what the vision gets
         media["input.png"] = _png_of_image(image.gray)
-    from drakegrasp.execution.facts import fingertip_of, part_facts
-    from drakegrasp.sim.execute import depth_heights
-
-    # the fingertip's radius where it meets this part, as the cell's execution plans with it (a
-    # sheet in a grooved tip touches at the groove's flanks, not at the tip's radius)
-    cell = station.cell
-    facts = part_facts(spec.target, cell.part_body.default_mass(), cell.fingertip, depth_heights(seen.image)[1])
-    contact_radius = fingertip_of(cell.fingertip).contact_radius(facts)
-    overrides = {k: v for k, v in (("finger_radius", spec.settings.get("finger_radius", contact_radius)),
+    # the part's own settings for the cell's fingertip, as execution plans with them
+    overrides = {k: v for k, v in (("finger_radius", spec.settings.get("finger_radius")),
                                    ("path_displacement", spec.settings.get("delta_g")),
                                    ("spacing", spec.settings.get("spacing")),
                                    ("n_fingers", spec.settings.get("fingers"))) if v is not None}

@@ -142,7 +142,10 @@ def test_an_outline_file_plans_like_its_example_with_the_real_parts_settings(cap
     ex = get_example("part2")
     write_dxf(ex.shape, tmp_path / "part2.dxf")
     write_svg(ex.shape, tmp_path / "part2.svg", units="in")
-    _, out, _ = run(capsys, "plan", "--example", "part2", "--json")
+    # a drawing does not say that it is a sheet: it is planned at the grooved tip's own radius,
+    # the example (a sheet in the groove) at the groove's contact radius
+    assert ex.finger_radius == pytest.approx(3.05e-3)
+    _, out, _ = run(capsys, "plan", "--example", "part2", "--finger-radius", "3.3e-3", "--json")
     reference = json.loads(out)
     for name in ("part2.dxf", "part2.svg"):
         code, out, err = run(capsys, "plan", str(tmp_path / name), "--json")

@@ -40,17 +40,24 @@ EXECUTED_POSES = {"part1": (-0.012, 0.008, -1.4), "part2": (0.008, 0.012, 2.2), 
 
 
 @pytest.fixture(scope="session")
-def full_checked():
+def executed_scenario():
+    """``scenario(part)``: the scenario of ``part`` at its pose in EXECUTED_POSES."""
+    from drakegrasp.cell.scenario import PlanarPose, Scenario
+
+    return lambda part: Scenario(part=part, pose=PlanarPose(*EXECUTED_POSES[part]))
+
+
+@pytest.fixture(scope="session")
+def full_checked(executed_scenario):
     """``run(part)``: the full check (execution, lift, loads, shake) of ``part`` at its pose in
     EXECUTED_POSES, run once per session."""
-    from drakegrasp.cell.scenario import PlanarPose, Scenario
     from drakegrasp.sim.full_check import full_check
 
     done = {}
 
     def run(part):
         if part not in done:
-            done[part] = full_check(Scenario(part=part, pose=PlanarPose(*EXECUTED_POSES[part])))
+            done[part] = full_check(executed_scenario(part))
         return done[part]
 
     return run

@@ -109,3 +109,22 @@ def test_execute_refuses_bad_input_in_one_line(capsys, tmp_path):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and needle in err[0], err
+
+
+def test_execution_plans_the_part_as_plan_scene_does(executed, executed_scenario):
+    """One owner of a part's settings: the camera plan that ``execute`` acts on is the plan of
+    ``plan --scene`` at the same pose (same R_f, the fingertip's contact radius, and the same best
+    grasp), and a sheet in the grooved tip is planned at the groove's contact radius."""
+    from drakegrasp import plan_scene
+    from drakegrasp.catalog import PARTS
+    from drakegrasp.hardware.fingertips import FINGERTIP_RADIUS
+
+    part, execution = executed
+    planned = plan_scene(executed_scenario(part)).camera.to_dict()
+    acted_on = execution.camera_plan.camera.to_dict()
+    assert acted_on["params"]["finger_radius"] == planned["params"]["finger_radius"]
+    assert acted_on["best"]["fingers"] == planned["best"]["fingers"]
+    spec = PARTS[part]
+    tip = FINGERTIP_RADIUS[spec.fingertip]
+    expected = tip - 1e-3 + spec.thickness / 2 if spec.kind == "sheet" and spec.fingertip == "grooved" else tip
+    assert planned["params"]["finger_radius"] == pytest.approx(expected, abs=1e-12)

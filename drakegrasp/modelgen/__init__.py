@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from drakegrasp.catalog import PARTS, example_names
+from drakegrasp.catalog import example_names
 from drakegrasp.catalog.bodies import part_prisms
 from drakegrasp.geometry import mesh
 from drakegrasp.hardware import package
@@ -24,7 +24,7 @@ from drakegrasp.hardware.hand import GROOVE_DEPTH
 
 #: Files of the package written by hand, not by the generator.
 HAND_WRITTEN = (package.SCENARIOS_YAML,)
-from drakegrasp.catalog.settings import EXAMPLE_FINGERTIP, default_fingertip  # noqa: F401 (the cells' fingertips)
+from drakegrasp.catalog.settings import default_fingertip
 
 
 def package_xml() -> str:

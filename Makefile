@@ -20,7 +20,7 @@ $(STAMP): $(BIN)/python pyproject.toml setup.py drakegrasp/planning/_kernel.c
 demo: $(STAMP)
 	mkdir -p out
 	$(BIN)/drakegrasp plan --scene part1 --save-image out/camera.png --plot out/plan.png
-	$(BIN)/drakegrasp verify --scene part1 --depth full --html out/demo.html
+	$(BIN)/drakegrasp verify --scene part1 --check full --html out/demo.html
 	@echo "camera image out/camera.png, plan plot out/plan.png, recording out/demo.html"
 
 # Headless Chromium for the Meshcat export test (Debian package; needs root or sudo).

@@ -6,7 +6,7 @@ matching command's JSON:
 
 - :func:`plan` an image, an outline drawing or a built-in example -> ``PlanResult`` (``plan``);
 - :func:`verify` a plan in the planar contact check -> ``PlanarReport`` (``verify``), or a scene's
-  executed grasp in the full check (``depth="full"``) -> ``FullCheckResult`` (``verify --depth full``);
+  executed grasp in the full check (``check="full"``) -> ``FullCheckResult`` (``verify --check full``);
 - :func:`plan_scene` a part in the cell through its palm camera (``plan --scene``);
 - :func:`execute` the best executable grasp of a scene (``execute``);
 - :func:`run_suite` a suite file into a folder (``suite``) -> the report (report.json);
@@ -39,9 +39,11 @@ def _input(source, example, image, outline, settings: dict):
     planner_settings = {k: settings.pop(k) for k in list(settings) if k in names and k not in
                         ("finger_radius", "path_displacement", "n_fingers", "weights", "segment_mode", "sampling")}
     keywords = {k: settings.pop(k) for k in list(settings) if k in (
-        "units", "pixel_size", "intrinsics", "camera_height", "depth", "finger_radius", "spacing",
+        "units", "pixel_size", "intrinsics", "camera_height", "finger_radius", "spacing",
         "path_displacement", "n_fingers", "weights", "scale", "segment_mode", "threshold_level", "sampling",
         "max_candidates", "max_edge_points")}
+    if "depth_image" in settings:  # the image is a depth image (``--depth-image``)
+        keywords["depth"] = bool(settings.pop("depth_image"))
     if settings:
         raise InvalidParameterError(f"unknown setting(s): {', '.join(sorted(settings))}")
     base = replace(PlannerParams(), **planner_settings)
@@ -70,25 +72,25 @@ def plan(source=None, *, example: Optional[str] = None, image=None, outline=None
 
 
 def verify(source=None, *, example: Optional[str] = None, image=None, outline=None, scene=None,
-           depth: str = "planar", contacts=None, sample: Optional[int] = None, rank: Optional[int] = None,
+           check: str = "planar", contacts=None, sample: Optional[int] = None, rank: Optional[int] = None,
            seed: int = 0, density: Optional[float] = None, with_friction: Optional[float] = None, **settings):
-    """Check a plan in contact simulation. ``depth="planar"`` (an image, outline or example): the
+    """Check a plan in contact simulation. ``check="planar"`` (an image, outline or example): the
     planar check of the best grasp (or ``rank``, ``contacts`` X1 Y1 ..., a ``sample`` of K), with
-    and without the fingertips' friction. ``depth="full"`` (a ``scene``): the best executable grasp
+    and without the fingertips' friction. ``check="full"`` (a ``scene``): the best executable grasp
     executed in the cell, lifted, loaded and shaken."""
     from drakegrasp.errors import InvalidParameterError
     from drakegrasp.verification.verdict import FINGERTIP_FRICTION
 
-    if depth not in ("planar", "full"):
-        raise InvalidParameterError(f"depth must be 'planar' or 'full', got {depth!r}")
-    if depth == "full":
+    if check not in ("planar", "full"):
+        raise InvalidParameterError(f"check must be 'planar' or 'full', got {check!r}")
+    if check == "full":
         if scene is None or any(x is not None for x in (source, example, image, outline, contacts, sample)):
-            raise InvalidParameterError("depth='full' checks a scene: give scene= (and at most rank=)")
+            raise InvalidParameterError("check='full' checks a scene: give scene= (and at most rank=)")
         from drakegrasp.sim.full_check import full_check
 
         return full_check(_scenario(scene), rank=rank)
     if scene is not None:
-        raise InvalidParameterError("a scene is checked with depth='full'")
+        raise InvalidParameterError("a scene is checked with check='full'")
     from drakegrasp.sim.verify_planar import verify_planar
 
     inp = _input(source, example, image, outline, dict(settings))

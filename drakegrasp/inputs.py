@@ -137,7 +137,7 @@ def load_planning_input(image: Optional[str] = None, example: Optional[str] = No
         image_only = [flag for flag, given in (("--pixel-size", pixel_size is not None),
                                                ("--intrinsics", intrinsics is not None),
                                                ("--camera-height", camera_height is not None),
-                                               ("--depth", bool(depth)),
+                                               ("--depth-image", bool(depth)),
                                                ("--threshold", threshold_level is not None)) if given]
         if image_only:
             raise InvalidParameterError(f"{', '.join(image_only)} appl{'ies' if len(image_only) == 1 else 'y'} "
@@ -200,7 +200,7 @@ def _image_model(image: str, pixel_size, intrinsics, camera_height, depth: bool,
     elif pixel_size is not None:
         if camera_height is not None and not depth:
             raise InvalidParameterError(f"--camera-height {camera_height!r} goes with --intrinsics (or, with "
-                                        "--depth, gives the table's distance); with --pixel-size it would be "
+                                        "--depth-image, gives the table's distance); with --pixel-size it would be "
                                         "ignored")
         img_scale = ImageScale.from_pixel_size(pixel_size)
     else:

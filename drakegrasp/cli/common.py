@@ -1,4 +1,5 @@
-"""What the subcommands share: one-line argument errors, flag types, output files, plan flags.
+"""What the subcommands share: one-line argument errors, flag types, output files, planner settings
+(the shared flags themselves are in :mod:`drakegrasp.cli.flags`).
 
 Flag types refuse a bad number while the command line is parsed, so the message
 names the flag (``argument --spacing: ...``) and nothing has run yet. Output
@@ -20,9 +21,8 @@ import tempfile
 from dataclasses import replace
 from typing import Callable, Mapping, Optional
 
-from drakegrasp.config import (EQUILIBRIUM_TESTS, MAX_CANDIDATES, MAX_EDGE_POINTS, MAX_FINGERS, MAX_FRICTION_COEFFICIENT,
-                               MAX_INTRINSICS_PX, MAX_LENGTH, MAX_SCALE, MIN_LENGTH, MIN_SCALE, PLANNER_NAMES,
-                               SAMPLING_RULES, SEGMENT_MODES, PlannerParams)
+from drakegrasp.config import (MAX_FINGERS, MAX_FRICTION_COEFFICIENT, MAX_INTRINSICS_PX, MAX_LENGTH, MAX_SCALE,
+                               MIN_LENGTH, MIN_SCALE, PlannerParams)
 from drakegrasp.errors import InvalidParameterError, quoted
 
 #: Exit status of every bad input.
@@ -282,61 +282,7 @@ def save_figure(path: str, figure, flag: str = "--plot") -> None:
     write_atomically(path, lambda tmp: figure.savefig(tmp, dpi=110, format="png"), flag)
 
 
-# --- planner flags ---------------------------------------------------------------------------
-
-
-def add_planner_flags(p: argparse.ArgumentParser, outline_defaults: Optional[Mapping[str, float]] = None) -> None:
-    """Flags shared by every command that plans (lengths in metres).
-
-    ``outline_defaults`` (m, by flag: "--finger-radius", "--spacing", "--delta-g"): say in the help
-    what an outline drawing is planned with when the flag is not given.
-    """
-    def default(flag: str) -> str:
-        if not outline_defaults or flag not in outline_defaults:
-            return ""
-        return f" (an outline file: the real parts' {outline_defaults[flag] * 1e3:g} mm unless given)"
-
-    p.add_argument("--finger-radius", type=length, metavar="M",
-                   help="fingertip radius R_f (m)" + default("--finger-radius"))
-    p.add_argument("--spacing", type=length, metavar="M", help="edge point spacing s (m)" + default("--spacing"))
-    p.add_argument("--delta-g", type=length, metavar="M", help="path displacement dg (m)" + default("--delta-g"))
-    p.add_argument("--fingers", type=fingers, metavar="N", help="number of fingers (>= 3)")
-    p.add_argument("--weights", type=finite_float, nargs=2, metavar=("W1", "W2"),
-                   help="Q_g weights of lambda_mean and area (>= 0, sum 1)")
-    p.add_argument("--scale", type=scale_factor, metavar="K", help="scale an example and its lengths")
-    p.add_argument("--mode", choices=SEGMENT_MODES, help="segment selection (default concave-first)")
-    p.add_argument("--sampling", choices=SAMPLING_RULES,
-                   help="edge points of an example's or outline's sides and arcs: from each one's first end "
-                   "(paper, the default) or about its middle (centred: the same for either direction of a "
-                   "loop and wherever it starts)")
-    p.add_argument("--equilibrium", choices=EQUILIBRIUM_TESTS,
-                   help="step-4 equilibrium test (default settled: the squeezed part settles within tolerance; "
-                   "ceva: the paper's test; both frictionless, three fingers)")
-    p.add_argument("--mu", type=friction, metavar="MU", help="friction coefficient of --equilibrium friction")
-    p.add_argument("--ceva-margin", type=finite_float, metavar="M",
-                   help="choose the optimum among grasps whose Ceva residual is at most tau - M (default 0)")
-    p.add_argument("--ceva-tangent-error", type=finite_float, metavar="RAD",
-                   help="choose the optimum among grasps that pass Ceva's test with every tangent turned "
-                   "by RAD either way, with --equilibrium ceva (default 0, the paper's ranking; see docs/limits.md)")
-    p.add_argument("--planner", choices=PLANNER_NAMES, default="fast",
-                   help="planner implementation (all return the same result)")
-    p.add_argument("--max-candidates", type=count, metavar="N",
-                   help=f"refuse settings that imply more than N potential grasps (default {MAX_CANDIDATES})")
-    p.add_argument("--max-edge-points", type=count, metavar="N",
-                   help=f"refuse settings that imply more than N edge points (default {MAX_EDGE_POINTS})")
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
-    p.add_argument("--plot", metavar="FILE.png", help="draw the edges, the best grasp and Q_g")
-
-
-def add_scene_flags(p: argparse.ArgumentParser) -> None:
-    """Flags that place the part in the Drake cell."""
-    p.add_argument("--pose", type=finite_float, nargs=3, metavar=("X", "Y", "YAW"),
-                   help="part pose on the table (m, m, rad); default: drawn from --seed")
-    p.add_argument("--seed", type=seed, default=None, help="seed of the random part pose (default 0)")
-    p.add_argument("--fingertip", choices=("grooved", "plain"), help="fingertips (default: the part's own)")
-    p.add_argument("--scenario", metavar="FILE.yaml", help="a scenario file (flags given here override it)")
-    p.add_argument("--scenario-name", metavar="NAME",
-                   help="a named scenario of --scenario's file, or of the shipped models/scenarios.yaml")
+# --- planner settings ------------------------------------------------------------------------
 
 
 def base_params(args) -> PlannerParams:

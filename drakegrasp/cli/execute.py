@@ -5,15 +5,14 @@ from __future__ import annotations
 import json
 import logging
 
-from drakegrasp.cli.common import add_scene_flags, check_outputs, write_atomically
+from drakegrasp.cli.common import check_outputs, write_atomically
+from drakegrasp.cli.flags import REQUIRED_SCENE_HELP, SCENE_FLAGS, SCENE_USAGE, add_flags
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("execute", help="plan a scene's grasp and execute it in simulation: probe, grasp, lift")
-    p.add_argument("--scene", metavar="NAME", help="part or built-in example on the table")
-    add_scene_flags(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
-    p.add_argument("--html", metavar="FILE", help="write the simulation as a Meshcat recording in one HTML file")
+    p = sub.add_parser("execute", help="plan a scene's grasp and execute it in simulation: probe, grasp, lift",
+                       usage=SCENE_USAGE.format(command="execute"))
+    add_flags(p, "--scene", *SCENE_FLAGS, "--json", "--html", helps={"--scene": REQUIRED_SCENE_HELP})
     p.set_defaults(run=run)
 
 

@@ -13,10 +13,9 @@ import json
 import os
 import time
 
-from drakegrasp.cli.common import (add_planner_flags, add_scene_flags, base_params, check_outputs, grey_level, length,
-                                   pixel_coordinate, save_figure, write_atomically)
+from drakegrasp.cli.common import base_params, check_outputs, save_figure, write_atomically
+from drakegrasp.cli.flags import IMAGE_FLAGS, PLANNER_FLAGS, SCENE_FLAGS, add_flags, outline_default_helps
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.geometry.outline_dxf import UNITS
 from drakegrasp.verification.loop import MAX_VERIFY_TOP
 
 #: Grasps ``--verify`` tries by default.
@@ -33,25 +32,14 @@ def add_parser(sub) -> None:
                       help="top-down image of a light part on a dark table, or the part's outline drawing "
                       "(.dxf or .svg), planned by default with the real parts' settings: "
                       + ", ".join(f"{flag} {value * 1e3:g} mm" for flag, value in outline.items()))
-    plan.add_argument("--units", choices=tuple(UNITS),
-                      help="with an outline drawing: the length of one drawing unit (overrides the drawing's own)")
-    plan.add_argument("--example", metavar="NAME", help="plan a built-in example instead of an image")
-    plan.add_argument("--scene", metavar="NAME", help="plan through the palm camera of a Drake cell holding "
-                      "part or example NAME (contacts in the table frame T)")
-    add_scene_flags(plan)
+    add_flags(plan, "--example", "--scene", *SCENE_FLAGS)
     plan.add_argument("--save-image", metavar="FILE.png", help="with --scene: save the palm camera image")
     plan.add_argument("--edges-at-depth", action=argparse.BooleanOptionalAction, default=None,
                       help="with --scene: place each edge at the depth of its own level, read from the "
                       "palm camera's depth image (the default), or with --no-edges-at-depth on the plane "
                       "of the part's top")
-    plan.add_argument("--pixel-size", type=length, metavar="M", help="metres per pixel on the table")
-    plan.add_argument("--intrinsics", type=pixel_coordinate, nargs=4, metavar=("FX", "FY", "CX", "CY"),
-                      help="camera intrinsics in pixels (with --camera-height; FX, FY > 0)")
-    plan.add_argument("--camera-height", type=length, metavar="M",
-                      help="camera height above the table (with --intrinsics; with --depth, the table's distance)")
-    plan.add_argument("--depth", action="store_true", help="the image is a depth image (.npy metres or 16-bit mm)")
-    plan.add_argument("--threshold", type=grey_level, metavar="LEVEL", help="fixed grey threshold (default Otsu)")
-    add_planner_flags(plan, outline_defaults=outline)
+    add_flags(plan, *IMAGE_FLAGS)
+    add_flags(plan, *PLANNER_FLAGS, "--json", "--plot", helps=outline_default_helps(outline))
     plan.add_argument("--verify", choices=("planar",), help="check the best grasps in the planar contact check "
                       "(Drake) and return the best one that holds, with why each better one was passed over")
     plan.add_argument("--verify-top", type=int, default=None, metavar="K",
@@ -103,7 +91,7 @@ def emit_plan(args, model, result, name: str, extra_timings: dict, loop=None) ->
 
 #: Flags of image, outline and example input that a scene (its palm camera) does not take.
 NOT_FOR_SCENES = (("--pixel-size", "pixel_size"), ("--intrinsics", "intrinsics"),
-                  ("--camera-height", "camera_height"), ("--depth", "depth"), ("--threshold", "threshold"),
+                  ("--camera-height", "camera_height"), ("--depth-image", "depth_image"), ("--threshold", "threshold"),
                   ("--units", "units"), ("--max-candidates", "max_candidates"),
                   ("--max-edge-points", "max_edge_points"))
 
@@ -146,7 +134,7 @@ def run(args) -> int:
               if v is not None}
     inp = load_planning_input(
         image=image, example=args.example, outline=outline, units=args.units, pixel_size=args.pixel_size,
-        intrinsics=intrinsics, camera_height=args.camera_height, depth=args.depth,
+        intrinsics=intrinsics, camera_height=args.camera_height, depth=args.depth_image,
         finger_radius=args.finger_radius, spacing=args.spacing, path_displacement=args.delta_g,
         n_fingers=args.fingers, scale=args.scale, threshold_level=args.threshold,
         planner_params=base_params(args), **limits)

@@ -12,7 +12,8 @@ import argparse
 import logging
 import time
 
-from drakegrasp.cli.common import add_scene_flags, check_outputs, write_atomically
+from drakegrasp.cli.common import check_outputs, write_atomically
+from drakegrasp.cli.flags import REQUIRED_SCENE_HELP, SCENE_FLAGS, SCENE_USAGE, add_flags
 
 #: Ports ``--port`` takes (TCP; below 1024 needs root).
 PORT_RANGE = (1, 65535)
@@ -29,10 +30,10 @@ def port(text: str) -> int:
 
 
 def add_parser(sub) -> None:
-    show = sub.add_parser("show", help="draw a Drake cell and its plan in Meshcat (live, or as static HTML)")
-    show.add_argument("--scene", metavar="NAME", help="part or built-in example on the table")
-    add_scene_flags(show)
-    show.add_argument("--html", metavar="FILE", help="write one self-contained HTML file instead of serving")
+    show = sub.add_parser("show", help="draw a Drake cell and its plan in Meshcat (live, or as static HTML)",
+                          usage=SCENE_USAGE.format(command="show"))
+    add_flags(show, "--scene", *SCENE_FLAGS, "--html", helps={
+        "--scene": REQUIRED_SCENE_HELP, "--html": "write the scene as one self-contained HTML file instead of serving"})
     show.add_argument("--port", type=port, help="Meshcat port when live (default: Drake's first free port)")
     show.add_argument("--source", choices=("camera", "outline"), default="camera",
                       help="draw the plan through the camera (default) or from the part's outline")

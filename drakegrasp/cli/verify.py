@@ -1,19 +1,19 @@
 """``drakegrasp verify``: a grasp checked in a contact simulation against the planner's verdict.
 
 ``verify (IMAGE | OUTLINE | --example NAME | --scene NAME) [--grasp best | --rank K | --contacts
-X1 Y1 ... | --sample K [--seed S]] [--depth planar|full] [--json]`` plans as ``plan`` does, then
+X1 Y1 ... | --sample K [--seed S]] [--check planar|full] [--json]`` plans as ``plan`` does, then
 checks the chosen grasp in a contact simulation and reports the planner's verdict and the
 simulation's side by side:
 
-- ``--depth planar`` (the default) holds the part with the grasp in the planar check
+- ``--check planar`` (the default) holds the part with the grasp in the planar check
   (:mod:`drakegrasp.sim.planar_check`); ``--sample K`` checks K immobilizing grasps and K
   rejected candidates and reports how far planner and simulation agree. Contacts are in the
   model's frame (m). A scene is planned through its palm camera and checked on the camera's
   outline extruded to the check's part height.
-- ``--depth full`` (a scene only) executes the grasp in the cell, lifts the part and loads and
+- ``--check full`` (a scene only) executes the grasp in the cell, lifts the part and loads and
   shakes it (:mod:`drakegrasp.sim.full_check`): the best executable grasp, or ``--rank K``.
 
-The image's depth-image flag is ``--depth-image`` here (``--depth`` is the verification's depth).
+Its shared flags (input, scene, planner, outputs) are :mod:`drakegrasp.cli.flags`'s, as in ``plan``.
 """
 
 from __future__ import annotations
@@ -21,38 +21,22 @@ from __future__ import annotations
 import json
 import os
 
-from drakegrasp.cli.common import (MAX_DENSITY, add_planner_flags, base_params, check_outputs, count, density,
-                                   finite_float, positive_float, sample_size, seed)
+from drakegrasp.cli.common import (MAX_DENSITY, base_params, check_outputs, count, density, finite_float,
+                                   sample_size)
+from drakegrasp.cli.flags import IMAGE_FLAGS, PLANNER_FLAGS, SCENE_FLAGS, add_flags
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.geometry.outline_dxf import UNITS
 from drakegrasp.verification.verdict import FINGERTIP_FRICTION, MAX_FINGERTIP_FRICTION
 
-#: Verification depths: the planar check, and the full check of the executed grasp in the cell.
-DEPTHS = ("planar", "full")
+#: The checks: the planar check, and the full check of the executed grasp in the cell.
+CHECKS = ("planar", "full")
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("verify", help="check a grasp in a contact simulation against the planner's verdict")
     p.add_argument("image", nargs="?", metavar="FILE",
                    help="top-down image of a light part on a dark table, or an outline drawing (.dxf, .svg)")
-    p.add_argument("--example", metavar="NAME", help="verify on a built-in example instead of an image")
-    p.add_argument("--scene", metavar="NAME", help="verify in the Drake cell holding this part (its palm camera "
-                   "plans the grasp)")
-    p.add_argument("--pose", type=finite_float, nargs=3, metavar=("X", "Y", "YAW"),
-                   help="with --scene: the part's pose on the table (m, m, rad); default: drawn from --seed")
-    p.add_argument("--fingertip", choices=("grooved", "plain"), help="with --scene: fingertips (default: the "
-                   "part's own)")
-    p.add_argument("--scenario", metavar="FILE.yaml", help="with --scene: a scenario file (flags override it)")
-    p.add_argument("--scenario-name", metavar="NAME", help="a named scenario of --scenario's file, or of the "
-                   "shipped models/scenarios.yaml")
-    p.add_argument("--units", choices=tuple(UNITS), help="units of an outline drawing (default: its own, else mm)")
-    p.add_argument("--pixel-size", type=positive_float, metavar="M", help="metres per pixel on the table")
-    p.add_argument("--intrinsics", type=positive_float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
-                   help="camera intrinsics in pixels (with --camera-height)")
-    p.add_argument("--camera-height", type=positive_float, metavar="M", help="camera height above the table")
-    p.add_argument("--depth-image", action="store_true", help="the image is a depth image (.npy metres or 16-bit mm)")
-    p.add_argument("--threshold", type=finite_float, metavar="LEVEL", help="fixed grey threshold (default Otsu)")
-    add_planner_flags(p)
+    add_flags(p, "--example", "--scene", *[f for f in SCENE_FLAGS if f != "--seed"], *IMAGE_FLAGS, *PLANNER_FLAGS,
+              "--json")
     which = p.add_mutually_exclusive_group()
     which.add_argument("--grasp", choices=("best",), help="the planner's optimum (the default)")
     which.add_argument("--rank", type=count, metavar="K", help="the K-th best immobilizing grasp by Q_g")
@@ -61,17 +45,16 @@ def add_parser(sub) -> None:
                        "edge points")
     which.add_argument("--sample", type=sample_size, metavar="K",
                        help="check K immobilizing grasps and K rejected candidates; report the agreement")
-    p.add_argument("--seed", type=seed, default=None,
-                   help="seed of --sample (default 0); with --scene, of the part's random pose")
-    p.add_argument("--depth", choices=DEPTHS, default="planar",
+    add_flags(p, "--seed", helps={"--seed": "seed of --sample (default 0); with --scene, of the part's random pose"})
+    p.add_argument("--check", choices=CHECKS, default="planar",
                    help="planar: the part in the plane between servoed fingertips (default); full: the grasp "
                    "executed in the cell (--scene), the part lifted, loaded in and out of the plane and shaken")
-    p.add_argument("--html", metavar="FILE", help="with --depth full: write the simulation as a Meshcat "
-                   "recording in one HTML file")
+    add_flags(p, "--html", helps={"--html": "with --check full: write the simulation as a Meshcat recording in "
+                                            "one HTML file"})
     p.add_argument("--density", type=density, metavar="KG_M3",
                    help=f"density of the part (default: the catalog's; at most {MAX_DENSITY:g})")
     p.add_argument("--with-friction", type=finite_float, default=FINGERTIP_FRICTION, metavar="MU",
-                   help="with --depth planar: check each grasp again with this fingertip friction, beside the "
+                   help="with --check planar: check each grasp again with this fingertip friction, beside the "
                    f"frictionless verdict (default {FINGERTIP_FRICTION:g}, the hand's; 0: only the frictionless "
                    "check)")
     p.set_defaults(run=run)
@@ -102,21 +85,19 @@ def _check_flags(args) -> None:
         if given:
             raise InvalidParameterError(f"{', '.join(given)}: not for --scene, whose part is planned through the "
                                         "palm camera and checked one grasp at a time")
-        if args.depth == "full" and args.contacts is not None:
-            raise InvalidParameterError("--contacts goes with --depth planar: the full check executes a grasp of "
+        if args.check == "full" and args.contacts is not None:
+            raise InvalidParameterError("--contacts goes with --check planar: the full check executes a grasp of "
                                         "the camera plan (the best executable, or --rank K)")
     else:
         given = [flag for flag, key in SCENE_ONLY + (("--scenario-name", "scenario_name"),)
                  if getattr(args, key, None) not in (None, False)]
         if given:
             raise InvalidParameterError(f"{', '.join(given)}: go with --scene")
-        if args.depth == "full":
-            raise InvalidParameterError("--depth full executes the grasp in the Drake cell: give --scene NAME "
+        if args.check == "full":
+            raise InvalidParameterError("--check full executes the grasp in the Drake cell: give --scene NAME "
                                         "(a part or built-in example on the table)")
-    if args.html is not None and args.depth != "full":
-        raise InvalidParameterError("--html goes with --depth full")
-    if args.plot:
-        raise InvalidParameterError(f"--plot {args.plot!r}: verify draws no figure")
+    if args.html is not None and args.check != "full":
+        raise InvalidParameterError("--html goes with --check full")
     if args.seed is not None and args.sample is None and not _is_scene(args):
         raise InvalidParameterError(f"--seed {args.seed} goes with --sample K or --scene NAME")
     if not 0 <= args.with_friction <= MAX_FINGERTIP_FRICTION:

@@ -1,5 +1,5 @@
 """``drakegrasp verify --scene NAME``: a scene's grasp, planned through its palm camera, checked in
-the planar check (``--depth planar``) or executed and checked in the cell (``--depth full``)."""
+the planar check (``--check planar``) or executed and checked in the cell (``--check full``)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ def run_scene(args) -> int:
     t_start = time.perf_counter()
     with drake_log_deferred(min_level=logging.WARNING):
         scenario = scenario_from_args(args)
-        out = (_full if args.depth == "full" else _planar)(args, scenario, base_params(args))
+        out = (_full if args.check == "full" else _planar)(args, scenario, base_params(args))
     out["timings_s"]["total"] = time.perf_counter() - t_start
     if args.json:
         print(json.dumps(out))
@@ -47,7 +47,7 @@ def _planar(args, scenario, planner_params):
     timings["build"] = time.perf_counter() - t
     verified = [VerifiedGrasp(label, geometry, verdict, check.check(geometry)) for label, geometry, verdict in chosen]
     timings["checks"] = [v.simulation.wall_time_s for v in verified]
-    out = {"part": scenario.part, "frame": "camera model", "depth": "planar", "plan": _plan_dict(result),
+    out = {"part": scenario.part, "frame": "camera model", "check": "planar", "plan": _plan_dict(result),
            "body": {"source": body.source, "density": body.density, "mass": check.mass,
                     "radius_of_gyration": check.radius_of_gyration},
            "check_params": check_params.to_dict(), "verdicts": [v.to_dict() for v in verified], "timings_s": timings}
@@ -85,7 +85,7 @@ def _full(args, scenario, planner_params):
         label = "best" if executed == 0 else f"rank {executed + 1}"
         verdicts.append({"label": label, "grasp": geometry.to_dict(), "planner": planner.to_dict(),
                          "simulation": verdict.to_dict(), "agrees": planner.immobilizing == verdict.held})
-    out = {"part": scenario.part, "frame": "camera model", "depth": "full", "plan": _plan_dict(camera),
+    out = {"part": scenario.part, "frame": "camera model", "check": "full", "plan": _plan_dict(camera),
            "check_params": checked.params.to_dict(), "verdicts": verdicts,
            "execution": execution.to_dict(), "timings_s": {**execution.timings_s, "check": verdict.wall_time_s}}
     if not verdicts:
@@ -97,7 +97,7 @@ def _full(args, scenario, planner_params):
 
 def _summary(out: dict) -> str:
     lines = [f"{out['part']} through the palm camera: {out['plan']['message']}"]
-    if out["depth"] == "planar":
+    if out["check"] == "planar":
         checked = [_planar_line(v) for v in out["verdicts"]] or ["  nothing to verify"]
         return "\n".join(lines + checked + [f"time: {out['timings_s']['total']:.2f} s"])
     if not out["verdicts"]:

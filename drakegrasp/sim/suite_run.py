@@ -11,7 +11,7 @@ is removed by the runner into its own file), so the rows of a pool and of a Dask
 the same. With ``verification: full`` a ``part`` or ``example`` run is instead executed in the
 cell (:mod:`drakegrasp.sim.full_check`): the first image with the case's camera errors, the
 plan, probing, grasp and lift, then the loads and the shake; its row adds the execution's
-outcome, and its ``simulation`` is the full check's verdict as ``verify --depth full`` gives it. A part run's row also records the camera errors it drew (``camera_errors``, see
+outcome, and its ``simulation`` is the full check's verdict as ``verify --check full`` gives it. A part run's row also records the camera errors it drew (``camera_errors``, see
 :data:`drakegrasp.suites.spec.CAMERA_ERRORS`), so that the report can set success against each.
 
 :func:`capture_media` repeats one run with media on (never during the suite itself): the image

@@ -35,7 +35,7 @@ class PlanarReport:
 
     def to_dict(self) -> dict:
         r = self.result
-        out = {"part": self.part, "frame": self.frame, "depth": "planar",
+        out = {"part": self.part, "frame": self.frame, "check": "planar",
                "plan": {"n_potential": r.n_potential, "n_immobilizing": r.n_immobilizing,
                         "rejected": dict(r.rejected), "message": r.message},
                "body": {"source": self.body.source, "density": self.body.density, "mass": self.check.mass,

@@ -37,5 +37,7 @@ def test_a_bad_setting_or_name_is_one_clear_error():
         drakegrasp.plan(example="nope")
     with pytest.raises(AttributeError, match="plann"):
         drakegrasp.plann  # noqa: B018
-    with pytest.raises(InvalidParameterError, match="depth"):
-        drakegrasp.verify(example="square-2", depth="deep")
+    with pytest.raises(InvalidParameterError, match="check must be"):
+        drakegrasp.verify(example="square-2", check="deep")
+    with pytest.raises(InvalidParameterError, match="unknown setting.*depth"):
+        drakegrasp.plan(example="square-2", depth=True)  # the depth image's name is depth_image

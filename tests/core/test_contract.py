@@ -176,17 +176,17 @@ def _cases(d):
         ("threshold 1e300", ["plan", img, *pix, "--threshold", "1e300"], "--threshold"),
         ("plot onto the input", ["plan", img, *pix, "--plot", img], "input"),
         # depth arrays
-        ("depth of strings", ["plan", d / "d_str.npy", "--depth", *pix], "<U3"),
-        ("depth structured", ["plan", d / "d_struct.npy", "--depth", *pix], "d_struct.npy"),
-        ("depth complex", ["plan", d / "d_complex.npy", "--depth", *pix], "complex128"),
-        ("depth objects", ["plan", d / "d_object.npy", "--depth", *pix], "d_object.npy"),
-        ("depth booleans", ["plan", d / "d_bool.npy", "--depth", *pix], "bool"),
-        ("depth 3D", ["plan", d / "d_3d.npy", "--depth", *pix], "(60, 60, 2)"),
-        ("depth archive", ["plan", d / "d_zip.npy", "--depth", *pix], ".npz"),
-        ("depth of 1e8 pixels", ["plan", d / "d_large.npy", "--depth", *pix], "9000 x 12000 pixels"),
+        ("depth of strings", ["plan", d / "d_str.npy", "--depth-image", *pix], "<U3"),
+        ("depth structured", ["plan", d / "d_struct.npy", "--depth-image", *pix], "d_struct.npy"),
+        ("depth complex", ["plan", d / "d_complex.npy", "--depth-image", *pix], "complex128"),
+        ("depth objects", ["plan", d / "d_object.npy", "--depth-image", *pix], "d_object.npy"),
+        ("depth booleans", ["plan", d / "d_bool.npy", "--depth-image", *pix], "bool"),
+        ("depth 3D", ["plan", d / "d_3d.npy", "--depth-image", *pix], "(60, 60, 2)"),
+        ("depth archive", ["plan", d / "d_zip.npy", "--depth-image", *pix], ".npz"),
+        ("depth of 1e8 pixels", ["plan", d / "d_large.npy", "--depth-image", *pix], "9000 x 12000 pixels"),
         ("image declaring 3.6e9 pixels", ["plan", d / "bomb.png", *pix], "3600000000 pixels"),
         ("image declaring 1e8 pixels", ["plan", d / "large.png", *pix], "12000 x 9000 pixels"),
-        ("depth truncated", ["plan", d / "d_short.npy", "--depth", *pix], "d_short.npy"),
+        ("depth truncated", ["plan", d / "d_short.npy", "--depth-image", *pix], "d_short.npy"),
         # outline drawings
         ("outline bow tie", ["plan", d / "bowtie.dxf"], "intersects itself"),
         ("outline coordinates 1e300", ["plan", d / "huge.dxf"], "1e+300"),
@@ -319,7 +319,7 @@ def test_depth_of_integers_and_floats_is_read(capsys, files, tmp_path):
         depth = np.full((60, 60), 3000)
         depth[20:40, 20:40] = 2900
         np.save(path, depth.astype(dtype))
-        code, out, err, _ = run(capsys, ["plan", path, "--depth", "--pixel-size", "1e-3", "--json"])
+        code, out, err, _ = run(capsys, ["plan", path, "--depth-image", "--pixel-size", "1e-3", "--json"])
         assert code == 0 and err == "", (dtype, err)
         assert json.loads(out)["n_potential"] > 0
 

@@ -126,7 +126,7 @@ def test_any_depth_array_gives_a_result_or_one_line(dtype, h, w, seed, rank):
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "depth.npy"
         np.save(path, array, allow_pickle=True)
-        check_contract(["plan", str(path), "--depth", "--pixel-size", "1e-3", "--max-candidates",
+        check_contract(["plan", str(path), "--depth-image", "--pixel-size", "1e-3", "--max-candidates",
                         str(FUZZ_MAX_CANDIDATES)])
 
 

@@ -138,7 +138,7 @@ def test_frictionless_fingertips_with_nothing_to_hold_the_part_out_of_the_plane_
     scenario = tmp_path / "frictionless.yaml"
     scenario.write_text(f"part: {part}\nfingertip_friction: 0\n")
     argv = ["verify", "--scene", part, "--scenario", str(scenario), "--pose", "0.004", "-0.006", "1.1",
-            "--depth", "full", "--json"] + (["--fingertip", fingertip] if fingertip else [])
+            "--check", "full", "--json"] + (["--fingertip", fingertip] if fingertip else [])
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     (v,) = out["verdicts"]

@@ -18,7 +18,7 @@ def run(argv: list[str]) -> int:
 def test_verify_json_has_both_verdicts_and_timings(capsys):
     assert run(["--example", "square-1", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["part"] == "square-1" and out["frame"] == "P" and out["depth"] == "planar"
+    assert out["part"] == "square-1" and out["frame"] == "P" and out["check"] == "planar"
     (v,) = out["verdicts"]
     assert v["label"] == "best" and v["agrees"] is True
     assert v["planner"]["verdict"] == "immobilizing" and v["planner"]["type"] == "outside-in"
@@ -88,15 +88,15 @@ def test_plan_verify_returns_the_first_grasp_that_holds(capsys):
     (["--example", "square-plain", "--rank", "1"], "--rank 1"),
     (["--example", "square-1", "--contacts", "0", "0", "0.01"], "3 numbers"),
     (["--example", "square-1", "--contacts", "0", "0", "0.01", "0"], "4"),
-    (["--example", "square-1", "--depth", "full"], "--depth full"),
+    (["--example", "square-1", "--check", "full"], "--check full"),
     (["--scene", "part1", "--sample", "2"], "--sample"),
-    (["--scene", "part1", "--depth", "full", "--contacts", "0", "0", "0.01", "0", "0", "0.01"], "--contacts"),
+    (["--scene", "part1", "--check", "full", "--contacts", "0", "0", "0.01", "0", "0", "0.01"], "--contacts"),
     (["--scene", "part1", "--pixel-size", "1e-4"], "--pixel-size"),
-    (["--scene", "nope", "--depth", "full"], "'nope'"),
-    (["--scene", "part1", "--depth", "full", "--html", "run.txt"], "run.txt"),
-    (["--scene", "part1", "--html", "run.html"], "--html goes with --depth full"),
+    (["--scene", "nope", "--check", "full"], "'nope'"),
+    (["--scene", "part1", "--check", "full", "--html", "run.txt"], "run.txt"),
+    (["--scene", "part1", "--html", "run.html"], "--html goes with --check full"),
     (["--example", "square-1", "--pose", "0", "0", "0"], "--pose"),
-    (["--scene", "part1", "--depth", "full", "--density", "900"], "--density 900"),
+    (["--scene", "part1", "--check", "full", "--density", "900"], "--density 900"),
     (["--example", "square-1", "--seed", "3"], "--seed 3"),
     (["--example", "nope"], "'nope'"),
     (["--example", "square-1", "--density", "-1"], "'-1'"),

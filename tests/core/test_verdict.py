@@ -131,12 +131,32 @@ def test_agreement_counts_rate_matrix_and_correlation():
     assert Agreement.of([]).rate is None
 
 
-def test_verdicts_are_json():
-    v = VerifiedGrasp("best", GEOMETRY, PlannerVerdict("immobilizing", lambda_mean=0.2), _verdict(True))
-    out = json.loads(json.dumps(v.to_dict()))
-    assert out["simulation"]["verdict"] == IMMOBILIZED and out["agrees"] is True
-    assert len(out["simulation"]["disturbances"]) == 10 and out["grasp"]["contacts"][1] == [0.01, 0.0]
-    assert out["simulation"]["stiffness"] == pytest.approx(1e3)
+def test_verdicts_are_json_that_carries_every_measurement_and_the_derived_figures():
+    """The JSON of a verified grasp holds each disturbance's own measurements (not a default or a
+    neighbour's), the grasp as given, and the figures derived from them: agreement, held_by and
+    the stiffness means."""
+    loads = [replace(d, stiffness=(1e3 if d.kind == "force" else 1e3 * R_G ** 2) * (1 + k / 10),
+                     peak_displacement=(k + 1) * 1e-5) for k, d in enumerate(_loads())]
+    held = replace(_verdict(True), disturbances=tuple(loads))
+    for planner, simulation, friction, agrees, held_by in [
+            ("immobilizing", held, None, True, "geometry"),
+            ("rejected", held, None, False, "geometry"),
+            ("immobilizing", _verdict(False), _verdict(True), False, "friction"),
+            ("rejected", _verdict(False), _verdict(False), True, "nothing")]:
+        v = VerifiedGrasp("best", GEOMETRY, PlannerVerdict(planner, lambda_mean=0.2), simulation, friction)
+        out = json.loads(json.dumps(v.to_dict()))
+        assert (out["agrees"], out["held_by"]) == (agrees, held_by), planner
+        assert out["simulation"]["verdict"] == simulation.verdict and out["planner"]["verdict"] == planner
+        assert out["grasp"]["contacts"] == [list(c) for c in GEOMETRY.contacts]
+        assert out["grasp"]["normals"] == [list(n) for n in GEOMETRY.normals]
+    out = json.loads(json.dumps(VerifiedGrasp("best", GEOMETRY, PlannerVerdict("immobilizing"), held).to_dict()))
+    got = out["simulation"]["disturbances"]
+    assert [(d["name"], d["stiffness"], d["peak_displacement"]) for d in got] == \
+        [(d.name, d.stiffness, d.peak_displacement) for d in loads]
+    forces = [d.stiffness for d in loads if d.kind == "force"]
+    assert out["simulation"]["translational_stiffness"] == pytest.approx(math.prod(forces) ** (1 / len(forces)))
+    assert out["simulation"]["stiffness"] == pytest.approx(
+        math.prod(d.stiffness if d.kind == "force" else d.stiffness / R_G ** 2 for d in loads) ** (1 / len(loads)))
 
 
 @pytest.fixture(scope="module")

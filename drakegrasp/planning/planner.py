@@ -141,20 +141,40 @@ def best_index(result: PlanResult) -> int:
     return int(rank(found, ctx.params))
 
 
-def ranked_grasps(result: PlanResult, count: Optional[int] = None) -> list[Grasp]:
-    """The immobilizing grasps of ``result`` best first, as Grasps in the model's frame.
+#: The planner's order (:func:`planner_order`) computes the robustness of this many times as
+#: many grasps after the optimum as it is asked for, and puts those that pass the threshold first.
+ORDER_WINDOW = 4
 
-    The first is the planner's optimum (``result.best``, the robust choice where on; matched by
-    its grasp points, so in the model's frame); the others follow by decreasing Q_g, ties broken
-    by enumeration order as in ranking, each with its robustness. ``count`` limits how many are built.
-    """
+
+def planner_order(result: PlanResult, top: Optional[int] = None) -> list[int]:
+    """Indices into ``result.immobilizing`` of the first ``top`` grasps (all where None) in the
+    planner's order of preference: its optimum (the robust choice where on), then, among the next
+    ``ORDER_WINDOW`` x ``top`` grasps by decreasing Q_g (ties by enumeration order), those whose
+    robustness passes the threshold, then the others of them, then the rest by Q_g."""
+    from drakegrasp.planning.robustness import fill_robustness
+
     found, ctx = result.immobilizing, result.context
     if found is None or ctx is None or len(found) == 0:
         return []
     best = best_index(result)
-    order = [best] + [int(i) for i in np.lexsort((found.key, -found.quality)) if i != best]
-    if count is not None:
-        order = order[:count]
+    by_quality = [int(i) for i in np.lexsort((found.key, -found.quality)) if i != best]
+    window = by_quality[: len(by_quality) if top is None else max(0, ORDER_WINDOW * top)]
+    fill_robustness(ctx, found, window)
+    if len(found.robustness) == len(found):
+        threshold = ctx.params.robustness_threshold
+        window = sorted(window, key=lambda i: not (found.robustness[i] >= threshold))  # passing first
+    order = [best] + window + by_quality[len(window):]
+    return order if top is None else order[:top]
+
+
+def ranked_grasps(result: PlanResult, count: Optional[int] = None) -> list[Grasp]:
+    """The immobilizing grasps of ``result`` in the planner's order (:func:`planner_order`: its
+    optimum first, matched by its grasp points, so in the model's frame), as Grasps with their
+    robustness. ``count`` limits how many are built."""
+    found, ctx = result.immobilizing, result.context
+    order = planner_order(result, count)
+    if not order:
+        return []
     from drakegrasp.planning.robustness import fill_robustness
 
     fill_robustness(ctx, found, order)

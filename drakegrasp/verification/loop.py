@@ -77,27 +77,10 @@ def _why(c: Candidate) -> str:
     return c.verdict.reasons[0] if c.verdict.reasons else c.verdict.verdict
 
 
-def planner_order(result, top: int) -> list[int]:
-    """Indices into ``result.immobilizing`` of the first ``top`` grasps in the planner's order."""
-    from drakegrasp.planning.planner import best_index
-    from drakegrasp.planning.robustness import fill_robustness
-
-    found, ctx = result.immobilizing, result.context
-    if found is None or ctx is None or len(found) == 0:
-        return []
-    best = best_index(result)
-    by_quality = [int(i) for i in np.lexsort((found.key, -found.quality)) if i != best]
-    window = by_quality[: max(0, 4 * top)]
-    fill_robustness(ctx, found, window)
-    if len(found.robustness) == len(found):
-        threshold = ctx.params.robustness_threshold
-        passes = lambda i: not (found.robustness[i] >= threshold)  # noqa: E731  (False sorts first)
-        window = sorted(window, key=passes)
-    return ([best] + window + by_quality[len(window):])[:top]
-
-
 def first_that_holds(result, check, top: int = 5) -> LoopResult:
-    """Check the planner's ``top`` best grasps (:func:`planner_order`) with ``check`` until one holds."""
+    """Check the planner's ``top`` best grasps (:func:`~drakegrasp.planning.planner.planner_order`)
+    with ``check`` until one holds."""
+    from drakegrasp.planning.planner import planner_order
     from drakegrasp.verification import _geometry
 
     if isinstance(top, bool) or not isinstance(top, int) or not 1 <= top <= MAX_VERIFY_TOP:

@@ -181,13 +181,19 @@ def _key(contacts):
 
 
 def test_verification_in_the_loop_returns_the_first_grasp_that_holds_and_why_the_others_did_not(plans):
-    from drakegrasp.verification.loop import first_that_holds, planner_order
+    from drakegrasp.planning import ranked_grasps
+    from drakegrasp.planning.planner import planner_order
+    from drakegrasp.verification.loop import first_that_holds
 
     _, result = plans["square-2"]
     order = planner_order(result, 4)
     assert order[0] == int(np.flatnonzero(result.immobilizing.quality == result.best.quality)[0])
     keys = [_key(result.context.points.contacts[result.immobilizing.points[i]]) for i in order]
     assert len(set(keys)) == 4
+    # execute acts on the same order (ranked_grasps), and it puts the robust grasps first
+    assert [_key([f.contact for f in g.fingers]) for g in ranked_grasps(result, 4)] == keys
+    robust = [result.immobilizing.robustness[i] >= result.context.params.robustness_threshold for i in order[1:]]
+    assert robust == sorted(robust, reverse=True)
     loop = first_that_holds(result, _ScriptedCheck({keys[2], keys[3]}), top=4)
     assert loop.chosen.rank == 3 and [c.rank for c in loop.passed_over] == [1, 2]
     assert all(c.to_dict()["reasons"] == ["escaped under torque +"] for c in loop.passed_over)

@@ -12,12 +12,14 @@ from __future__ import annotations
 import argparse
 from typing import Mapping, Optional
 
-from drakegrasp.cli.common import (count, fingers, finite_float, friction, grey_level, length, pixel_coordinate,
-                                   scale_factor, seed)
+from drakegrasp.cli.common import (bounded_count, count, fingers, finite_float, friction, grey_level, length,
+                                   pixel_coordinate, scale_factor, seed)
 from drakegrasp.config import (EQUILIBRIUM_TESTS, MAX_CANDIDATES, MAX_EDGE_POINTS, PLANNER_NAMES, SAMPLING_RULES,
                                SEGMENT_MODES)
 from drakegrasp.geometry.outline_dxf import UNITS
+from drakegrasp.errors import InvalidParameterError
 from drakegrasp.hardware.fingertips import FINGERTIPS
+from drakegrasp.verification.loop import DEFAULT_VERIFY_TOP, MAX_VERIFY_TOP
 
 #: The shared flags: each one's ``add_argument`` keywords (its help is the default wording).
 FLAGS: dict[str, dict] = {
@@ -71,6 +73,12 @@ FLAGS: dict[str, dict] = {
                              f"grasps (default {MAX_CANDIDATES})"),
     "--max-edge-points": dict(type=count, metavar="N", help="refuse settings that imply more than N edge points "
                               f"(default {MAX_EDGE_POINTS})"),
+    # verification in the loop
+    "--verify": dict(choices=("planar",), help="check the best grasps in the planar contact check (Drake) and "
+                     "take the best one that holds, with why each better one was passed over"),
+    "--verify-top": dict(type=bounded_count(MAX_VERIFY_TOP, "each is a contact simulation"), default=None,
+                         metavar="K", help=f"with --verify: how many of the planner's best grasps to try (default "
+                         f"{DEFAULT_VERIFY_TOP}, at most {MAX_VERIFY_TOP})"),
     # what is written
     "--json": dict(action="store_true", help="print one JSON object instead of a summary"),
     "--plot": dict(metavar="FILE.png", help="draw the edges, the best grasp and Q_g"),
@@ -113,3 +121,12 @@ def outline_default_helps(outline_defaults: Mapping[str, float]) -> dict:
     """The planner length flags' help saying what an outline drawing is planned with (m, by flag)."""
     return {flag: f"{FLAGS[flag]['help']} (an outline file: the real parts' {value * 1e3:g} mm unless given)"
             for flag, value in outline_defaults.items()}
+
+
+def verify_top(args) -> "int | None":
+    """The grasps ``--verify`` tries (None without ``--verify``); ``--verify-top`` alone is refused."""
+    if args.verify_top is not None and args.verify is None:
+        raise InvalidParameterError(f"--verify-top {args.verify_top} goes with --verify planar")
+    if args.verify is None:
+        return None
+    return DEFAULT_VERIFY_TOP if args.verify_top is None else args.verify_top

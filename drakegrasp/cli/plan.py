@@ -14,12 +14,9 @@ import os
 import time
 
 from drakegrasp.cli.common import base_params, check_outputs, save_figure, write_atomically
-from drakegrasp.cli.flags import IMAGE_FLAGS, PLANNER_FLAGS, SCENE_FLAGS, add_flags, outline_default_helps
+from drakegrasp.cli.flags import IMAGE_FLAGS, PLANNER_FLAGS, SCENE_FLAGS, add_flags, outline_default_helps, verify_top
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.verification.loop import MAX_VERIFY_TOP
 
-#: Grasps ``--verify`` tries by default.
-DEFAULT_VERIFY_TOP = 5
 
 
 def add_parser(sub) -> None:
@@ -40,11 +37,7 @@ def add_parser(sub) -> None:
                       "of the part's top")
     add_flags(plan, *IMAGE_FLAGS)
     add_flags(plan, *PLANNER_FLAGS, "--json", "--plot", helps=outline_default_helps(outline))
-    plan.add_argument("--verify", choices=("planar",), help="check the best grasps in the planar contact check "
-                      "(Drake) and return the best one that holds, with why each better one was passed over")
-    plan.add_argument("--verify-top", type=int, default=None, metavar="K",
-                      help=f"with --verify: how many of the planner's best grasps to try (default "
-                      f"{DEFAULT_VERIFY_TOP}, at most {MAX_VERIFY_TOP})")
+    add_flags(plan, "--verify", "--verify-top")
     plan.set_defaults(run=run)
 
 
@@ -112,11 +105,7 @@ def run(args) -> int:
     if args.scene is None and args.scenario_name is None and scene_flags:
         raise InvalidParameterError("--pose, --seed, --fingertip, --scenario, --scenario-name, --save-image and "
                                     "--edges-at-depth (or --no-edges-at-depth) go with --scene")
-    if args.verify_top is not None and args.verify is None:
-        raise InvalidParameterError(f"--verify-top {args.verify_top} goes with --verify planar")
-    top = DEFAULT_VERIFY_TOP if args.verify_top is None else args.verify_top
-    if not 1 <= top <= MAX_VERIFY_TOP:
-        raise InvalidParameterError(f"--verify-top {top}: must be from 1 to {MAX_VERIFY_TOP}")
+    top = verify_top(args)
     if args.scene is not None or args.scenario_name is not None:
         if args.verify:
             raise InvalidParameterError("--verify goes with a FILE or --example; a scene's grasp is checked by "

@@ -22,13 +22,18 @@ from drakegrasp.verification.verdict import NOT_SIMULATED, GraspGeometry, NotSim
 
 #: Largest ``top``: each candidate is one contact simulation of a few seconds.
 MAX_VERIFY_TOP = 50
+#: Grasps the loop tries by default (``--verify-top``).
+DEFAULT_VERIFY_TOP = 5
+#: The verdict of a candidate refused before its check (``accept`` gave a reason).
+NOT_EXECUTABLE = "not executable"
 
 
 @dataclass(frozen=True)
 class Candidate:
     """One grasp the loop checked: its place in the planner's order (1 = the optimum), Q_g,
     robustness (None where off), geometry and the check's verdict (None: not simulated, with
-    ``reason``)."""
+    ``reason``; or, with ``executable`` False, refused before the check, such as a grasp the cell
+    cannot execute)."""
 
     rank: int
     quality: float
@@ -36,6 +41,7 @@ class Candidate:
     grasp: GraspGeometry
     verdict: Optional[PlanarVerdict]
     reason: str = ""
+    executable: bool = True
 
     @property
     def held(self) -> bool:
@@ -43,8 +49,8 @@ class Candidate:
 
     def to_dict(self) -> dict:
         return {"rank": self.rank, "quality": self.quality, "robustness": self.robustness,
-                "grasp": self.grasp.to_dict(), "verdict": NOT_SIMULATED if self.verdict is None
-                else self.verdict.verdict,
+                "grasp": self.grasp.to_dict(), "verdict": NOT_EXECUTABLE if not self.executable
+                else NOT_SIMULATED if self.verdict is None else self.verdict.verdict,
                 "reasons": [self.reason] if self.verdict is None else list(self.verdict.reasons)}
 
 
@@ -77,9 +83,12 @@ def _why(c: Candidate) -> str:
     return c.verdict.reasons[0] if c.verdict.reasons else c.verdict.verdict
 
 
-def first_that_holds(result, check, top: int = 5) -> LoopResult:
+def first_that_holds(result, check, top: int = 5, accept=None) -> LoopResult:
     """Check the planner's ``top`` best grasps (:func:`~drakegrasp.planning.planner.planner_order`)
-    with ``check`` until one holds."""
+    with ``check`` until one holds. ``accept(index) -> reason`` (an index into
+    ``result.immobilizing``), where given, is asked first and refuses a grasp with a reason (""
+    accepts it): ``execute --verify`` refuses there the grasps the cell cannot execute, which
+    costs no simulation."""
     from drakegrasp.planning.planner import planner_order
     from drakegrasp.verification import _geometry
 
@@ -91,6 +100,10 @@ def first_that_holds(result, check, top: int = 5) -> LoopResult:
         geometry = _geometry(result, found.points[index])
         robustness = float(found.robustness[index]) if len(found.robustness) == len(found) and \
             np.isfinite(found.robustness[index]) else None
+        refused = accept(int(index)) if accept is not None else ""
+        if refused:
+            passed.append(Candidate(rank, float(found.quality[index]), robustness, geometry, None, refused, False))
+            continue
         try:
             verdict, reason = check.check(geometry), ""
         except NotSimulated as error:

@@ -189,8 +189,8 @@ def test_help_says_the_outline_defaults_and_the_limits(capsys):
 
 @pytest.mark.parametrize("argv, needle", [
     (["plan", "--example", "square-1", "--verify-top", "3"], "--verify-top 3 goes with --verify"),
-    (["plan", "--example", "square-1", "--verify", "planar", "--verify-top", "0"], "--verify-top 0"),
-    (["plan", "--example", "square-1", "--verify", "planar", "--verify-top", "51"], "--verify-top 51"),
+    (["plan", "--example", "square-1", "--verify", "planar", "--verify-top", "0"], "--verify-top: must be a whole number >= 1, got '0'"),
+    (["plan", "--example", "square-1", "--verify", "planar", "--verify-top", "51"], "--verify-top: must be at most 50"),
     (["plan", "--scene", "part1", "--verify", "planar"], "verify --scene"),
 ])
 def test_verification_in_the_loop_flags_are_checked_before_any_work(capsys, argv, needle):

@@ -13,7 +13,13 @@ simulation's: ``immobilizing_held``, ``immobilizing_escaped``, ``rejected_held``
 
 ``success_by_error`` bins each camera error's magnitude (:data:`ERROR_BINS` equal bins from 0 to
 the largest drawn) over the part runs that drew it (their case gave it a standard deviation),
-with the runs, the held ones and the rate per bin: how success falls with each error.
+with the runs, the held ones and the rate per bin: how success falls with each error. Its first
+bin is the baseline, the same for every error: the part runs whose case drew no camera error at
+all (magnitude 0, ``error_free``).
+
+The cases are described for people as one line each (:func:`describe_case`: the input, its
+poses or count, the camera errors in mm, mrad and %, the settings), in ``report.json`` beside
+the case's input as the suite gave it.
 
 Media (:func:`drakegrasp.suites.media.make_media`, after the runs) are the worst runs
 (:func:`worst_runs`) repeated with media on, in ``DIR/media/RUN_ID/``. The page embeds them: the images as data URIs, the
@@ -51,6 +57,59 @@ MEDIA_FILES = {"input.png": "image the planner got", "plan.png": "plan", "record
 WORST_ORDER = ("escaped", "no_grasp", "failed", "not_simulated", "not_checked", "held")
 #: Size (CSS pixels) of a recording's frame on the page.
 RECORDING_FRAME = (720, 420)
+#: How people read a unit of the suite's (SI) numbers: the unit's name -> (factor, shown unit).
+DISPLAY_UNITS = {"m": (1e3, "mm"), "rad": (1e3, "mrad"), "relative": (100.0, "%"), "grey levels": (1.0, "grey levels"),
+                 "px": (1.0, "px")}
+#: Short names of the camera errors (``camera_noise`` fields) and their units, as the cases table shows them.
+NOISE_LABELS = {"pixel_sigma": ("pixel", "grey levels"), "blur_sigma": ("blur", "px"), "exposure": ("exposure", "relative"),
+                "height_error": ("height", "m"), "xy_error": ("xy", "m"), "yaw_error": ("yaw", "rad"),
+                "focal_error": ("focal", "relative")}
+#: Short names of the planner settings and their units, as the cases table shows them.
+SETTING_LABELS = {"spacing": ("spacing", "m"), "delta_g": ("delta_g", "m"), "finger_radius": ("finger radius", "m"),
+                  "pixel_size": ("pixel", "m"), "fingers": ("fingers", None), "weights": ("weights", None)}
+#: Significant digits of the numbers in the page's text.
+TEXT_DIGITS = 3
+
+
+def quantity(value, unit: Optional[str]) -> str:
+    """``value`` (in ``unit``, SI) as people read it: ``0.0005, "m"`` -> ``"0.5 mm"``."""
+    if unit is None or not isinstance(value, (int, float)):
+        return str(value)
+    factor, shown = DISPLAY_UNITS.get(unit, (1.0, unit))
+    return f"{value * factor:.{TEXT_DIGITS}g} {shown}"
+
+
+def describe_case(case: dict) -> str:
+    """One line for a suite case (as the suite file gives it): ``part part1, 4 poses; camera
+    errors (sigma): xy 2 mm, yaw 10 mrad; spacing 0.8 mm``."""
+    from drakegrasp.suites.spec import KINDS
+
+    kind = next((k for k in KINDS if k in case), None)
+    if kind is None:
+        return ", ".join(f"{k} {v}" for k, v in case.items())
+    target = case[kind]
+    if kind == "shapes":
+        text = f"shapes {target.get('generator')} x {target.get('count', 1)}"
+    else:
+        text = f"{kind} {target}"
+    if kind == "part":
+        poses = case.get("poses", 1)
+        text += f", {poses} pose{'s' if poses != 1 else ''}"
+    if "pixel_size" in case:
+        text += f", pixel {quantity(case['pixel_size'], 'm')}"
+    if "units" in case:
+        text += f" in {case['units']}"
+    parts = [text]
+    noise = {k: v for k, v in (case.get("camera_noise") or {}).items() if v}
+    if kind == "part":
+        parts.append("camera errors (sigma): " + ", ".join(f"{NOISE_LABELS[k][0]} {quantity(v, NOISE_LABELS[k][1])}"
+                                                           for k, v in noise.items() if k in NOISE_LABELS)
+                     if noise else "no camera error")
+    settings = case.get("settings") or {}
+    if settings:
+        parts.append(", ".join(f"{SETTING_LABELS.get(k, (k, None))[0]} {quantity(v, SETTING_LABELS.get(k, (k, None))[1])}"
+                               for k, v in settings.items()))
+    return "; ".join(parts)
 
 
 def _held(row) -> bool | None:
@@ -97,10 +156,18 @@ def worst_runs(rows: list[dict], count: int) -> list[dict]:
     return sorted(rows, key=key)[:max(count, 0)]
 
 
+def _error_free(row) -> bool:
+    """A part run whose case drew no camera error at all (every ``camera_noise`` sigma 0)."""
+    return "camera_errors" in row and not any(v > 0 for v in (row.get("camera_noise") or {}).values())
+
+
 def success_by_error(rows: list[dict], bins: int = ERROR_BINS) -> dict:
-    """Per camera error (:data:`~drakegrasp.suites.spec.CAMERA_ERRORS`) that some run drew, the
-    runs that drew it binned by its magnitude: ``[{bin_low, bin_high, n, held, rate}]`` (units
-    of the error; ``bin_high`` of the last bin included; ``rate`` None for an empty bin)."""
+    """Per camera error (:data:`~drakegrasp.suites.spec.CAMERA_ERRORS`) that some run drew:
+    ``{"unit", "bins": [{bin_low, bin_high, n, held, rate, error_free}]}`` (units of the error;
+    ``rate`` None for an empty bin). The first bin is the baseline (``error_free``, magnitude 0):
+    the runs that drew no camera error at all, the same for every error; the others bin the runs
+    that drew this one by its magnitude (``bin_high`` of the last included)."""
+    baseline = [_held(r) is True for r in rows if _error_free(r)]
     out = {}
     for name, (sigma, unit) in CAMERA_ERRORS.items():
         drawn = [(abs(r["camera_errors"][name]), _held(r) is True) for r in rows
@@ -110,12 +177,14 @@ def success_by_error(rows: list[dict], bins: int = ERROR_BINS) -> dict:
         top = max(v for v, _ in drawn)
         k = bins if top > 0 else 1
         width = top / k
-        table = [{"bin_low": i * width, "bin_high": top if i == k - 1 else (i + 1) * width, "n": 0, "held": 0}
-                 for i in range(k)]
+        table = [{"bin_low": i * width, "bin_high": top if i == k - 1 else (i + 1) * width, "n": 0, "held": 0,
+                  "error_free": False} for i in range(k)]
         for value, held in drawn:
             b = table[min(int(value / width), k - 1) if width > 0 else 0]
             b["n"] += 1
             b["held"] += held
+        table.insert(0, {"bin_low": 0.0, "bin_high": 0.0, "n": len(baseline), "held": sum(baseline),
+                         "error_free": True})
         for b in table:
             b["rate"] = b["held"] / b["n"] if b["n"] else None
         out[name] = {"unit": unit, "bins": table}
@@ -164,6 +233,7 @@ def _build_report(spec, folder: SuiteFolder, media: bool) -> dict:
         mine = [r for r in rows if r.get("case") == c]
         held = [r for r in mine if _held(r)]
         cases.append({"case": c, "input": {k: v for k, v in case.items() if k not in ("settings",)},
+                      "description": describe_case(case),
                       "runs": len(mine), "failed": sum(r.get("error") is not None for r in mine),
                       "no_grasp": sum(r.get("error") is None and (r.get("plan") or {}).get("best") is None
                                       for r in mine),
@@ -224,7 +294,7 @@ def _figures(report: dict, rows: list[dict]) -> list[tuple[str, str]]:
     out = []
     fig = Figure(figsize=(6, 3.2))
     ax = fig.subplots()
-    labels = [f"{c['case']}: {next(iter(c['input'].values()))}" for c in report["cases"]]
+    labels = [f"{c['case']}: {_short(c)}" for c in report["cases"]]
     ax.bar(range(len(labels)), [c["success_rate"] or 0.0 for c in report["cases"]], color="#2ca02c")
     ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=7)
     ax.set_ylim(0, 1.05)
@@ -267,8 +337,21 @@ def _figures(report: dict, rows: list[dict]) -> list[tuple[str, str]]:
     return out
 
 
+def _short(case: dict) -> str:
+    """A case's input in a few words (the bar chart's label): its description's first part."""
+    return case.get("description", "").split(";")[0] or str(next(iter(case["input"].values()), ""))
+
+
+def _bin_label(b: dict, unit: str) -> str:
+    if b.get("error_free"):
+        return "none"
+    factor, _ = DISPLAY_UNITS.get(unit, (1.0, unit))
+    return f"{b['bin_low'] * factor:.2g}-{b['bin_high'] * factor:.2g}"
+
+
 def _error_figure(by_error: dict):
-    """One panel per camera error: the success rate per bin of its magnitude, runs per bin above."""
+    """One panel per camera error: the success rate per bin of its magnitude (the first bar, grey:
+    the runs without camera error), runs per bin above each bar."""
     from matplotlib.figure import Figure
 
     names = list(by_error)
@@ -279,22 +362,18 @@ def _error_figure(by_error: dict):
     for ax in axes.flat[len(names):]:
         ax.set_axis_off()
     for ax, name in zip(axes.flat, names):
-        bins = by_error[name]["bins"]
-        for b in bins:
-            width = (b["bin_high"] - b["bin_low"]) or 0.5
-            centre = 0.5 * (b["bin_low"] + b["bin_high"]) if b["bin_high"] > b["bin_low"] else b["bin_low"]
+        bins, unit = by_error[name]["bins"], by_error[name]["unit"]
+        for i, b in enumerate(bins):
             if b["n"]:
-                ax.bar(centre, b["rate"], width=0.9 * width, color="#2ca02c")
-            ax.text(centre, (b["rate"] or 0.0) + 0.03, f"n={b['n']}", ha="center", fontsize=7)
-        low, high = bins[0]["bin_low"], bins[-1]["bin_high"]
-        pad = 0.05 * (high - low) or 0.5
-        ax.set_xlim(low - pad, high + pad)
+                ax.bar(i, b["rate"], width=0.8, color="#999999" if b.get("error_free") else "#2ca02c")
+            ax.text(i, (b["rate"] or 0.0) + 0.03, f"n={b['n']}", ha="center", fontsize=7)
+        ax.set_xticks(range(len(bins)), [_bin_label(b, unit) for b in bins], rotation=30, ha="right", fontsize=6)
+        ax.set_xlim(-0.6, len(bins) - 0.4)
         ax.set_ylim(0, 1.15)
-        ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3))
-        ax.set_xlabel(f"|{name}| ({by_error[name]['unit']})", fontsize=8)
+        ax.set_xlabel(f"|{name}| ({DISPLAY_UNITS.get(unit, (1.0, unit))[1]})", fontsize=8)
         ax.set_ylabel("success rate", fontsize=8)
         ax.tick_params(labelsize=7)
-    fig.suptitle("success against each camera error's magnitude", fontsize=10)
+    fig.suptitle("success against each camera error's magnitude (grey: the runs without camera error)", fontsize=10)
     return fig
 
 
@@ -340,7 +419,7 @@ def _page(report: dict, rows: list[dict], folder: SuiteFolder) -> str:
     e = html.escape
     counts = "".join(f"<tr><th>{e(k)}</th><td>{v}</td></tr>" for k, v in report["counts"].items())
     rate = lambda c: "" if c["success_rate"] is None else f"{c['success_rate']:.2f}"  # noqa: E731
-    cases = "".join(f"<tr><td>{c['case']}</td><td>{e(json.dumps(c['input']))}</td><td>{c['runs']}</td>"
+    cases = "".join(f"<tr><td>{c['case']}</td><td>{e(c['description'])}</td><td>{c['runs']}</td>"
                     f"<td>{c['held']}</td><td>{c['no_grasp']}</td><td>{c['not_simulated']}</td><td>{c['failed']}</td>"
                     f"<td>{rate(c)}</td></tr>" for c in report["cases"])
     by_id = {r["id"]: r for r in rows}
@@ -364,7 +443,7 @@ def _page(report: dict, rows: list[dict], folder: SuiteFolder) -> str:
             "td,th{border:1px solid #ccc;padding:3px 8px;font-size:13px}div.media{display:flex;flex-wrap:wrap}"
             "img.media{max-width:640px;max-height:480px}iframe.recording{border:1px solid #ccc}</style></head><body>"
             f"<h1>Suite {e(report['name'])}</h1><p>seed {report['seed']}, verification {e(report['verification'])}, "
-            f"versions {e(json.dumps(report['versions']))}</p>"
+            f"versions: {e(', '.join(f'{k} {v}' for k, v in report['versions'].items()))}</p>"
             f"<h2>Summary</h2><table>{counts}</table>"
             f"<p>runs {t['total_run']:.1f} s in all (median {t['median_run'] or 0.0:.2f} s); media of "
             f"{t['media_runs']} runs {t['total_media']:.1f} s</p>"

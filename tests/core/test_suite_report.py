@@ -46,20 +46,59 @@ def test_success_falls_with_an_error_binned_over_the_runs_that_drew_it():
                 noise=noise) for i, (v, h) in enumerate(zip(drawn, held))]
     rows.append(row(8, error="RuntimeError: late", errors={"height_error": 0.0031, "pixel_sigma": 2.0}, noise=noise))
     rows.append(row(9, noise=noise))  # failed before drawing: no errors recorded, not counted
-    rows.append(row(10, errors={"height_error": 0.0, "pixel_sigma": 0.0}, noise={}))  # drew nothing
+    rows.append(row(10, errors={"height_error": 0.0, "pixel_sigma": 0.0}, noise={}))  # drew nothing: the baseline
+    rows.append(row(11, "mobile", errors={"height_error": 0.0, "pixel_sigma": 0.0}, noise={"yaw_error": 0.0}))
     out = success_by_error(rows, bins=4)
     assert set(out) == {"height_error", "pixel_sigma"}  # yaw and exposure: no run had a sigma for them
-    bins = out["height_error"]["bins"]
+    baseline, *bins = out["height_error"]["bins"]
     assert out["height_error"]["unit"] == "m"
+    assert baseline == {"bin_low": 0.0, "bin_high": 0.0, "n": 2, "held": 1, "rate": 0.5, "error_free": True}
     assert [b["n"] for b in bins] == [2, 2, 1, 4]  # |v| in [0, 1), [1, 2), [2, 3), [3, 4] mm
     assert sum(b["n"] for b in bins) == 9  # every run that drew it, the late failure too
     assert [b["held"] for b in bins] == [2, 1, 1, 0]
     assert [b["rate"] for b in bins] == [1.0, 0.5, 1.0, 0.0]
+    assert not any(b["error_free"] for b in bins)
     assert bins[0]["bin_low"] == 0.0 and bins[-1]["bin_high"] == pytest.approx(0.004)
     assert all(a["bin_high"] == pytest.approx(b["bin_low"]) for a, b in zip(bins, bins[1:]))
-    fixed = out["pixel_sigma"]["bins"]
+    fixed_baseline, *fixed = out["pixel_sigma"]["bins"]
+    assert fixed_baseline == baseline  # the same runs, whichever error
     assert sum(b["n"] for b in fixed) == 9 and fixed[-1]["n"] == 9 and fixed[-1]["rate"] == pytest.approx(4 / 9)
     assert [b["rate"] for b in fixed[:-1]] == [None] * 3
+
+
+def test_without_error_free_runs_the_baseline_bin_is_there_and_empty():
+    rows = [row(i, errors={"xy_error": 0.001 * i, "x_error": 0.001 * i}, noise={"xy_error": 0.002}) for i in range(3)]
+    baseline = success_by_error(rows)["x_error"]["bins"][0]
+    assert baseline["error_free"] and (baseline["n"], baseline["held"], baseline["rate"]) == (0, 0, None)
+
+
+def test_the_error_plot_draws_the_baseline_first():
+    from drakegrasp.suites.report import _error_figure
+
+    rows = [row(i, errors={"yaw_error": 0.002 * i}, noise={"yaw_error": 0.004} if i else {}) for i in range(4)]
+    by_error = success_by_error(rows, bins=2)
+    ax = _error_figure(by_error).axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["none", "0-3", "3-6"]  # mrad
+    assert ax.get_xlabel() == "|yaw_error| (mrad)"
+    bars = ax.patches
+    assert len(bars) == 3 and bars[0].get_x() < bars[1].get_x() and bars[0].get_height() == 1.0
+
+
+def test_cases_are_described_in_words_and_units_people_read():
+    from drakegrasp.suites.report import describe_case
+
+    assert describe_case({"part": "part1", "poses": 4, "camera_noise": {
+        "pixel_sigma": 2.0, "blur_sigma": 0.5, "exposure": 0.1, "height_error": 0.005, "xy_error": 0.0005,
+        "yaw_error": 0.002, "focal_error": 0.002}}) == (
+        "part part1, 4 poses; camera errors (sigma): pixel 2 grey levels, blur 0.5 px, exposure 10 %, "
+        "height 5 mm, xy 0.5 mm, yaw 2 mrad, focal 0.2 %")
+    assert describe_case({"part": "part2"}) == "part part2, 1 pose; no camera error"
+    assert describe_case({"example": "square-2", "settings": {"spacing": 0.0008, "fingers": 4}}) == \
+        "example square-2; spacing 0.8 mm, fingers 4"
+    assert describe_case({"image": "parts/bracket.png", "pixel_size": 0.00025}) == \
+        "image parts/bracket.png, pixel 0.25 mm"
+    assert describe_case({"outline": "parts/bracket.dxf", "units": "mm"}) == "outline parts/bracket.dxf in mm"
+    assert describe_case({"shapes": {"generator": "random-notched", "count": 50}}) == "shapes random-notched x 50"
 
 
 SUITE = """
@@ -127,6 +166,10 @@ def test_media_of_the_worst_runs_are_made_once_and_embedded(suite):
     frames = [html.unescape(f) for f in re.findall(r'srcdoc="([^"]*)"', page)]
     assert frames == [f"<html><script>var run = '{i}' && 1;</script></html>" for i in ("000-0001", "000-0002")]
     assert "data:image/png;base64," in page and page.count("<img class='plot'") == 4
+    assert "<td>part part1, 3 poses; camera errors (sigma): height 5 mm</td>" in page
+    assert "{&quot;" not in page  # no case as a raw dict
+    assert report["cases"][0]["description"] == "part part1, 3 poses; camera errors (sigma): height 5 mm"
+    assert report["success_by_error"]["height_error"]["bins"][0]["error_free"]
     off = build_report(spec, folder, media=False)
     assert all(w["media"] is None for w in off["worst_runs"]) and "srcdoc" not in (out / "report.html").read_text()
 

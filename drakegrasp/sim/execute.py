@@ -390,8 +390,11 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
     simulator = Simulator(diagram)
     simulator.set_monitor(watch)
     context = simulator.get_mutable_context()
-    if meshcat is not None:
+    if meshcat is not None:  # the recording opens framed on the part and the fingers
+        from drakegrasp.sim.recording import frame_cell
+
         meshcat.StartRecording()
+        frame_cell(meshcat, cell, plan.palm.X_TH, recording=True)
     t2 = time.perf_counter()
     now = lambda: context.get_time()  # noqa: E731
 

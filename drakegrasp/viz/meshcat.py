@@ -12,7 +12,11 @@ Typical use::
     publish_default_state(station)                      # the cell, drawn once
     draw_edge_model(meshcat, model, z=station.cell.part_height, X_TF=X_TP)
     draw_grasp(meshcat, result.best, finger_radius, z=station.cell.part_height, X_TF=X_TP)
+    look_at_part(meshcat, station.cell)                 # the camera on the part, kept in the page
     write_static_html(meshcat, "cell.html")
+
+Every view of the cell opens framed on the part (:mod:`drakegrasp.sim.recording`): Meshcat's
+default camera, 3 m off, shows the pedestal and the table, not the part.
 """
 
 from __future__ import annotations
@@ -37,11 +41,6 @@ LINE_WIDTH = 3.0
 #: Fingertip disc thickness (m) and contact marker radius, as fractions of the finger radius.
 DISC_THICKNESS_FRACTION = 0.3
 CONTACT_MARKER_FRACTION = 0.25
-#: Viewpoint of :func:`look_at_part`: distance = factor * part extent + margin
-#: (m), elevation (rad) above the table.
-VIEW_DISTANCE_FACTOR = 1.6
-VIEW_DISTANCE_MARGIN = 0.03
-VIEW_ELEVATION = 0.35
 #: Meshcat paths of the drawings.
 EDGES_PATH = "/drakegrasp/edges"
 GRASP_PATH = "/drakegrasp/grasp"
@@ -105,25 +104,13 @@ def draw_grasp(meshcat: Meshcat, grasp, finger_radius: float, z: float = 0.0, X_
         meshcat.SetTransform(f"{path}/contact{i}", RigidTransform(c_T))
 
 
-def look_at_part(meshcat: Meshcat, cell, distance: Optional[float] = None) -> None:
-    """Point Meshcat's camera at the part, from the front and low enough to pass under the palm."""
-    x, y, _ = cell.X_TP.translation()
-    x0, y0, x1, y1 = _part_bounds(cell)
-    extent = max(x1 - x0, y1 - y0)
-    d = distance if distance is not None else VIEW_DISTANCE_FACTOR * extent + VIEW_DISTANCE_MARGIN
-    target = np.array([x + 0.5 * (x0 + x1), y + 0.5 * (y0 + y1), cell.part_height])
-    meshcat.SetCameraPose(target + d * np.array([0.0, -np.cos(VIEW_ELEVATION), np.sin(VIEW_ELEVATION)]), target)
+def look_at_part(meshcat: Meshcat, cell, X_TH=None) -> None:
+    """Point Meshcat's camera at the part (and, with the palm pose ``X_TH``, the fingers below the
+    palm), away from the arm's pedestal; hide Meshcat's grid and axes
+    (:func:`drakegrasp.sim.recording.frame_cell`, which every recording of the cell uses too)."""
+    from drakegrasp.sim.recording import frame_cell
 
-
-def _part_bounds(cell) -> tuple[float, float, float, float]:
-    from drakegrasp.catalog import get_example
-
-    shape = get_example(cell.scenario.part).shape
-    corners = np.array(shape.polygon(1e-3).exterior.coords)
-    R = cell.X_TP.rotation().matrix()[:2, :2]
-    rotated = corners @ R.T
-    return (float(rotated[:, 0].min()), float(rotated[:, 1].min()), float(rotated[:, 0].max()),
-            float(rotated[:, 1].max()))
+    frame_cell(meshcat, cell, X_TH)
 
 
 def publish_default_state(station) -> None:

@@ -83,6 +83,14 @@ def test_execute_writes_a_recording_in_which_the_part_rises(capsys, tmp_path):
     keys = [track for track in part["clip"]["tracks"] if track["name"] == ".position"][0]["keys"]
     z = np.array([key["value"][2] for key in keys])
     assert z.max() - z[0] >= MIN_LIFT
+    # it opens framed on the part (camera target over it), the contact force arrows hidden
+    from test_sim_meshcat import camera_of
+
+    from drakegrasp.sim.recording import CONTACT_FORCES_PATH
+
+    _, target = camera_of(meshcat_commands(html.read_text()))
+    assert np.linalg.norm(target[:2] - np.array([-0.004, 0.003])) < 0.02
+    assert CONTACT_FORCES_PATH in tracks
     # the page itself: a headless browser draws the (dark) cell on Meshcat's light background
     import shutil
     import subprocess

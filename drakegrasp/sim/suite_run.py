@@ -16,8 +16,9 @@ outcome, and its ``simulation`` is the full check's verdict as ``verify --depth 
 
 :func:`capture_media` repeats one run with media on (never during the suite itself): the image
 the planner got (the palm camera's, perturbed, for a part run; the input image, or a drawing of
-the input outline, for the others), the plan plot and a Meshcat recording of the planar check
-as one static HTML page. None of it goes into the row.
+the input outline, for the others), the plan plot's data (drawn by the media step,
+:mod:`drakegrasp.suites.media`) and a Meshcat recording of the check as one static HTML page,
+framed on the grasp (:mod:`drakegrasp.sim.recording`). None of it goes into the row.
 """
 
 from __future__ import annotations
@@ -45,15 +46,10 @@ CAMERA_RUN_CHECK = replace(PlanarCheckParams(), max_settle_displacement=PlanarCh
                            max_settle_rotation=PlanarCheckParams.max_rotation)
 
 
-#: Resolution (dots per inch) of the media's figures (plan plot, outline drawing).
+#: Resolution (dots per inch) of the media's outline drawing (the plan plot's is the media step's).
 MEDIA_DPI = 80
-#: The recording's viewpoint: at this multiple of the grasp's extent (the grasp points' largest
-#: distance from their centre plus the finger radius) from the grasp's centre, this elevation
-#: (rad) above the plane, from -y.
-RECORDING_VIEW_DISTANCE_FACTOR = 3.0
-RECORDING_VIEW_ELEVATION = 0.9
-#: Colour (RGBA) of the fingertips in the recording (the part has the visualizer's default).
-RECORDING_FINGERTIP_RGBA = [1.0, 0.55, 0.1, 1.0]
+#: Key of a media run's plots in ``media`` (drawn by :mod:`drakegrasp.suites.media`, not here).
+PLOTS = "plots"
 
 
 def _round(value):
@@ -153,27 +149,11 @@ def _check(verification: str, body, geometry, finger_radius: float, n_fingers: i
         return _NotSimulatedVerdict(str(error))
     if meshcat is None:
         return verdict
-    _frame_recording(meshcat, body, geometry, finger_radius)
+    from drakegrasp.sim.recording import frame_planar_check
+
+    frame_planar_check(meshcat, body, geometry, finger_radius)
     media["recording.html"] = meshcat.StaticHtml()
     return verdict
-
-
-def _frame_recording(meshcat, body, geometry, finger_radius: float) -> None:
-    """Point the recording's camera at the grasp, colour the fingertips, hide the grid and axes."""
-    from drakegrasp.sim.planar_check import RECORDING_VISUALIZER
-
-    g = np.asarray(geometry.grasp_points, float)
-    centre = g.mean(axis=0)
-    extent = float(np.max(np.linalg.norm(g - centre, axis=1))) + finger_radius
-    target = np.array([centre[0], centre[1], 0.5 * (body.z_range[0] + body.z_range[1])])
-    d = RECORDING_VIEW_DISTANCE_FACTOR * extent
-    e = RECORDING_VIEW_ELEVATION
-    meshcat.SetCameraPose(target + d * np.array([0.0, -np.cos(e), np.sin(e)]), target)
-    for i in range(len(g)):  # the visualizer's path of fingertip i: prefix/instance/body/instance/geometry
-        meshcat.SetProperty(f"{RECORDING_VISUALIZER.prefix}/fingertips/finger{i}_tip/fingertips/finger{i}_tip",
-                            "color", RECORDING_FINGERTIP_RGBA)
-    for path in ("/Grid", "/Axes"):
-        meshcat.SetProperty(path, "visible", False)
 
 
 def _png_of_image(image: np.ndarray) -> bytes:
@@ -215,10 +195,10 @@ def _outline_figure(model, title: str):
 
 
 def _plan_media(media, model, result, title: str) -> None:
+    """The plan plot's data (``plan.png`` under :data:`PLOTS`): the media step draws it, so that
+    this Drake-layer module needs no front end."""
     if media is not None:
-        from drakegrasp.viz.plot import plan_figure
-
-        media["plan.png"] = _png_of_figure(plan_figure(model, result, title=title))
+        media.setdefault(PLOTS, {})["plan.png"] = {"kind": "plan", "model": model, "result": result, "title": title}
 
 
 def _full_run(spec, rng, row: dict, media=None) -> None:
@@ -404,12 +384,15 @@ def run_one(spec) -> dict:
 
 def capture_media(spec) -> dict:
     """Run ``spec`` again with media on: ``{"row": its row (timings apart, as the runner writes
-    it), "files": {name: bytes or str}, "seconds": wall time}``. The files (whichever the run
-    reached): ``input.png`` (the image the planner got, or a drawing of the input outline),
-    ``plan.png`` (the plan plot) and ``recording.html`` (Meshcat's static page of the planar
-    check's recording). A failure is in the row, never an exception."""
+    it), "files": {name: bytes or str}, "plots": {name: data}, "seconds": wall time}``. The files
+    (whichever the run reached): ``input.png`` (the image the planner got, or a drawing of the
+    input outline) and ``recording.html`` (Meshcat's static page of the check's recording); the
+    plots: ``plan.png``'s data (``{"kind": "plan", "model", "result", "title"}``), which
+    :func:`drakegrasp.suites.media.draw_plots` turns into the file on the same worker. A failure
+    is in the row, never an exception."""
     t = time.perf_counter()
     files: dict = {}
     row = _run(spec, files)
     row.pop("timings_s", None)
-    return {"row": row, "files": files, "seconds": time.perf_counter() - t}
+    plots = files.pop(PLOTS, {})
+    return {"row": row, "files": files, "plots": plots, "seconds": time.perf_counter() - t}

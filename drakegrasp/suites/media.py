@@ -2,8 +2,9 @@
 
 After the runs, the worst runs (:func:`~drakegrasp.suites.report.worst_runs`) are repeated with
 ``capture`` (the CLI passes :func:`drakegrasp.sim.suite_run.capture_media`: the image the
-planner got, the plan plot and a Meshcat recording of the check) on the same executor as the
-runs (a local pool or Dask's workers), concurrently; this process only writes the files they
+planner got, the plan plot's data and a Meshcat recording of the check) on the same executor as
+the runs (a local pool or Dask's workers), concurrently, and each plot is drawn there from its
+run's data (:func:`draw_plots`: the Drake layer draws no figure); this process only writes the files they
 return into ``DIR/media/RUN_ID/`` (:class:`~drakegrasp.suites.folder.SuiteFolder`), with a
 ``media.json`` that names the row they were made for (a digest of it), where they were made and
 whether the repeat gave the same row. A resumed suite whose worst runs already have their media
@@ -13,6 +14,7 @@ the suite made); a run whose media folder is not the suite's (the user's own) ge
 
 from __future__ import annotations
 
+import io
 import time
 from typing import Callable, Optional
 
@@ -20,11 +22,50 @@ from drakegrasp.suites.executors import on_worker
 from drakegrasp.suites.folder import MEDIA_MANIFEST, SuiteFolder, claimed
 from drakegrasp.suites.report import row_digest, suite_rows, worst_runs
 
+#: Resolution (dots per inch) of the plots drawn for the media (the plan plot).
+PLOT_DPI = 80
+
+
+def _png(figure) -> bytes:
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=PLOT_DPI)
+    return buffer.getvalue()
+
+
+def draw_plots(got: dict) -> dict:
+    """``got`` (what a capture returned) with its ``plots`` drawn into its files: each
+    ``{name: {"kind": "plan", "model", "result", "title"}}`` becomes the PNG ``name`` of
+    :func:`drakegrasp.viz.plot.plan_figure`; the drawing's time is added to ``seconds``."""
+    plots = got.get("plots") or {}
+    if not plots:
+        return got
+    from drakegrasp.viz.plot import plan_figure
+
+    t = time.perf_counter()
+    files = dict(got["files"])
+    for name, data in plots.items():
+        if data.get("kind") != "plan":
+            raise ValueError(f"plot {name!r}: unknown kind {data.get('kind')!r}")
+        files[name] = _png(plan_figure(data["model"], data["result"], title=data.get("title", "")))
+    out = {key: value for key, value in got.items() if key != "plots"}
+    out.update(files=files, seconds=got["seconds"] + time.perf_counter() - t)
+    return out
+
+
+class _Drawn:
+    """``capture`` followed by :func:`draw_plots`, as one picklable callable for a worker."""
+
+    def __init__(self, capture: Callable):
+        self.capture = capture
+
+    def __call__(self, spec) -> dict:
+        return draw_plots(self.capture(spec))
+
 
 def make_media(spec, folder, capture: Callable, count: Optional[int] = None, executor=None) -> dict:
     """Media of the ``count`` (default: the suite's ``media``) worst runs (module docstring) in
     ``folder`` (a :class:`SuiteFolder`, or the path of the suite's folder). ``capture``: a
-    RunSpec -> ``{"row", "files", "seconds"}``; ``executor``: where it runs (default: here, one
+    RunSpec -> ``{"row", "files", "seconds"}`` and optionally ``"plots"`` (:func:`draw_plots`); ``executor``: where it runs (default: here, one
     after the other). Returns ``{"captured", "kept", "blocked", "lost", "seconds", "made_on"}``
     (``made_on``: the hosts and processes that made them)."""
     with claimed(spec, folder) as folder:
@@ -51,6 +92,7 @@ def _make_media(spec, folder: SuiteFolder, capture: Callable, count: Optional[in
             summary["blocked"] += 1
         else:
             todo.append((row, digest))
+    capture = _Drawn(capture)
     if executor is None:
         done = ((row, digest, on_worker(capture, by_id[row["id"]])) for row, digest in todo)
     else:

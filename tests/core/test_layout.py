@@ -143,3 +143,22 @@ def test_only_the_cli_imports_the_cli():
     for name, targets in edges.items():
         if not name.startswith("drakegrasp.cli"):
             assert not any(t.startswith("drakegrasp.cli") for t in targets), f"{name} imports the CLI"
+
+
+#: The Drake layer (architecture.md): it imports the core and itself, never a front end.
+DRAKE_LAYER = ("drakegrasp.cell", "drakegrasp.sim")
+#: The front ends: the command line and the views (Meshcat, figures).
+FRONT_ENDS = ("drakegrasp.cli", "drakegrasp.viz")
+
+
+def in_packages(name: str, packages: tuple[str, ...]) -> bool:
+    return any(name == p or name.startswith(p + ".") for p in packages)
+
+
+def test_the_drake_layer_never_imports_a_front_end():
+    edges, _ = graph()
+    layer = sorted(m for m in edges if in_packages(m, DRAKE_LAYER))
+    assert "drakegrasp.sim.suite_run" in layer and "drakegrasp.cell.station" in layer
+    for name in layer:
+        up = sorted(t for t in edges[name] if in_packages(t, FRONT_ENDS))
+        assert not up, f"{name} of the Drake layer imports the front end {', '.join(up)}"

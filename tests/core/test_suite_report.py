@@ -233,3 +233,35 @@ def test_the_suite_names_how_many_runs_get_media(tmp_path):
         with pytest.raises(Exception, match="media") as caught:
             load_suite(str(path))
         assert "\n" not in str(caught.value)
+
+
+def test_the_media_step_draws_the_plan_plot_from_the_run_s_data(suite):
+    """A capture returns the plan plot's data (the Drake layer draws no figure); the media step
+    draws it into plan.png on the worker, and adds the drawing's time to the media's."""
+    import cv2
+    import numpy as np
+
+    from drakegrasp.inputs import load_planning_input
+    from drakegrasp.planning import plan
+    from drakegrasp.suites.media import draw_plots
+
+    spec, folder, rows = suite
+    inp = load_planning_input(example="square-2")
+    result = plan(inp.model, inp.planner_params)
+    assert result.best is not None
+
+    def capture(run):
+        return {"row": rows[run.id], "seconds": 0.25, "files": {"input.png": PNG},
+                "plots": {"plan.png": {"kind": "plan", "model": inp.model, "result": result, "title": run.id}}}
+
+    drawn = draw_plots(capture(spec.runs[0]))
+    assert "plots" not in drawn and drawn["seconds"] > 0.25 and drawn["files"]["input.png"] == PNG
+    image = cv2.imdecode(np.frombuffer(drawn["files"]["plan.png"], np.uint8), cv2.IMREAD_COLOR)
+    assert image.shape[0] > 200 and image.shape[1] > 400 and image.std() > 10  # a figure, not a blank
+    summary = make_media(spec, folder, capture)
+    assert summary["captured"] == 2
+    for run_id in ("000-0001", "000-0002"):
+        assert (folder.path / MEDIA / run_id / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert json.loads((folder.path / MEDIA / run_id / MANIFEST).read_text())["files"] == ["input.png", "plan.png"]
+    with pytest.raises(ValueError, match="unknown kind"):
+        draw_plots({"row": {}, "files": {}, "seconds": 0.0, "plots": {"x.png": {"kind": "pie"}}})

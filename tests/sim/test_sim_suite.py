@@ -163,7 +163,12 @@ def test_the_worst_run_has_its_camera_image_plan_and_recording_in_the_page(media
     assert np.allclose(vertices[:, :2].max(axis=0), [x1, y1], atol=1e-4)
     animated = [c for c in meshcat_commands(recording) if c.get("type") == "set_animation"]
     assert any(a["path"].endswith("/part1/part") for a in animated[0]["animations"])
+    from test_sim_meshcat import camera_of
+
+    _, target = camera_of(meshcat_commands(recording))  # the recording opens on the grasp, over the part
+    assert x0 <= target[0] <= x1 and y0 <= target[1] <= y1
     assert set(report["success_by_error"]) == {"pixel_sigma", "height_error", "yaw_error"}
+    assert all(e["bins"][0]["error_free"] for e in report["success_by_error"].values())  # the baseline first
     assert page.count("<img class='plot'") == 4
 
 

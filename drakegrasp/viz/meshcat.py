@@ -41,9 +41,10 @@ LINE_WIDTH = 3.0
 #: Fingertip disc thickness (m) and contact marker radius, as fractions of the finger radius.
 DISC_THICKNESS_FRACTION = 0.3
 CONTACT_MARKER_FRACTION = 0.25
-#: Meshcat paths of the drawings.
-EDGES_PATH = "/drakegrasp/edges"
-GRASP_PATH = "/drakegrasp/grasp"
+#: Meshcat paths of the drawings. Their names are the legend of what they draw (Meshcat's controls
+#: list them so): every line :func:`show_scenario` draws is under one of them.
+EDGES_PATH = "/drakegrasp/edge segments (red concave, blue non-concave)"
+GRASP_PATH = "/drakegrasp/best grasp (green polygon, orange fingertips, yellow contacts)"
 
 
 def start_meshcat(port: Optional[int] = None) -> Meshcat:

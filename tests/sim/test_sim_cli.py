@@ -3,6 +3,7 @@
 import json
 
 import cv2
+import numpy as np
 import pytest
 
 from drakegrasp.cli import main
@@ -30,7 +31,15 @@ def test_show_exports_static_html(capsys, tmp_path):
 
     paths = {c.get("path") for c in meshcat_commands(html.read_text()) if c.get("type") == "set_object"}
     assert any(p.startswith("/drake/illustration/triangle/part/") for p in paths), "no part in the page"
-    assert {f"/drakegrasp/grasp/fingertip{i}" for i in range(3)} <= paths, "no grasp in the page"
+    from drakegrasp.viz.meshcat import GRASP_PATH
+
+    assert {f"{GRASP_PATH}/fingertip{i}" for i in range(3)} <= paths, "no grasp in the page"
+    from test_sim_meshcat import camera_of, transforms
+
+    commands = meshcat_commands(html.read_text())
+    eye, target = camera_of(commands)  # the page opens on the part, not Meshcat's default 3 m off
+    p_TP = transforms(commands)["/drake/illustration/triangle/part"][:3, 3]
+    assert np.linalg.norm(target[:2] - p_TP[:2]) < 0.05 and np.linalg.norm(eye - target) < 1.0
     assert capsys.readouterr().out.strip() == f"scene written to {html}"
 
 

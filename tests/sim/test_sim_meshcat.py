@@ -79,7 +79,7 @@ def test_static_html_is_self_contained(html_file):
 
 def test_the_page_holds_the_part_where_it_lies_and_the_grasp_where_it_was_planned(tmp_path):
     """Decode the page's commands: the part's visual at X_TP, one fingertip disc at each grasp point."""
-    from drakegrasp.viz.meshcat import GRASP_PATH, show_scenario
+    from drakegrasp.viz.meshcat import EDGES_PATH, GRASP_PATH, show_scenario
 
     html = tmp_path / "show.html"
     scenario = Scenario(part="square-2", pose=PlanarPose(0.0, 0.01, -0.2))
@@ -95,6 +95,13 @@ def test_the_page_holds_the_part_where_it_lies_and_the_grasp_where_it_was_planne
         assert f"{GRASP_PATH}/fingertip{i}" in objects
         np.testing.assert_allclose(poses[f"{GRASP_PATH}/fingertip{i}"][:2, 3], finger.grasp_point, atol=1e-9)
     assert f"{GRASP_PATH}/fingertip{len(best.fingers)}" not in objects
+    # every line on the page is under a path whose name says what it draws; no grid or axes
+    lines = {c["path"] for c in commands if c.get("type") == "set_object"
+             and c["object"].get("object", {}).get("type") in ("Line", "LineSegments")}
+    assert any(p.startswith(EDGES_PATH + "/") for p in lines) and f"{GRASP_PATH}/polygon" in lines
+    assert all(p.startswith((EDGES_PATH + "/", GRASP_PATH + "/")) for p in lines), sorted(lines)
+    visible = properties(commands, "visible")
+    assert visible.get("/Grid") is False and visible.get("/Axes") is False
 
 
 def test_headless_browser_draws_the_part_edges_and_grasp(html_file, tmp_path):

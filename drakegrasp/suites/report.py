@@ -43,7 +43,7 @@ from typing import Optional
 
 from drakegrasp.suites.folder import MEDIA, REPORT_HTML, REPORT_JSON, SuiteFolder, claimed
 from drakegrasp.suites.margins import margins_figure, margins_table
-from drakegrasp.suites.spec import CAMERA_ERRORS
+from drakegrasp.suites.spec import CAMERA_ERRORS, KINDS
 from drakegrasp.verification.verdict import NOT_SIMULATED
 
 #: How many of the worst runs the page lists.
@@ -82,8 +82,6 @@ def quantity(value, unit: Optional[str]) -> str:
 def describe_case(case: dict) -> str:
     """One line for a suite case (as the suite file gives it): ``part part1, 4 poses; camera
     errors (sigma): xy 2 mm, yaw 10 mrad; spacing 0.8 mm``."""
-    from drakegrasp.suites.spec import KINDS
-
     kind = next((k for k in KINDS if k in case), None)
     if kind is None:
         return ", ".join(f"{k} {v}" for k, v in case.items())

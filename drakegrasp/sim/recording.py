@@ -5,9 +5,9 @@ the cell opens on a side view of the pedestal and the table in which the part (a
 fingers cannot be seen. Every view this package makes sets the camera itself:
 
 - :func:`frame_cell`: the part on the table and, once a palm pose is known, the fingers between
-  the palm's underside and the part, seen from the side away from the arm's pedestal and low
-  enough to look under the palm (``execute``, ``verify --depth full``, a suite's full runs,
-  ``show``). The camera is set on the Meshcat itself (``SetCameraPose``), so
+  the palm's underside and the part, seen from the side away from the arm's pedestal (with a
+  palm pose low enough to look under the palm; without, steeper, onto the part's top face)
+  (``execute``, ``verify --depth full``, a suite's full runs, ``show``). The camera is set on the Meshcat itself (``SetCameraPose``), so
   ``Meshcat.StaticHtml()`` holds it (a ``set_target`` command and the camera's ``position``).
 - :func:`frame_planar_check`: a planar check's recording, framed on the grasp.
 
@@ -15,8 +15,10 @@ What the cell's drawing holds besides the models: Drake's contact visualizer dra
 force as a red arrow (and its moment in blue) under ``/drake/contact_forces``, one metre per
 ``CONTACT_FORCE_NEWTONS_PER_METRE`` newtons: a grasp force of 5 N is an arrow 0.5 m long, twice
 the part, and the recording showed it as a long red line across the scene. :func:`frame_cell`
-hides that folder when it is given the recording (``SHOW_CONTACT_FORCES``); the Meshcat controls
-still list it by that name. It also hides Meshcat's grid and world axes (``HIDDEN_HELPERS``). Frames and units: the world frame W is the table frame T; metres.
+hides that folder from the recording's first frame (``SHOW_CONTACT_FORCES`` keeps it): the
+recording's own track sets it, so the Meshcat controls list the folder by that name but their
+checkbox does not bring the arrows back while the recording plays. It also hides Meshcat's grid
+and world axes (``HIDDEN_HELPERS``). Frames and units: the world frame W is the table frame T; metres.
 """
 
 from __future__ import annotations

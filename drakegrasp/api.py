@@ -77,7 +77,7 @@ def verify(source=None, *, example: Optional[str] = None, image=None, outline=No
     and without the fingertips' friction. ``depth="full"`` (a ``scene``): the best executable grasp
     executed in the cell, lifted, loaded and shaken."""
     from drakegrasp.errors import InvalidParameterError
-    from drakegrasp.verification.verdict import FINGERTIP_FRICTION
+    from drakegrasp.verification.planar_params import FINGERTIP_FRICTION
 
     if depth not in ("planar", "full"):
         raise InvalidParameterError(f"depth must be 'planar' or 'full', got {depth!r}")

@@ -25,7 +25,7 @@ from drakegrasp.cli.common import (MAX_DENSITY, add_planner_flags, base_params, 
                                    finite_float, positive_float, sample_size, seed)
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.geometry.outline_dxf import UNITS
-from drakegrasp.verification.verdict import FINGERTIP_FRICTION, MAX_FINGERTIP_FRICTION
+from drakegrasp.verification.planar_params import FINGERTIP_FRICTION, MAX_FINGERTIP_FRICTION
 
 #: Verification depths: the planar check, and the full check of the executed grasp in the cell.
 DEPTHS = ("planar", "full")

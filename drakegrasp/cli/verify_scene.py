@@ -32,7 +32,8 @@ def _planar(args, scenario, planner_params):
     from drakegrasp.cell.camera_planning import plan_through_camera
     from drakegrasp.verification import select_grasps
     from drakegrasp.sim.planar_check import PlanarCheck, part_body
-    from drakegrasp.verification.verdict import PlanarCheckParams, VerifiedGrasp
+    from drakegrasp.verification.planar_params import PlanarCheckParams
+    from drakegrasp.verification.verdict import VerifiedGrasp
 
     t = time.perf_counter()
     camera_plan = plan_through_camera(scenario, planner_params, finger_radius=_contact_radius(scenario))

@@ -52,8 +52,9 @@ from drakegrasp.errors import InvalidParameterError
 from drakegrasp.geometry.mesh import MassProperties, mesh_mass_properties, obj_text, prisms_mesh
 from drakegrasp.hardware import package
 from drakegrasp.sim.disturbance import DisturbanceSource, disturbance_schedule
-from drakegrasp.verification.verdict import (MOBILE, PART_FRICTION, DisturbanceMetrics, GraspGeometry, LoadScales,
-                                             NotSimulated, PlanarCheckParams, PlanarVerdict, SettleMetrics, judge)
+from drakegrasp.verification.planar_params import PART_FRICTION, PlanarCheckParams
+from drakegrasp.verification.verdict import (MOBILE, DisturbanceMetrics, GraspGeometry, LoadScales, NotSimulated,
+                                             PlanarVerdict, SettleMetrics, judge)
 
 #: The part's collision geometry that meets the fingertips in a catalog part's SDF (its other
 #: collision geometry, the coarse foot, is for the table).

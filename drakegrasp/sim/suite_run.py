@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drakegrasp.verification.verdict import PlanarCheckParams
+from drakegrasp.verification.planar_params import PlanarCheckParams
 
 #: Fields of a planar verdict measured by the wall clock: kept out of the rows (into the timings).
 WALL_CLOCK_FIELDS = ("wall_time_s", "cpu_time_s")

@@ -13,8 +13,9 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Optional
 
-from drakegrasp.verification.verdict import (FINGERTIP_FRICTION, NOT_SIMULATED, Agreement, NotSimulated,
-                                             PlanarCheckParams, VerifiedGrasp)
+from drakegrasp.verification.agreement import Agreement
+from drakegrasp.verification.planar_params import FINGERTIP_FRICTION, PlanarCheckParams
+from drakegrasp.verification.verdict import NOT_SIMULATED, NotSimulated, VerifiedGrasp
 
 
 @dataclass

@@ -22,9 +22,10 @@ import numpy as np
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.geometry.edges import HOLE, outward_normals
 from drakegrasp.planning.result import IMMOBILIZATION_STEPS, INSIDE_OUT, OUTSIDE_IN, STEP_NAMES, PlanResult
+from drakegrasp.verification.agreement import Agreement
+from drakegrasp.verification.planar_params import PlanarCheckParams
 from drakegrasp.verification.verdict import (PLANNER_IMMOBILIZING, PLANNER_NOT_A_CANDIDATE, PLANNER_REJECTED,
-                                             Agreement, GraspGeometry, PlanarCheckParams, PlannerVerdict,
-                                             PlanarVerdict, VerifiedGrasp, judge)
+                                             GraspGeometry, PlanarVerdict, PlannerVerdict, VerifiedGrasp, judge)
 
 __all__ = ["ranked", "contacts_verdict", "sample", "select_grasps", "Agreement", "GraspGeometry", "PlanarCheckParams",
            "PlannerVerdict", "PlanarVerdict", "VerifiedGrasp", "judge"]

@@ -17,9 +17,10 @@ from drakegrasp.errors import InvalidParameterError
 from drakegrasp.inputs import load_planning_input
 from drakegrasp.planning import plan
 from drakegrasp.verification import contacts_verdict, ranked, sample
-from drakegrasp.verification.verdict import (IMMOBILIZED, MOBILE, Agreement, DisturbanceMetrics, GraspGeometry,
-                                             LoadScales, PlanarCheckParams, PlanarVerdict, PlannerVerdict,
-                                             SettleMetrics, VerifiedGrasp, judge)
+from drakegrasp.verification.agreement import Agreement
+from drakegrasp.verification.planar_params import PlanarCheckParams
+from drakegrasp.verification.verdict import (IMMOBILIZED, MOBILE, DisturbanceMetrics, GraspGeometry, LoadScales,
+                                             PlanarVerdict, PlannerVerdict, SettleMetrics, VerifiedGrasp, judge)
 
 R_G = 8e-3
 SCALES = LoadScales(mass=5e-3, inertia_zz=3.2e-7, radius_of_gyration=R_G, force=0.05, torque=4e-4,

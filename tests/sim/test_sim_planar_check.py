@@ -15,7 +15,9 @@ import pytest
 from drakegrasp.inputs import load_planning_input
 from drakegrasp.planning import plan
 from drakegrasp.verification import contacts_verdict, ranked, sample
-from drakegrasp.verification.verdict import Agreement, PlanarCheckParams, VerifiedGrasp
+from drakegrasp.verification.agreement import Agreement
+from drakegrasp.verification.planar_params import PlanarCheckParams
+from drakegrasp.verification.verdict import VerifiedGrasp
 
 pytestmark = pytest.mark.sim
 

@@ -30,7 +30,7 @@ def run_scene(args) -> int:
 
 def _planar(args, scenario, planner_params):
     from drakegrasp.cell.camera_planning import plan_through_camera
-    from drakegrasp.verification import select_grasps
+    from drakegrasp.verification.selection import select_grasps
     from drakegrasp.sim.planar_check import PlanarCheck, part_body
     from drakegrasp.verification.planar_params import PlanarCheckParams
     from drakegrasp.verification.verdict import VerifiedGrasp
@@ -72,7 +72,7 @@ def _plan_dict(result) -> dict:
 
 def _full(args, scenario, planner_params):
     from drakegrasp.sim.full_check import full_check
-    from drakegrasp.verification import ranked
+    from drakegrasp.verification.ranking import ranked
 
     if args.density is not None:
         raise InvalidParameterError(f"--density {args.density}: the full check's part is the cell's model, "

@@ -519,7 +519,7 @@ def time_planar_check(names=("square-1", "square-2", "square-3", "triangle", "pl
     the simulated time (s) of a check. For a person at a terminal (``python -c``), not for a timed unit test."""
     from drakegrasp.inputs import load_planning_input
     from drakegrasp.planning import plan
-    from drakegrasp.verification import ranked
+    from drakegrasp.verification.ranking import ranked
 
     out = {}
     for name in names:

@@ -114,7 +114,7 @@ def _noisy(image, noise: dict, rng):
 
 
 def _best_geometry(result):
-    from drakegrasp.verification import ranked
+    from drakegrasp.verification.ranking import ranked
 
     found = ranked(result, 1)
     return found[0] if found else (None, None)
@@ -270,8 +270,8 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     from drakegrasp.planning.result import INSIDE_OUT
     from drakegrasp.geometry.edges import edge_model_from_shape
     from drakegrasp.sim.planar_check import part_body
-    from drakegrasp.verification import GraspGeometry
     from drakegrasp.verification.closing import close_on_part
+    from drakegrasp.verification.verdict import GraspGeometry
 
     station = make_station(Scenario(part=spec.target, seed=spec.seed % (2 ** 31)))
     view = view_of(station)

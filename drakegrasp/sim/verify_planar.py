@@ -60,7 +60,7 @@ def verify_planar(inp, name: str, *, result=None, contacts=None, sample: Optiona
     if it was planned already."""
     from drakegrasp.planning import plan
     from drakegrasp.sim.planar_check import PlanarCheck, part_body
-    from drakegrasp.verification import select_grasps
+    from drakegrasp.verification.selection import select_grasps
 
     t_start = time.perf_counter()
     timings = {"vision" if inp.vision_params is not None else "edge_model": inp.seconds}

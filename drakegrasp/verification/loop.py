@@ -98,7 +98,7 @@ def planner_order(result, top: int) -> list[int]:
 
 def first_that_holds(result, check, top: int = 5) -> LoopResult:
     """Check the planner's ``top`` best grasps (:func:`planner_order`) with ``check`` until one holds."""
-    from drakegrasp.verification import _geometry
+    from drakegrasp.verification.ranking import geometry_of as _geometry
 
     if isinstance(top, bool) or not isinstance(top, int) or not 1 <= top <= MAX_VERIFY_TOP:
         raise InvalidParameterError(f"--verify-top must be a whole number from 1 to {MAX_VERIFY_TOP}, got {top!r}")

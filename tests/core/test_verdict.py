@@ -16,9 +16,11 @@ import pytest
 from drakegrasp.errors import InvalidParameterError
 from drakegrasp.inputs import load_planning_input
 from drakegrasp.planning import plan
-from drakegrasp.verification import contacts_verdict, ranked, sample
 from drakegrasp.verification.agreement import Agreement
+from drakegrasp.verification.contacts import contacts_verdict
 from drakegrasp.verification.planar_params import PlanarCheckParams
+from drakegrasp.verification.ranking import ranked
+from drakegrasp.verification.sampling import sample
 from drakegrasp.verification.verdict import (IMMOBILIZED, MOBILE, DisturbanceMetrics, GraspGeometry, LoadScales,
                                              PlanarVerdict, PlannerVerdict, SettleMetrics, VerifiedGrasp, judge)
 
@@ -196,6 +198,7 @@ def test_sample_is_seeded_and_spread_over_the_rejecting_steps(plans):
 
 
 def test_the_verification_core_does_not_load_drake():
-    code = "import sys, drakegrasp.verification, drakegrasp.verification.verdict; print('pydrake' in sys.modules)"
+    code = ("import sys, drakegrasp.verification.agreement, drakegrasp.verification.planar_params, "
+            "drakegrasp.verification.selection, drakegrasp.verification.verdict; print('pydrake' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -14,9 +14,11 @@ import pytest
 
 from drakegrasp.inputs import load_planning_input
 from drakegrasp.planning import plan
-from drakegrasp.verification import contacts_verdict, ranked, sample
 from drakegrasp.verification.agreement import Agreement
+from drakegrasp.verification.contacts import contacts_verdict
 from drakegrasp.verification.planar_params import PlanarCheckParams
+from drakegrasp.verification.ranking import ranked
+from drakegrasp.verification.sampling import sample
 from drakegrasp.verification.verdict import VerifiedGrasp
 
 pytestmark = pytest.mark.sim

@@ -181,7 +181,7 @@ def test_a_planar_check_with_a_meshcat_gives_the_same_verdict():
     from drakegrasp.inputs import load_planning_input
     from drakegrasp.planning import plan
     from drakegrasp.sim.planar_check import PlanarCheck, part_body
-    from drakegrasp.verification import ranked
+    from drakegrasp.verification.ranking import ranked
 
     inp = load_planning_input(example="triangle")
     geometry, _ = ranked(plan(inp.model, inp.planner_params), 1)[0]

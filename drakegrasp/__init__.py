@@ -24,8 +24,9 @@ __version__ = "0.1.0"
 #: The public functions and types, each loaded from its module on first use (``import drakegrasp``
 #: stays light and imports no Drake): see :mod:`drakegrasp.api`.
 _PUBLIC = {"plan": "drakegrasp.api", "verify": "drakegrasp.api", "plan_scene": "drakegrasp.api",
-           "execute": "drakegrasp.api", "run_suite": "drakegrasp.api", "load_scenario": "drakegrasp.cell.scenario",
-           "Scenario": "drakegrasp.cell.scenario", "make_station": "drakegrasp.cell.station",
+           "execute": "drakegrasp.api", "run_suite": "drakegrasp.api",
+           "load_scenario": "drakegrasp.cell.scenario_loading", "Scenario": "drakegrasp.cell.scenario",
+           "make_station": "drakegrasp.cell.station",
            "PlannerParams": "drakegrasp.config"}
 __all__ = ["__version__", *_PUBLIC]
 

@@ -103,7 +103,8 @@ def run_full_check_bench(names=("part1", "part2", "part3"), configs=FULL_CHECK_C
     of the margins, the simulated time, the verdict and its reasons, the margins; per
     configuration the median ``check_s``; per part whether the verdicts agree. One run each (the
     old configuration takes about a minute a part)."""
-    from drakegrasp.cell.scenario import Scenario, load_scenario, named_scenarios
+    from drakegrasp.cell.scenario import Scenario
+    from drakegrasp.cell.scenario_loading import load_scenario, named_scenarios
     from drakegrasp.sim.full_check import full_check
 
     parts = {}

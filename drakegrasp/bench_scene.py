@@ -41,7 +41,7 @@ PROCESS_TIMEOUT_S = 300.0
 
 def scene_scenario(name: str):
     """The scenario of a named scenario or, failing that, of a part or example at the default pose."""
-    from drakegrasp.cell.scenario import load_scenario
+    from drakegrasp.cell.scenario_loading import load_scenario
 
     try:
         return load_scenario(scenario_name=name)

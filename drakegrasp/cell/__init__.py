@@ -19,8 +19,8 @@ from __future__ import annotations
 import importlib
 
 _EXPORTS = {
-    "Scenario": "scenario", "PlanarPose": "scenario", "load_scenario": "scenario",
-    "named_scenarios": "scenario",
+    "Scenario": "scenario", "PlanarPose": "scenario", "load_scenario": "scenario_loading",
+    "named_scenarios": "scenario_loading",
     "make_station": "station", "Station": "station", "CellLayout": "station", "make_parser": "station",
     "render_palm_camera": "camera", "render_scenario": "camera", "first_view": "camera",
     "CameraImage": "camera", "FirstView": "camera", "PinholeIntrinsics": "camera",

@@ -50,7 +50,8 @@ from pydrake.systems.sensors import RgbdSensor
 from drakegrasp.catalog import get_example, is_real_part
 from drakegrasp.cell.arm_ik import solve_arm_ik
 from drakegrasp.cell.first_image import first_image_height, part_pose
-from drakegrasp.cell.scenario import RANDOM_XY_FRACTION, RANDOM_YAW_RANGE, Scenario, validate_scenario
+from drakegrasp.cell.scenario import RANDOM_XY_FRACTION, RANDOM_YAW_RANGE, Scenario
+from drakegrasp.cell.scenario_loading import validate_scenario
 from drakegrasp.cell.station_systems import GravityCompensation, SupersampledColor
 from drakegrasp.errors import DrakeGraspError, ModelFileError
 from drakegrasp.hardware import hand, package, puma

@@ -27,7 +27,8 @@ def scenario_from_args(args):
         if not stat.S_ISREG(mode):
             raise InvalidParameterError(f"--scenario {args.scenario!r} is not a regular file (a folder, pipe or "
                                         "device)")
-    from drakegrasp.cell.scenario import PlanarPose, load_scenario, validate_scenario
+    from drakegrasp.cell.scenario import PlanarPose
+    from drakegrasp.cell.scenario_loading import load_scenario, validate_scenario
 
     if getattr(args, "scale", None) is not None:
         raise InvalidParameterError(f"--scale {args.scale} applies to --example and images; a scene's part "

@@ -221,7 +221,8 @@ def scenario_texts(draw):
 
 @given(text=scenario_texts())
 def test_any_scenario_text_loads_or_is_one_error(text):
-    from drakegrasp.cell.scenario import Scenario, load_scenario
+    from drakegrasp.cell.scenario import Scenario
+    from drakegrasp.cell.scenario_loading import load_scenario
     from drakegrasp.errors import DrakeGraspError
 
     try:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from drakegrasp.cell.scenario import PlanarPose, Scenario, load_scenario, named_scenarios
+from drakegrasp.cell.scenario import PlanarPose, Scenario
+from drakegrasp.cell.scenario_loading import load_scenario, named_scenarios
 from drakegrasp.errors import DrakeGraspError
 
 pytestmark = pytest.mark.sim

@@ -29,7 +29,7 @@ def test_the_window_is_the_bounding_box_of_non_uniform_pixels_with_margin_and_pr
 def test_windowed_supersampling_matches_the_whole_view_and_outside_the_window_the_single_samples(
         make_cached_station):
     from drakegrasp.cell.camera import render_palm_camera
-    from drakegrasp.cell.scenario import load_scenario
+    from drakegrasp.cell.scenario_loading import load_scenario
 
     station = make_cached_station(load_scenario(scenario_name="square-1-small-camera"))
     context = station.CreateDefaultContext()

@@ -242,7 +242,7 @@ class _Holding:
 
     def forces(self) -> np.ndarray:
         """Each finger's contact force magnitude (N) on the part."""
-        from drakegrasp.sim.execute import finger_forces
+        from drakegrasp.sim.monitor import finger_forces
 
         return finger_forces(self.view.contact_results(), self.view.tips, self.view.part)
 

@@ -79,7 +79,7 @@ def verify(source=None, *, example: Optional[str] = None, image=None, outline=No
     and without the fingertips' friction. ``check="full"`` (a ``scene``): the best executable grasp
     executed in the cell, lifted, loaded and shaken."""
     from drakegrasp.errors import InvalidParameterError
-    from drakegrasp.verification.verdict import FINGERTIP_FRICTION
+    from drakegrasp.verification.planar_params import FINGERTIP_FRICTION
 
     if check not in ("planar", "full"):
         raise InvalidParameterError(f"check must be 'planar' or 'full', got {check!r}")
@@ -107,11 +107,19 @@ def plan_scene(scene, planner_params=None, **overrides):
     return plan_through_camera(_scenario(scene), planner_params, **overrides)
 
 
-def execute(scene, rank: Optional[int] = None, meshcat=None):
-    """Plan and execute the grasp of a scene's part (probing, six finger positions, lift)."""
+def execute(scene, rank: Optional[int] = None, meshcat=None, verify_top: Optional[int] = None):
+    """Plan and execute the grasp of a scene's part (probing, six finger positions, lift);
+    ``verify_top`` K executes the first of the K best grasps that the cell can execute and that
+    the planar check holds (``execute --verify planar --verify-top K``)."""
+    from drakegrasp.errors import InvalidParameterError
     from drakegrasp.sim.execute import execute as execute_scene
+    from drakegrasp.verification.loop import MAX_VERIFY_TOP
 
-    return execute_scene(_scenario(scene), rank=rank, meshcat=meshcat)
+    if verify_top is not None and (rank is not None or isinstance(verify_top, bool) or
+                                   not isinstance(verify_top, int) or not 1 <= verify_top <= MAX_VERIFY_TOP):
+        raise InvalidParameterError(f"verify_top must be a whole number from 1 to {MAX_VERIFY_TOP}, without rank; "
+                                    f"got {verify_top!r}")
+    return execute_scene(_scenario(scene), rank=rank, meshcat=meshcat, verify_top=verify_top)
 
 
 def run_suite(suite, out, *, workers: Optional[int] = None, scheduler: Optional[str] = None,

@@ -6,18 +6,24 @@ import json
 import logging
 
 from drakegrasp.cli.common import check_outputs, write_atomically
-from drakegrasp.cli.flags import REQUIRED_SCENE_HELP, SCENE_FLAGS, SCENE_USAGE, add_flags
+from drakegrasp.cli.flags import REQUIRED_SCENE_HELP, SCENE_FLAGS, SCENE_USAGE, add_flags, verify_top
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("execute", help="plan a scene's grasp and execute it in simulation: probe, grasp, lift",
                        usage=SCENE_USAGE.format(command="execute"))
-    add_flags(p, "--scene", *SCENE_FLAGS, "--json", "--html", helps={"--scene": REQUIRED_SCENE_HELP})
+    add_flags(p, "--scene", *SCENE_FLAGS, "--verify", "--verify-top", "--json", "--html",
+              helps={"--scene": REQUIRED_SCENE_HELP,
+                     "--verify": "check the camera plan's best grasps in the planar contact check (Drake) and "
+                     "execute the best one that the cell can execute and that holds, with why each better one "
+                     "was passed over"})
     p.set_defaults(run=run)
 
 
 def summary(result) -> str:
     lines = [result.camera_plan.camera.message]
+    if result.verification is not None:
+        lines.append(f"verified: {result.verification['message']}")
     plan = result.plan
     if not plan.executable:
         return "\n".join(lines + [result.message])
@@ -44,6 +50,7 @@ def run(args) -> int:
 
     if args.scene is None and args.scenario_name is None:
         raise InvalidParameterError("execute needs --scene NAME or --scenario-name NAME")
+    top = verify_top(args)
     check_outputs({"--html": args.html}, inputs={"--scenario": args.scenario})
     with drake_log_deferred(min_level=logging.WARNING):  # no INFO lines ("Meshcat listening ...")
         scenario = scenario_from_args(args)
@@ -52,7 +59,7 @@ def run(args) -> int:
             from drakegrasp.viz.meshcat import start_meshcat
 
             meshcat = start_meshcat()
-        result = execute(scenario, meshcat=meshcat)
+        result = execute(scenario, meshcat=meshcat, verify_top=top)
     if args.html is not None:
         from pathlib import Path
 

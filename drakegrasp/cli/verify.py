@@ -25,7 +25,7 @@ from drakegrasp.cli.common import (MAX_DENSITY, base_params, check_outputs, coun
                                    sample_size)
 from drakegrasp.cli.flags import IMAGE_FLAGS, PLANNER_FLAGS, SCENE_FLAGS, add_flags
 from drakegrasp.errors import InvalidParameterError
-from drakegrasp.verification.verdict import FINGERTIP_FRICTION, MAX_FINGERTIP_FRICTION
+from drakegrasp.verification.planar_params import FINGERTIP_FRICTION, MAX_FINGERTIP_FRICTION
 
 #: The checks: the planar check, and the full check of the executed grasp in the cell.
 CHECKS = ("planar", "full")

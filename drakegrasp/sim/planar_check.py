@@ -18,7 +18,7 @@ hydroelastic contact, no table, no gravity in the plane):
   applied by a :class:`~drakegrasp.sim.disturbance.DisturbanceSource`.
 
 Loads are sized from the part: force m a, torque m a r_g (r_g its radius of gyration), and the
-time unit is T0 = sqrt(r_g / a); see :class:`~drakegrasp.verification.verdict.PlanarCheckParams`.
+time unit is T0 = sqrt(r_g / a); see :class:`~drakegrasp.verification.planar_params.PlanarCheckParams`.
 :meth:`PlanarCheck.check` returns a :class:`~drakegrasp.verification.verdict.PlanarVerdict`;
 "the part escaped" is a verdict, not an exception. A PlanarCheck is built once per part and
 fingertip and checks any number of grasps (the plant lives in the diagram, the grasp in the
@@ -52,8 +52,9 @@ from drakegrasp.errors import InvalidParameterError
 from drakegrasp.geometry.mesh import MassProperties, mesh_mass_properties, obj_text, prisms_mesh
 from drakegrasp.hardware import package
 from drakegrasp.sim.disturbance import DisturbanceSource, disturbance_schedule
-from drakegrasp.verification.verdict import (MOBILE, PART_FRICTION, DisturbanceMetrics, GraspGeometry, LoadScales,
-                                             NotSimulated, PlanarCheckParams, PlanarVerdict, SettleMetrics, judge)
+from drakegrasp.verification.planar_params import PART_FRICTION, PlanarCheckParams
+from drakegrasp.verification.verdict import (MOBILE, DisturbanceMetrics, GraspGeometry, LoadScales, NotSimulated,
+                                             PlanarVerdict, SettleMetrics, judge)
 
 #: The part's collision geometry that meets the fingertips in a catalog part's SDF (its other
 #: collision geometry, the coarse foot, is for the table).
@@ -518,7 +519,7 @@ def time_planar_check(names=("square-1", "square-2", "square-3", "triangle", "pl
     the simulated time (s) of a check. For a person at a terminal (``python -c``), not for a timed unit test."""
     from drakegrasp.inputs import load_planning_input
     from drakegrasp.planning import plan
-    from drakegrasp.verification import ranked
+    from drakegrasp.verification.ranking import ranked
 
     out = {}
     for name in names:

@@ -13,8 +13,9 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Optional
 
-from drakegrasp.verification.verdict import (FINGERTIP_FRICTION, NOT_SIMULATED, Agreement, NotSimulated,
-                                             PlanarCheckParams, VerifiedGrasp)
+from drakegrasp.verification.agreement import Agreement
+from drakegrasp.verification.planar_params import FINGERTIP_FRICTION, PlanarCheckParams
+from drakegrasp.verification.verdict import NOT_SIMULATED, NotSimulated, VerifiedGrasp
 
 
 @dataclass
@@ -59,7 +60,7 @@ def verify_planar(inp, name: str, *, result=None, contacts=None, sample: Optiona
     if it was planned already."""
     from drakegrasp.planning import plan
     from drakegrasp.sim.planar_check import PlanarCheck, part_body
-    from drakegrasp.verification import select_grasps
+    from drakegrasp.verification.selection import select_grasps
 
     t_start = time.perf_counter()
     timings = {"vision" if inp.vision_params is not None else "edge_model": inp.seconds}

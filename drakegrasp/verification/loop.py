@@ -65,7 +65,7 @@ class LoopResult:
 
     def to_dict(self) -> dict:
         return {"top": self.top, "chosen": None if self.chosen is None else self.chosen.to_dict(),
-                "passed_over": [c.to_dict() for c in self.passed_over]}
+                "passed_over": [c.to_dict() for c in self.passed_over], "message": self.message}
 
     @property
     def message(self) -> str:
@@ -90,7 +90,7 @@ def first_that_holds(result, check, top: int = 5, accept=None) -> LoopResult:
     accepts it): ``execute --verify`` refuses there the grasps the cell cannot execute, which
     costs no simulation."""
     from drakegrasp.planning.planner import planner_order
-    from drakegrasp.verification import _geometry
+    from drakegrasp.verification.ranking import geometry_of as _geometry
 
     if isinstance(top, bool) or not isinstance(top, int) or not 1 <= top <= MAX_VERIFY_TOP:
         raise InvalidParameterError(f"--verify-top must be a whole number from 1 to {MAX_VERIFY_TOP}, got {top!r}")

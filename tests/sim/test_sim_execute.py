@@ -136,3 +136,22 @@ def test_execution_plans_the_part_as_plan_scene_does(executed, executed_scenario
     tip = FINGERTIP_RADIUS[spec.fingertip]
     expected = tip - 1e-3 + spec.thickness / 2 if spec.kind == "sheet" and spec.fingertip == "grooved" else tip
     assert planned["params"]["finger_radius"] == pytest.approx(expected, abs=1e-12)
+
+
+def test_execute_with_verification_runs_the_first_executable_grasp_that_holds():
+    """``execute --verify planar``: grasps the cell cannot execute and grasps the planar check
+    does not hold are passed over with their reason; the grasp executed is the chosen one."""
+    from drakegrasp import Scenario, execute
+
+    result = execute(Scenario(part="square-2", seed=7), verify_top=3)
+    loop = result.verification
+    chosen = loop["chosen"]
+    assert chosen is not None and chosen["verdict"] == "immobilized", loop["message"]
+    assert [c["rank"] for c in loop["passed_over"]] == list(range(1, chosen["rank"]))
+    assert all(c["verdict"] in ("not executable", "mobile") and c["reasons"] for c in loop["passed_over"])
+    assert result.plan.grasp_rank == chosen["rank"] - 1
+    shift = result.camera_plan.X_T_camera_model[:2, 3]
+    executed = sorted(tuple(np.round(np.asarray(f.contact_T) - shift, 9)) for f in result.plan.fingers)
+    assert executed == sorted(tuple(np.round(c, 9)) for c in chosen["grasp"]["contacts"])
+    assert result.lifted, result.message
+    assert json.loads(json.dumps(result.to_dict()))["verification"]["message"] == loop["message"]

@@ -125,7 +125,12 @@ def execute(scene, rank: Optional[int] = None, meshcat=None, verify_top: Optiona
 def run_suite(suite, out, *, workers: Optional[int] = None, scheduler: Optional[str] = None,
               resume: bool = False, overwrite: bool = False, media: bool = True, data_root=None) -> dict:
     """Run a suite file into the folder ``out`` as ``drakegrasp suite`` does (the folder owned, the
-    work bounded, everything checked before a file is touched); returns its report (report.json)."""
+    work bounded, everything checked before a file is touched); returns its report (report.json).
+    Runs lost with their workers raise :class:`~drakegrasp.errors.RunsLostError` (after the report
+    of the others is written; ``resume=True`` makes them), as the command exits with status 1.
+    From a script, call it under ``if __name__ == "__main__":``: the local pool's workers start
+    by importing the calling script."""
+    from drakegrasp.errors import RunsLostError
     from drakegrasp.sim.suite_run import capture_media, run_one
     from drakegrasp.suites.runner import SuiteSession
     from drakegrasp.suites.spec import load_suite
@@ -134,7 +139,14 @@ def run_suite(suite, out, *, workers: Optional[int] = None, scheduler: Optional[
     inputs = [os.path.join(r.base_dir, r.target) for r in spec.runs if r.kind in ("image", "outline")]
     with SuiteSession(spec, str(out), spec.runs, mode="resume" if resume else "fresh", overwrite=overwrite,
                       workers=workers, scheduler=scheduler, dask_local=False, inputs=inputs) as session:
-        session.run(run_one, progress=False)
+        summary = session.run(run_one, progress=False)
+        lost = (f"suite {spec.name}: {summary['lost']} runs were lost with their workers "
+                f"({summary['lost_error']})")
+        if session.folder_as_it_was:
+            raise RunsLostError(f"{lost}; {out} is as it was", summary["lost"])
         if media:
             session.media(capture_media)
-        return session.report(media=media)
+        report = session.report(media=media)
+    if summary["lost"]:
+        raise RunsLostError(f"{lost}; resume=True runs them again", summary["lost"], report)
+    return report

@@ -39,6 +39,17 @@ class OutlineFileError(DrakeGraspError):
     """An outline file (DXF or SVG) cannot be read or holds no usable closed outline."""
 
 
+class RunsLostError(DrakeGraspError):
+    """Some runs of a suite were lost with their workers (a crashed or killed process, a cluster
+    going away): their rows are missing, and a resumed run makes them. ``lost`` counts them;
+    ``report`` is the report of the rows that were written (None where the folder was left as
+    it was because not one run came back)."""
+
+    def __init__(self, message: str, lost: int, report=None):
+        super().__init__(message)
+        self.lost, self.report = lost, report
+
+
 #: Longest text of a bad value quoted whole in a message; a longer one is shortened (its start and
 #: its length), so that a 5000-digit number is still one readable line.
 MAX_QUOTED_CHARS = 40

@@ -23,7 +23,7 @@ import pytest
 from drakegrasp.cli import main
 from drakegrasp.suites.folder import LOCK, MANIFEST, MEDIA, RESULTS, TIMINGS, SuiteFolder, identity
 from drakegrasp.suites.spec import MAX_RUNS, load_suite
-from suite_support import LosingExecutor, fake_row, folder_state, use_stand_ins
+from suite_support import InlineExecutor, LosingExecutor, fake_row, folder_state, use_stand_ins
 
 #: Longest a refused suite may take (s).
 CASE_SECONDS = 10.0
@@ -470,3 +470,42 @@ def test_an_interrupt_ends_the_workers_at_once_and_keeps_the_rows(capsys, suite,
     assert main_process.returncode == 130 and len(lines) == 1 and "interrupted" in lines[0], (out, err)
     assert seconds < WORKER_END_SECONDS
     assert folder_state(finished) == {**before, LOCK: folder_state(finished).get(LOCK)}  # no new row came
+
+
+class HalfLosingExecutor(LosingExecutor):
+    """Every other task's worker is lost; the others run in this process."""
+
+    def __init__(self):
+        super().__init__()
+        self.tasks = 0
+
+    def submit(self, fn, arg):
+        self.tasks += 1
+        return super().submit(fn, arg) if self.tasks % 2 else InlineExecutor.submit(self, fn, arg)
+
+
+def test_run_suite_from_python_raises_when_runs_are_lost_and_keeps_what_came_back(suite, finished, monkeypatch,
+                                                                                  tmp_path):
+    import drakegrasp
+    from drakegrasp.errors import RunsLostError
+    from suite_support import fake_capture, fake_run
+
+    monkeypatch.setattr("drakegrasp.sim.suite_run.run_one", fake_run)
+    monkeypatch.setattr("drakegrasp.sim.suite_run.capture_media", fake_capture)
+    before = folder_state(finished)
+    use_stand_ins(monkeypatch, executor=LosingExecutor)
+    with pytest.raises(RunsLostError, match="4 runs were lost with their workers") as every:
+        drakegrasp.run_suite(suite, finished)
+    assert every.value.lost == 4 and every.value.report is None
+    after = folder_state(finished)
+    assert after == {**before, LOCK: after[LOCK]}
+
+    use_stand_ins(monkeypatch, executor=HalfLosingExecutor)
+    out = tmp_path / "half"
+    with pytest.raises(RunsLostError, match="2 runs were lost.*resume=True") as half:
+        drakegrasp.run_suite(suite, out)
+    assert half.value.lost == 2 and half.value.report["counts"]["runs"] == 2
+    assert json.loads((out / "report.json").read_text())["counts"] == half.value.report["counts"]
+    assert len(rows_of(out)) == 2
+    use_stand_ins(monkeypatch)  # every worker comes back: the resumed suite has all its rows
+    assert drakegrasp.run_suite(suite, out, resume=True)["counts"]["runs"] == 4

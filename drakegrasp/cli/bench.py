@@ -64,7 +64,7 @@ def _run_stage(args) -> int:
     """``--vision``, ``--fingers``, ``--pipeline``, ``--scene``, ``--execution``, ``--planar-check`` or
     ``--full-check``: medians of that stage, as lines or JSON."""
     if args.fingers:
-        from drakegrasp.bench_fingers import fingers_figure, run_fingers_bench, summary_lines
+        from drakegrasp.benchmarks.fingers import fingers_figure, run_fingers_bench, summary_lines
 
         check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})
         report = run_fingers_bench(args.repeats, quick=args.quick,
@@ -74,31 +74,31 @@ def _run_stage(args) -> int:
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
         return 0 if all(c["identical"] for c in report["cases"] + report["friction_test"]) else 1
     if args.vision:
-        from drakegrasp.bench_vision import run_vision_bench, summary_lines
+        from drakegrasp.benchmarks.vision import run_vision_bench, summary_lines
 
         check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})
         report = run_vision_bench(args.repeats, freed_memory_kept=bool(getattr(args, "freed_memory_kept", False)),
                                   sizes=bool(args.plot))
         if args.plot:
-            from drakegrasp.bench_vision import sizes_figure
+            from drakegrasp.benchmarks.vision import sizes_figure
 
             save_figure(args.plot, sizes_figure(report), "--plot")
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
         return 0 if all(c["same_structure"] for c in report["cases"] + report.get("sizes", [])) else 1
     if args.pipeline:
-        from drakegrasp.bench_pipeline import run_pipeline_bench, summary_lines
+        from drakegrasp.benchmarks.pipeline import run_pipeline_bench, summary_lines
 
         report = run_pipeline_bench(args.repeats)
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
         return 0 if report["same_plan"] and report["executable"] else 1
     if args.scene:
-        from drakegrasp.bench_scene import run_scene_bench, summary_lines
+        from drakegrasp.benchmarks.scene import run_scene_bench, summary_lines
 
         report = run_scene_bench(process_runs=args.repeats, supersampling=args.supersampling)
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
         return 0 if report["all_same_best"] else 1
     if args.execution:
-        from drakegrasp.bench_execution import run_execution_bench
+        from drakegrasp.benchmarks.execution import run_execution_bench
 
         report = run_execution_bench(args.repeats, simulate=args.simulate)
         lines = [f"{c['name']:9s} execution planning {c['execution_planning_s'] * 1e3:6.1f} ms (median of "
@@ -107,7 +107,7 @@ def _run_stage(args) -> int:
                     f"simulated, lifted {c['lifted']}, slip {c['slip_m'] * 1e3:.2f} mm" if args.simulate else "")
                  for c in report["cases"]]
     elif args.full_check:
-        from drakegrasp.bench_execution import full_check_lines, run_full_check_bench
+        from drakegrasp.benchmarks.execution import full_check_lines, run_full_check_bench
 
         report = run_full_check_bench()
         lines = full_check_lines(report)
@@ -122,7 +122,7 @@ def _run_stage(args) -> int:
 
 
 def run(args) -> int:
-    from drakegrasp.bench import run_bench
+    from drakegrasp.benchmarks.planners import run_bench
     from drakegrasp.errors import InvalidParameterError
 
     if args.simulate and not args.execution:

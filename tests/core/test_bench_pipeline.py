@@ -22,7 +22,7 @@ def test_the_pipeline_bench_plans_what_a_plain_plan_plans_and_finds_finger_posit
 
 
 def test_same_plan_tells_a_different_plan_apart():
-    from drakegrasp.bench_pipeline import load_case, pipeline_inputs, run_pipeline, same_plan
+    from drakegrasp.benchmarks.pipeline import load_case, pipeline_inputs, run_pipeline, same_plan
     from drakegrasp.planning import plan
 
     inputs = pipeline_inputs(load_case())
@@ -37,7 +37,7 @@ def test_same_plan_tells_a_different_plan_apart():
 def test_the_depth_height_is_what_the_depth_image_sees_there():
     """Against the rule written with numpy arrays: the pixel of (x, y, z) by the pinhole, z from
     its depth, three times from the table; and the part's levels (part1: 1.5, 12 and 24 mm)."""
-    from drakegrasp.bench_pipeline import depth_height_at, load_case
+    from drakegrasp.benchmarks.pipeline import depth_height_at, load_case
 
     case = load_case()
     X_TC, X_TP = np.asarray(case["X_TC"]), np.asarray(case["X_TP"])
@@ -60,7 +60,7 @@ def test_the_depth_height_is_what_the_depth_image_sees_there():
 
 
 def test_the_vision_size_sweep_agrees_at_every_size(tmp_path):
-    from drakegrasp.bench_vision import sizes_figure, stored_images, time_sizes
+    from drakegrasp.benchmarks.vision import sizes_figure, stored_images, time_sizes
 
     meta = next(m for m in stored_images() if m["name"] == "part1-a")
     rows = time_sizes(meta, 1, factors=(0.5, 1.0))
@@ -73,7 +73,7 @@ def test_the_vision_size_sweep_agrees_at_every_size(tmp_path):
 
 @pytest.mark.parametrize("factor", [0.5, 2.0])
 def test_resampling_keeps_the_part_where_it_is_on_the_table(factor):
-    from drakegrasp.bench_vision import resampled, stored_images
+    from drakegrasp.benchmarks.vision import resampled, stored_images
     from drakegrasp.config import VisionParams
     from drakegrasp.vision import edge_model_from_image
 
@@ -94,7 +94,7 @@ def test_the_pipeline_bench_needs_no_drake():
     import subprocess
     import sys
 
-    code = ("import sys; from drakegrasp.bench_pipeline import run_pipeline_bench; "
+    code = ("import sys; from drakegrasp.benchmarks.pipeline import run_pipeline_bench; "
             "r = run_pipeline_bench(1); assert r['same_plan']; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('pydrake', 'scipy')))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

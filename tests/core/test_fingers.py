@@ -197,8 +197,8 @@ def test_the_steps_kernel_checks_its_tables():
 
 
 def test_the_fingers_bench_reports_every_planner_identical(monkeypatch):
-    """A tiny run of drakegrasp.bench_fingers: the report's shape, its identical flags, the figure."""
-    from drakegrasp import bench_fingers
+    """A tiny run of drakegrasp.benchmarks.fingers: the report's shape, its identical flags, the figure."""
+    from drakegrasp.benchmarks import fingers as bench_fingers
 
     monkeypatch.setattr(bench_fingers, "QUICK_CASES", (("hexagon-r20", 4, "friction", (6,)),
                                                        ("rectangle-47x26", 3, "ceva", (8,))))

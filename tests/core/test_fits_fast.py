@@ -14,7 +14,7 @@ def _cases():
     for name in ("square-1", "plate-holes", "part2", "triangle"):
         inp = load_planning_input(example=name)
         yield name, inp.model, inp.planner_params
-    from drakegrasp.bench_pipeline import load_case, pipeline_inputs
+    from drakegrasp.benchmarks.pipeline import load_case, pipeline_inputs
     from drakegrasp.vision import edge_model_from_image
 
     inputs = pipeline_inputs(load_case())

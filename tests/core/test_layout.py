@@ -16,8 +16,8 @@ PACKAGE = Path(__file__).resolve().parents[2] / "drakegrasp"
 CORE = ("drakegrasp.geometry", "drakegrasp.catalog", "drakegrasp.hardware", "drakegrasp.vision",
         "drakegrasp.planning", "drakegrasp.modelgen", "drakegrasp.execution", "drakegrasp.verification",
         "drakegrasp.config", "drakegrasp.errors",
-        "drakegrasp.inputs", "drakegrasp.bench", "drakegrasp.heap", "drakegrasp.viz.plot",
-        "drakegrasp.bench_vision", "drakegrasp.suites", "drakegrasp.cli.plan", "drakegrasp.cli.common")
+        "drakegrasp.inputs", "drakegrasp.heap", "drakegrasp.viz.plot",
+        "drakegrasp.suites", "drakegrasp.cli.plan", "drakegrasp.cli.common")
 #: Modules the core reaches only on a path that needs Drake (plan --scene, plan --verify): checked separately.
 DRAKE_ONLY_CALLS = {"drakegrasp.cli.plan": {"drakegrasp.cell.camera_planning", "drakegrasp.cli.scene",
                                             "drakegrasp.sim.planar_check"}}

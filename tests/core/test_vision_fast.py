@@ -443,7 +443,7 @@ def test_pieces_fitted_together_are_the_pieces_fitted_one_by_one():
 
 def test_the_vision_benchmark_reports_both_implementations_agreeing():
     """One round on every stored image (no timing asserted), without the process runs."""
-    from drakegrasp.bench_vision import run_vision_bench, summary_lines
+    from drakegrasp.benchmarks.vision import run_vision_bench, summary_lines
 
     report = run_vision_bench(repeats=1, process_runs=0)
     assert [c["name"] for c in report["cases"]] == PALM_IMAGES
@@ -458,7 +458,7 @@ def test_the_vision_benchmark_reports_both_implementations_agreeing():
 def test_the_vision_benchmark_times_plan_as_a_process(capsys):
     import json
 
-    from drakegrasp.bench_vision import plan_command, stored_images, time_process
+    from drakegrasp.benchmarks.vision import plan_command, stored_images, time_process
     from drakegrasp.cli import main
 
     meta = next(m for m in stored_images() if m["name"] == "square-plain")

@@ -54,7 +54,7 @@ def test_windowed_supersampling_matches_the_whole_view_and_outside_the_window_th
 def test_the_scene_bench_compares_the_windowed_and_the_whole_view_plans():
     """square-1 at its default pose (k = 3, windowed and whole): the same edge structure and
     best grasp, points within a hundredth of a pixel's footprint."""
-    from drakegrasp.bench_scene import compare_scene, summary_lines
+    from drakegrasp.benchmarks.scene import compare_scene, summary_lines
 
     case = compare_scene("square-1")
     assert case["supersampling"] == 3 and case["reference_supersampling"] == 3
@@ -71,7 +71,7 @@ def test_a_knife_edge_grasp_can_flip_with_a_few_pixels():
     1 um, but one grasp on the edge of Ceva's tolerance fails step 4 in the windowed image, and
     it is the one of largest area, which normalizes Q_g: the best grasp differs (README, Known
     limits). The plans otherwise agree."""
-    from drakegrasp.bench_scene import compare_scene
+    from drakegrasp.benchmarks.scene import compare_scene
 
     case = compare_scene("square-1-small-camera")
     assert case["supersampling"] == 2 and case["reference_supersampling"] == 2

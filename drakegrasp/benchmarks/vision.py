@@ -26,7 +26,7 @@ from typing import Optional
 import numpy as np
 
 #: Where the stored images are, from a source checkout.
-DEFAULT_FOLDER = Path(__file__).resolve().parents[1] / "tests" / "data" / "vision"
+DEFAULT_FOLDER = Path(__file__).resolve().parents[2] / "tests" / "data" / "vision"
 #: Consecutive fast runs per round; the first is left out of the warm median (its caches
 #: start from the readable run's).
 FAST_RUNS_PER_ROUND = 4

@@ -35,7 +35,7 @@ def load_case(name: str = DEFAULT_IMAGE, folder: Optional[Path] = None) -> dict:
     """A stored image's metadata with its grey image and depth image (rows as the camera gave them)."""
     import cv2
 
-    from drakegrasp.bench_vision import DEFAULT_FOLDER
+    from drakegrasp.benchmarks.vision import DEFAULT_FOLDER
     from drakegrasp.errors import InvalidParameterError
 
     folder = Path(folder or DEFAULT_FOLDER)

@@ -26,7 +26,7 @@ import statistics
 import time
 import numpy as np
 
-from drakegrasp.bench import time_evaluation
+from drakegrasp.benchmarks.planners import time_evaluation
 from drakegrasp.config import PlannerParams
 from drakegrasp.geometry.edges import edge_model_from_shape
 from drakegrasp.geometry.shapes import Shape, polygon_loop

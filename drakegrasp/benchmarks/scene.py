@@ -6,7 +6,7 @@ image (supersampled only in the window where that can change a pixel,
 :class:`drakegrasp.cell.station_systems.SupersampledColor`) is rendered beside the k x k finer
 render of the whole view binned as before, and both are planned: the report says how many
 pixels differ and by how much, how the two edge models differ
-(:func:`drakegrasp.bench_vision.compare_models`), how far each model's points lie from the
+(:func:`drakegrasp.benchmarks.vision.compare_models`), how far each model's points lie from the
 part's true outline, and whether the best grasps are the same. Nothing is printed: the report
 is returned (Drake layer: it builds stations).
 """
@@ -93,7 +93,7 @@ def compare_scene(name: str, supersampling: Optional[int] = None,
     default's whole view."""
     from dataclasses import replace
 
-    from drakegrasp.bench_vision import compare_models
+    from drakegrasp.benchmarks.vision import compare_models
     from drakegrasp.cell.camera import render_palm_camera, view_of
     from drakegrasp.cell.camera_planning import plan_camera_image, planner_params_for
     from drakegrasp.cell.station import make_station

@@ -191,3 +191,27 @@ def run_bench(repeats: int = 7, quick: bool = False, progress=None, freed_memory
               "compiled_kernel": kernel.available(),
               "freed_memory_kept": freed_memory_kept}
     return report
+
+
+def sweep_figure(sweep: list[dict]):
+    """A log-log Figure of the sweep (the report's ``"sweep"``): planning time against n_potential,
+    per planner, with a line linear in n_potential through the fast planner's largest case."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7, 5))
+    ax = fig.subplots()
+    for planner, style in (("fast", "o-"), ("fast-numpy", "d-"), ("vectorized", "s--"), ("reference", "^:")):
+        key = seconds_key(planner)
+        pts = [(p["n_potential"], p[key]) for p in sweep if key in p]
+        if pts:
+            n, s = zip(*pts)
+            ax.loglog(n, s, style, label=planner)
+    n = np.array([p["n_potential"] for p in sweep], float)
+    ax.loglog(n, n * (sweep[-1]["fast_s"] / n[-1]), "k-", lw=0.5, alpha=0.5, label="linear in n_potential")
+    ax.set_xlabel("n_potential")
+    ax.set_ylabel("planning core time (s, median)")
+    ax.set_title("bench-1m at spacings 8 to 0.17 mm: planning time against n_potential")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return fig

@@ -1,4 +1,5 @@
-"""``drakegrasp bench``: the planners side by side in one process, medians and ratios."""
+"""``drakegrasp bench``: the planners side by side in one process, medians and ratios; with one flag
+another stage. A thin caller of :mod:`drakegrasp.benchmarks`: parse, run, print."""
 
 from __future__ import annotations
 
@@ -36,11 +37,11 @@ def add_parser(sub) -> None:
                        help="time execution planning of the parts instead (with --simulate: and a simulated "
                        "execution of each, about a minute apiece)")
     stage.add_argument("--vision", action="store_true",
-                       help="time the fast vision against the readable one on the stored palm camera images, "
+                       help="time the fast vision against the readable one on the palm camera images (rendered in the station), "
                        "and drakegrasp plan IMAGE.png as a process, instead")
     stage.add_argument("--pipeline", action="store_true",
-                       help="time the warm pipeline image -> edge model -> plan -> finger positions on part1's stored "
-                       "palm camera image (median and the split per stage) instead")
+                       help="time the warm pipeline image -> edge model -> plan -> finger positions on part1's "
+                       "palm camera image, rendered in the station (median and the split per stage) instead")
     stage.add_argument("--scene", action="store_true",
                        help="time drakegrasp plan --scene part1 as a process, and compare the palm camera's windowed "
                        "supersampling with the whole view's on the parts and squares, instead")
@@ -98,25 +99,18 @@ def _run_stage(args) -> int:
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
         return 0 if report["all_same_best"] else 1
     if args.execution:
-        from drakegrasp.benchmarks.execution import run_execution_bench
+        from drakegrasp.benchmarks.execution import run_execution_bench, summary_lines
 
         report = run_execution_bench(args.repeats, simulate=args.simulate)
-        lines = [f"{c['name']:9s} execution planning {c['execution_planning_s'] * 1e3:6.1f} ms (median of "
-                 f"{report['repeats']}), grasp rank {c['grasp_rank']}"
-                 + (f"; simulated execution {c['execution_wall_s']:.1f} s wall for {c['simulated_s']:.1f} s "
-                    f"simulated, lifted {c['lifted']}, slip {c['slip_m'] * 1e3:.2f} mm" if args.simulate else "")
-                 for c in report["cases"]]
     elif args.full_check:
-        from drakegrasp.benchmarks.execution import full_check_lines, run_full_check_bench
+        from drakegrasp.benchmarks.full_check import run_full_check_bench, summary_lines
 
         report = run_full_check_bench()
-        lines = full_check_lines(report)
     else:
-        from drakegrasp.sim.planar_check import time_planar_check
+        from drakegrasp.benchmarks.planar_check import summary_lines, time_planar_check
 
         report = time_planar_check()
-        lines = [f"{name:12s} planar check {r['median_s']:.2f} s wall per grasp (median of {len(r['check_s'])}), "
-                 f"build {r['build_s']:.2f} s, verdicts {r['verdicts']}" for name, r in report.items()]
+    lines = summary_lines(report)
     print(json.dumps(report) if args.json else "\n".join(lines))
     return 0
 
@@ -137,7 +131,7 @@ def run(args) -> int:
     report = run_bench(args.repeats, quick=args.quick, progress=None if args.json else print,
                        freed_memory_kept=bool(getattr(args, "freed_memory_kept", False)))
     if args.plot:
-        from drakegrasp.viz.plot import sweep_figure
+        from drakegrasp.benchmarks.planners import sweep_figure
 
         save_figure(args.plot, sweep_figure(report["sweep"]), "--plot")
     if args.json:

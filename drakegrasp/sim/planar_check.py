@@ -508,31 +508,3 @@ class _Tracker:
                                   self.displacement(q0, q_end), abs(float(q_end[2] - q0[2])), stiffness,
                                   tuple(float(x) for x in least), bool(np.all(least > p.min_contact_force)),
                                   escaped)
-
-
-def time_planar_check(names=("square-1", "square-2", "square-3", "triangle", "plate-holes", "part1", "part2", "part3"),
-                      n_grasps: int = 3, params: Optional[PlanarCheckParams] = None) -> dict:
-    """Wall time of the planar check on built-in shapes: for each, the check built once, then its
-    ``n_grasps`` best grasps checked one after the other. Returns, per name, the build time and
-    each check's wall time and processor time (s), their medians, the plant's time step (s) and
-    the simulated time (s) of a check. For a person at a terminal (``python -c``), not for a timed unit test."""
-    from drakegrasp.inputs import load_planning_input
-    from drakegrasp.planning import plan
-    from drakegrasp.verification import ranked
-
-    out = {}
-    for name in names:
-        inp = load_planning_input(example=name)
-        result = plan(inp.model, inp.planner_params)
-        t = time.perf_counter()
-        check = PlanarCheck(part_body(inp.model, inp.example, params), inp.planner_params.finger_radius,
-                            inp.planner_params.n_fingers, params)
-        build = time.perf_counter() - t
-        verdicts = [check.check(geometry) for geometry, _ in ranked(result, n_grasps)]
-        walls = [v.wall_time_s for v in verdicts]
-        cpus = [v.cpu_time_s for v in verdicts]
-        out[name] = {"build_s": build, "check_s": walls, "median_s": float(np.median(walls)) if walls else None,
-                     "cpu_s": cpus, "median_cpu_s": float(np.median(cpus)) if cpus else None,
-                     "time_step_s": check.time_step, "sim_time_s": verdicts[0].sim_time_s if verdicts else None,
-                     "verdicts": [v.verdict for v in verdicts]}
-    return out

@@ -1,20 +1,20 @@
 """Benchmark: the warm pipeline image -> edge model -> plan -> finger positions, stage by stage.
 
-One stored palm camera image (``tests/data/vision``, its grey image and depth image in memory)
-goes through what ``drakegrasp execute`` does between the first image and the first move,
-without Drake: the fast vision with each edge at the depth of its own level (as
+One palm camera image (:mod:`drakegrasp.benchmarks.images`: rendered in the station, or read
+from a folder of stored images; its grey image and depth image in memory) goes through what
+``drakegrasp execute`` does between the first image and the first move, without Drake: the fast
+vision with each edge at the depth of its own level (as
 :func:`drakegrasp.cell.camera_planning.plan_camera_image` does it), the fast planner, the 20
 best grasps in T, and execution planning (:func:`drakegrasp.execution.plan.plan_execution`:
 palm, six positions per finger, closed-form IK, the checks) with heights read from the depth
 image (:func:`depth_height_at`). The median of ``repeats`` warm runs (after one warm-up) is
 reported with the median of each stage, and the pipeline's plan is compared with a plain
-:func:`drakegrasp.planning.plan` of the same edge model. Core: numpy, OpenCV and shapely only.
-Nothing is printed.
+:func:`drakegrasp.planning.plan` of the same edge model. The pipeline itself needs numpy, OpenCV
+and shapely only (rendering its image needs Drake; a stored image does not). Nothing is printed.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import statistics
 import time
@@ -23,7 +23,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-#: The stored image of the pipeline (``tests/data/vision/NAME.json``, a part with a depth image).
+#: The image of the pipeline (:data:`drakegrasp.benchmarks.images.CASES`, a part: it has a depth image).
 DEFAULT_IMAGE = "part1-a"
 #: Best grasps handed to execution planning (as ``drakegrasp.sim.execute`` does).
 GRASPS_TRIED = 20
@@ -32,22 +32,15 @@ STAGES = ("vision", "planning", "grasps", "execution_planning")
 
 
 def load_case(name: str = DEFAULT_IMAGE, folder: Optional[Path] = None) -> dict:
-    """A stored image's metadata with its grey image and depth image (rows as the camera gave them)."""
-    import cv2
-
-    from drakegrasp.benchmarks.vision import DEFAULT_FOLDER
+    """A palm camera image's metadata with its grey image and depth image (rows as the camera gave
+    them): rendered in the station, or read from ``folder`` of stored images
+    (:func:`drakegrasp.benchmarks.images.palm_image`)."""
+    from drakegrasp.benchmarks.images import palm_image
     from drakegrasp.errors import InvalidParameterError
 
-    folder = Path(folder or DEFAULT_FOLDER)
-    path = folder / f"{name}.json"
-    if not path.is_file():
-        raise InvalidParameterError(f"no stored image {name!r} ({path}): the benchmark runs from a source checkout")
-    meta = json.loads(path.read_text())
-    if not meta.get("depth"):
-        raise InvalidParameterError(f"stored image {name!r} has no depth image")
-    meta["grey"] = cv2.imread(str(folder / meta["image"]), cv2.IMREAD_GRAYSCALE)
-    with np.load(folder / meta["depth"]) as data:
-        meta["depth_image"] = np.asarray(data["depth"], dtype=np.float32)
+    meta = palm_image(name, folder)
+    if meta.get("depth_image") is None:
+        raise InvalidParameterError(f"palm camera image {name!r} has no depth image")
     return meta
 
 
@@ -159,7 +152,7 @@ def same_plan(a, b) -> bool:
 
 def run_pipeline_bench(repeats: int = 7, name: str = DEFAULT_IMAGE, folder: Optional[Path] = None) -> dict:
     """Median seconds of ``repeats`` warm pipeline runs (after one warm-up) and of each stage, on
-    the stored image ``name``; ``same_plan`` compares the pipeline's plan with a plain plan of the
+    the palm camera image ``name`` (from ``folder``, see :func:`load_case`); ``same_plan`` compares the pipeline's plan with a plain plan of the
     same edge model, ``executable`` says whether a grasp could be executed."""
     from drakegrasp.errors import InvalidParameterError
     from drakegrasp.planning import plan

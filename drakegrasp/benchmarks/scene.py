@@ -1,7 +1,7 @@
 """Benchmark: scene start-up, and the windowed supersampling of the palm camera against the whole view.
 
-``drakegrasp plan --scene NAME`` is timed as a whole process (a fresh interpreter each run,
-bytecode cached as an installed package has it). Then, for each scene, the station's colour
+``drakegrasp plan --scene NAME`` is timed as a whole process
+(:func:`drakegrasp.benchmarks.processes.time_scene_process`). Then, for each scene, the station's colour
 image (supersampled only in the window where that can change a pixel,
 :class:`drakegrasp.cell.station_systems.SupersampledColor`) is rendered beside the k x k finer
 render of the whole view binned as before, and both are planned: the report says how many
@@ -13,12 +13,7 @@ is returned (Drake layer: it builds stations).
 
 from __future__ import annotations
 
-import json
 import os
-import statistics
-import subprocess
-import sys
-import tempfile
 import time
 from typing import Optional
 
@@ -35,8 +30,6 @@ REFERENCE_SUPERSAMPLING = 3
 #: of a contact of the other (edge points are about two pixels apart, so a neighbouring edge
 #: point is a different grasp) and they are of the same type.
 SAME_GRASP_TOLERANCE_PX = 0.25
-#: Wall-clock limit (s) of one ``drakegrasp plan --scene`` process.
-PROCESS_TIMEOUT_S = 300.0
 
 
 def scene_scenario(name: str):
@@ -151,32 +144,12 @@ def compare_scene(name: str, supersampling: Optional[int] = None,
             "best": {"windowed": best(rw), "whole": best(rv)}}
 
 
-def time_scene_process(name: str = PROCESS_SCENE, runs: int = PROCESS_RUNS) -> dict:
-    """Median wall-clock seconds of ``drakegrasp plan --scene NAME --json`` as a process (bytecode
-    cached in a private folder after a first run that fills it), with the stage timings of its
-    last run."""
-    seconds, report = [], {}
-    with tempfile.TemporaryDirectory(prefix="drakegrasp-pyc-") as cache:
-        env = {**os.environ, "PYTHONPYCACHEPREFIX": cache}
-        env.pop("PYTHONDONTWRITEBYTECODE", None)
-        for run in range(runs + 1):
-            t = time.perf_counter()
-            done = subprocess.run([sys.executable, "-m", "drakegrasp.cli", "plan", "--scene", name, "--json"],
-                                  capture_output=True, text=True, timeout=PROCESS_TIMEOUT_S, env=env, check=False)
-            dt = time.perf_counter() - t
-            if done.returncode != 0:
-                return {"name": name, "error": (done.stderr.strip().splitlines() or [""])[-1]}
-            if run:
-                seconds.append(dt)
-            report = json.loads(done.stdout)
-    return {"name": name, "runs": runs, "process_s": statistics.median(seconds), "process_min_s": min(seconds),
-            "process_max_s": max(seconds), "all_s": seconds, "timings_s": report.get("timings_s", {})}
-
-
 def run_scene_bench(scenes: tuple[str, ...] = SCENES, process_runs: int = PROCESS_RUNS,
                     supersampling: Optional[int] = None) -> dict:
     """The scene process timed (none with ``process_runs`` 0) and every scene compared (at
     ``supersampling``, see :func:`compare_scene`); the report."""
+    from drakegrasp.benchmarks.processes import time_scene_process
+
     process = time_scene_process(PROCESS_SCENE, process_runs) if process_runs > 0 else None
     cases = [compare_scene(name, supersampling, REFERENCE_SUPERSAMPLING) for name in scenes]
     return {"process": process, "cases": cases, "all_same_best": all(c["same_best"] for c in cases),

@@ -1,66 +1,44 @@
-"""Benchmark: the fast vision against the readable one, and image to grasp as a whole process.
+"""Benchmark: the fast vision against the readable one, on the palm camera images.
 
-On the stored palm camera images (``tests/data/vision``, see its ``make_images.py``) each
-image is turned into an edge model by both implementations in one process, in rounds that
-alternate them (so that machine noise hits both alike); within a round the fast one runs a
-few times in a row, and the median of those warm runs is reported beside the median of the
-readable runs, their ratio, and whether the two edge models agree (to the last bit, and the
-largest differences). Then ``drakegrasp plan IMAGE.png --intrinsics ... --camera-height ...``
-is timed as a whole process (a fresh interpreter each run: imports, vision, planning, output)
-on a few of the images, median of a few runs. Nothing is printed: the report is returned.
+Each image (:mod:`drakegrasp.benchmarks.images`: rendered in the station on the fly, or read from
+a folder of stored ones) is turned into an edge model by both implementations in one process,
+in rounds that alternate them (so that machine noise hits both alike); within a round the fast
+one runs a few times in a row, and the median of those warm runs is reported beside the median
+of the readable runs, their ratio, and whether the two edge models agree (to the last bit, and
+the largest differences). Then ``drakegrasp plan IMAGE.png --intrinsics ... --camera-height ...``
+is timed as a whole process on a few of the images
+(:func:`drakegrasp.benchmarks.processes.time_image_process`). Nothing is printed: the report is
+returned.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import statistics
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
-#: Where the stored images are, from a source checkout.
-DEFAULT_FOLDER = Path(__file__).resolve().parents[2] / "tests" / "data" / "vision"
+from drakegrasp.benchmarks.processes import PROCESS_IMAGES, PROCESS_RUNS
+
 #: Consecutive fast runs per round; the first is left out of the warm median (its caches
 #: start from the readable run's).
 FAST_RUNS_PER_ROUND = 4
-#: Images whose ``drakegrasp plan`` process is timed, and runs of each.
-PROCESS_IMAGES = ("part1-a", "part2-a", "part3-a")
-PROCESS_RUNS = 5
-#: Wall-clock limit (s) of one ``drakegrasp plan`` process.
-PROCESS_TIMEOUT_S = 120.0
 #: The image resampled for the scaling sweep, and the factors of its side lengths: OpenCV's area
 #: resampling below 1, bicubic above (the part's edges stay sharp to about a pixel either way).
 SIZES_IMAGE = "part1-a"
 SIZE_FACTORS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 
 
-def stored_images(folder: Optional[Path] = None) -> list[dict]:
-    """The stored images' metadata (``NAME.json``), each with its ``path``, sorted by name."""
-    folder = Path(folder or DEFAULT_FOLDER)
-    out = []
-    for meta_path in sorted(folder.glob("*.json")):
-        meta = json.loads(meta_path.read_text())
-        if isinstance(meta, dict) and {"image", "intrinsics", "plan_flags"} <= set(meta):
-            meta["path"] = str(folder / meta["image"])
-            out.append(meta)
-    return out
-
-
 def _vision_inputs(meta: dict):
-    """Grey image, scale and parameters of a stored image, as ``drakegrasp plan`` builds them."""
-    import cv2
-
+    """Grey image, scale and parameters of an image, as ``drakegrasp plan`` builds them."""
     from drakegrasp.config import VisionParams
     from drakegrasp.vision import ImageScale
 
-    grey = cv2.imread(meta["path"], cv2.IMREAD_GRAYSCALE)
+    grey = meta["grey"]
     k = meta["intrinsics"]
     scale = ImageScale.from_intrinsics(k["fx"], k["fy"], k["cx"], k["cy"], meta["camera_height_above_top"])
     return grey, scale, VisionParams(spacing=meta["spacing"])
@@ -181,71 +159,28 @@ def sizes_figure(report: dict):
     return fig
 
 
-def plan_command(meta: dict) -> list[str]:
-    """``drakegrasp plan`` of a stored image (JSON output), in this interpreter."""
-    return [sys.executable, "-m", "drakegrasp.cli", "plan", meta["path"], *meta["plan_flags"], "--json"]
-
-
-def _run_plan(meta: dict, env: dict) -> tuple[float, Optional[dict], str]:
-    t = time.perf_counter()
-    done = subprocess.run(plan_command(meta), capture_output=True, text=True, timeout=PROCESS_TIMEOUT_S, env=env,
-                          check=False)
-    seconds = time.perf_counter() - t
-    if done.returncode != 0:
-        return seconds, None, (done.stderr.strip().splitlines() or [""])[-1]
-    return seconds, json.loads(done.stdout), ""
-
-
-def time_process(meta: dict, runs: int = PROCESS_RUNS) -> dict:
-    """Median wall-clock seconds of the whole ``drakegrasp plan`` process on one image, with
-    the stage timings it reports itself (its last run's).
-
-    ``process_s``: with compiled bytecode cached (in a private folder, after a first run
-    that fills it), as an installed package runs; ``process_inherited_env_s``: with this
-    process's environment as it is (``PYTHONDONTWRITEBYTECODE=1`` compiles every module of
-    a source checkout at each start)."""
-    out = {"name": meta["name"], "runs": runs}
-    with tempfile.TemporaryDirectory(prefix="drakegrasp-pyc-") as cache:
-        cached = {**os.environ, "PYTHONPYCACHEPREFIX": cache}
-        cached.pop("PYTHONDONTWRITEBYTECODE", None)
-        for key, env, warm_up in (("process_s", cached, True), ("process_inherited_env_s", dict(os.environ), False)):
-            seconds, report = [], None
-            for run in range(runs + warm_up):
-                dt, report, error = _run_plan(meta, env)
-                if report is None:
-                    return {**out, "error": error, key: None}
-                if run >= warm_up:
-                    seconds.append(dt)
-            out[key] = statistics.median(seconds)
-            out[key.removesuffix("_s") + "_min_s"] = min(seconds)
-            if key == "process_s":
-                out["timings_s"] = report.get("timings_s", {})
-                out["n_potential"] = report.get("n_potential")
-    return out
-
-
 def run_vision_bench(repeats: int = 7, folder: Optional[Path] = None, process_runs: int = PROCESS_RUNS,
                      process_images: tuple[str, ...] = PROCESS_IMAGES, freed_memory_kept: bool = False,
                      sizes: bool = False, size_factors: tuple[float, ...] = SIZE_FACTORS) -> dict:
-    """Time the readable and the fast vision side by side on every stored image, and the
-    whole ``drakegrasp plan`` process on ``process_images`` (none with ``process_runs`` 0);
+    """Time the readable and the fast vision side by side on every palm camera image (rendered in
+    the station, or the stored images of ``folder``: :func:`drakegrasp.benchmarks.images.palm_images`),
+    and the whole ``drakegrasp plan`` process on ``process_images`` (none with ``process_runs`` 0);
     with ``sizes``, also both on ``SIZES_IMAGE`` resampled by each of ``size_factors``
     (:func:`time_sizes`, the report's ``"sizes"``). The report as a dict. ``freed_memory_kept``
     records whether the caller kept freed heap memory (:func:`drakegrasp.heap.keep_freed_memory`,
     as the command does)."""
+    from drakegrasp.benchmarks.images import palm_images
+    from drakegrasp.benchmarks.processes import time_image_process
+    from drakegrasp.errors import InvalidParameterError
+
     if repeats < 1:
-        from drakegrasp.errors import InvalidParameterError
-
         raise InvalidParameterError(f"repeats must be >= 1, got {repeats}")
-    images = stored_images(folder)
+    images = palm_images(folder)
     if not images:
-        from drakegrasp.errors import InvalidParameterError
-
-        raise InvalidParameterError(f"no stored images (NAME.json) in {Path(folder or DEFAULT_FOLDER)}: "
-                                    "the benchmark runs from a source checkout")
+        raise InvalidParameterError(f"no stored images (NAME.json) in {folder}")
     cases = [time_image(meta, repeats) for meta in images]
     by_name = {meta["name"]: meta for meta in images}
-    processes = [time_process(by_name[name], process_runs) for name in process_images
+    processes = [time_image_process(by_name[name], process_runs) for name in process_images
                  if name in by_name and process_runs > 0]
     parts = [c for c in cases if c["part"].startswith("part")]
     size_cases = time_sizes(by_name[SIZES_IMAGE], repeats, size_factors) if sizes and SIZES_IMAGE in by_name else []

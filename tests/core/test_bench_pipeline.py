@@ -1,19 +1,23 @@
-"""The pipeline benchmark plans what a plain plan plans, and the vision's size sweep agrees (no timing asserted)."""
+"""The pipeline benchmark plans what a plain plan plans, and the vision's size sweep agrees (no timing
+asserted), on the stored palm camera images of tests/data/vision (the command renders its own:
+tests/sim/test_sim_bench.py)."""
 
 from __future__ import annotations
 
-import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from drakegrasp.cli import main
 
+DATA = Path(__file__).resolve().parents[1] / "data" / "vision"
 
-def test_the_pipeline_bench_plans_what_a_plain_plan_plans_and_finds_finger_positions(capsys):
-    code = main(["bench", "--pipeline", "--json", "--repeats", "1"])
-    report = json.loads(capsys.readouterr().out)
-    assert code == 0
+
+def test_the_pipeline_bench_plans_what_a_plain_plan_plans_and_finds_finger_positions():
+    from drakegrasp.benchmarks.pipeline import run_pipeline_bench
+
+    report = run_pipeline_bench(1, folder=DATA)
     assert report["same_plan"] is True and report["executable"] is True
     assert report["n_potential"] > 1e7 and report["n_immobilizing"] > 0  # part1: about 2.9e7 candidates
     assert set(report["stages_s"]) == {"vision", "planning", "grasps", "execution_planning"}
@@ -25,7 +29,7 @@ def test_same_plan_tells_a_different_plan_apart():
     from drakegrasp.benchmarks.pipeline import load_case, pipeline_inputs, run_pipeline, same_plan
     from drakegrasp.planning import plan
 
-    inputs = pipeline_inputs(load_case())
+    inputs = pipeline_inputs(load_case(folder=DATA))
     run = run_pipeline(inputs)
     assert same_plan(run["plan"], plan(run["model"], inputs["planner_params"]))
     from dataclasses import replace
@@ -39,7 +43,7 @@ def test_the_depth_height_is_what_the_depth_image_sees_there():
     its depth, three times from the table; and the part's levels (part1: 1.5, 12 and 24 mm)."""
     from drakegrasp.benchmarks.pipeline import depth_height_at, load_case
 
-    case = load_case()
+    case = load_case(folder=DATA)
     X_TC, X_TP = np.asarray(case["X_TC"]), np.asarray(case["X_TP"])
     k, depth = case["intrinsics"], case["depth_image"].astype(float)
     height_at = depth_height_at(case["depth_image"], k, X_TC)
@@ -60,9 +64,10 @@ def test_the_depth_height_is_what_the_depth_image_sees_there():
 
 
 def test_the_vision_size_sweep_agrees_at_every_size(tmp_path):
-    from drakegrasp.benchmarks.vision import sizes_figure, stored_images, time_sizes
+    from drakegrasp.benchmarks.images import palm_image
+    from drakegrasp.benchmarks.vision import sizes_figure, time_sizes
 
-    meta = next(m for m in stored_images() if m["name"] == "part1-a")
+    meta = palm_image("part1-a", DATA)
     rows = time_sizes(meta, 1, factors=(0.5, 1.0))
     assert [r["image_shape"] for r in rows] == [[480, 640], [960, 1280]]
     assert all(r["same_structure"] for r in rows)
@@ -73,11 +78,12 @@ def test_the_vision_size_sweep_agrees_at_every_size(tmp_path):
 
 @pytest.mark.parametrize("factor", [0.5, 2.0])
 def test_resampling_keeps_the_part_where_it_is_on_the_table(factor):
-    from drakegrasp.benchmarks.vision import resampled, stored_images
+    from drakegrasp.benchmarks.images import palm_image
+    from drakegrasp.benchmarks.vision import resampled
     from drakegrasp.config import VisionParams
     from drakegrasp.vision import edge_model_from_image
 
-    meta = next(m for m in stored_images() if m["name"] == "part1-a")
+    meta = palm_image("part1-a", DATA)
     params = VisionParams(spacing=meta["spacing"])
     base = edge_model_from_image(*resampled(meta, 1.0), params)
     other = edge_model_from_image(*resampled(meta, factor), params)
@@ -95,7 +101,7 @@ def test_the_pipeline_bench_needs_no_drake():
     import sys
 
     code = ("import sys; from drakegrasp.benchmarks.pipeline import run_pipeline_bench; "
-            "r = run_pipeline_bench(1); assert r['same_plan']; "
+            f"r = run_pipeline_bench(1, folder={str(DATA)!r}); assert r['same_plan']; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('pydrake', 'scipy')))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -17,7 +19,7 @@ def _cases():
     from drakegrasp.benchmarks.pipeline import load_case, pipeline_inputs
     from drakegrasp.vision import edge_model_from_image
 
-    inputs = pipeline_inputs(load_case())
+    inputs = pipeline_inputs(load_case(folder=Path(__file__).resolve().parents[1] / "data" / "vision"))
     model = edge_model_from_image(inputs["grey"], inputs["scale"], inputs["vision_params"], frame="T",
                                   depth_ratio=inputs["depth_ratio"])
     yield "part1-a image", model, inputs["planner_params"]

@@ -3,7 +3,7 @@
 Both implementations must give the same edges and segments (kinds, edges, point counts,
 point indices) and the same points, tangents, normals and curvature. On the machine this
 was written on they agree to the last bit (the fast code repeats every floating-point
-operation of the readable one in the same order; ``drakegrasp.bench_vision`` reports it);
+operation of the readable one in the same order; ``drakegrasp.benchmarks.vision`` reports it);
 the tolerances below allow for a numpy or scipy that sums in another order, and are still
 far below anything a grasp could notice. The building blocks (the smoothing, the isolines,
 the fits, the segment labelling) are compared to the last bit with what they replace.
@@ -439,34 +439,3 @@ def test_pieces_fitted_together_are_the_pieces_fitted_one_by_one():
             assert np.array_equal(points[i:i + len(t)], p) and np.array_equal(tangents[i:i + len(t)], tan)
             assert np.array_equal(curvature[i:i + len(t)], readable.piece_curvature(p, tan))
             i += len(t)
-
-
-def test_the_vision_benchmark_reports_both_implementations_agreeing():
-    """One round on every stored image (no timing asserted), without the process runs."""
-    from drakegrasp.benchmarks.vision import run_vision_bench, summary_lines
-
-    report = run_vision_bench(repeats=1, process_runs=0)
-    assert [c["name"] for c in report["cases"]] == PALM_IMAGES
-    assert report["processes"] == [] and isinstance(report["all_identical"], bool)
-    for case in report["cases"]:
-        assert case["same_structure"] and case["fast_s"] > 0 and case["readable_s"] > 0
-        assert case["max_difference"]["points_m"] <= POSITION_TOLERANCE_M
-    assert len(summary_lines(report)) == len(PALM_IMAGES)
-
-
-@pytest.mark.slow
-def test_the_vision_benchmark_times_plan_as_a_process(capsys):
-    import json
-
-    from drakegrasp.benchmarks.vision import plan_command, stored_images, time_process
-    from drakegrasp.cli import main
-
-    meta = next(m for m in stored_images() if m["name"] == "square-plain")
-    result = time_process(meta, runs=1)
-    # the process is the command's own plan: the same count as the same command in this process
-    assert main(plan_command(meta)[3:]) == 0
-    assert result["n_potential"] == json.loads(capsys.readouterr().out)["n_potential"] > 0
-    # and its wall time holds the stages it reports (interpreter start and imports come on top)
-    stages = sum(v for v in result["timings_s"].values() if isinstance(v, (int, float)))
-    assert {"vision", "grasp_points"} <= set(result["timings_s"])
-    assert result["process_s"] > stages and result["process_inherited_env_s"] > stages

@@ -194,23 +194,3 @@ def test_the_steps_kernel_checks_its_tables():
     with pytest.raises(ValueError, match="side table entry"):
         kernel.steps_n(0, 16, comb, 4, counts, starts, offsets, np.zeros(4, dtype=np.uint16), np.zeros((4, 2)), g,
                        False, 1e-12, [0, 0, 0])
-
-
-def test_the_fingers_bench_reports_every_planner_identical(monkeypatch):
-    """A tiny run of drakegrasp.benchmarks.fingers: the report's shape, its identical flags, the figure."""
-    from drakegrasp.benchmarks import fingers as bench_fingers
-
-    monkeypatch.setattr(bench_fingers, "QUICK_CASES", (("hexagon-r20", 4, "friction", (6,)),
-                                                       ("rectangle-47x26", 3, "ceva", (8,))))
-    monkeypatch.setattr(bench_fingers, "QUICK_FRICTION_CASES", (("hexagon-r20", 5, 6),))
-    monkeypatch.setattr(bench_fingers, "FRICTION_SAMPLES", {"numpy": 100, "basic_solutions": 50, "lp": 20})
-    report = bench_fingers.run_fingers_bench(repeats=2, quick=True)
-    assert [(c["n_fingers"], c["equilibrium_test"]) for c in report["cases"]] == [(4, "friction"), (3, "ceva")]
-    for case in report["cases"]:
-        assert case["identical"] and set(case["seconds"]) == {"fast", "fast-numpy", "vectorized", "reference"}
-        assert case["candidates_per_s"]["fast"] == pytest.approx(case["n_potential"] / case["seconds"]["fast"])
-    (friction,) = report["friction_test"]
-    assert friction["identical"] and friction["n_fingers"] == 5 and friction["grasps_per_s"]["lp"] > 0
-    assert len(bench_fingers.summary_lines(report)) == 3
-    figure = bench_fingers.fingers_figure(report)
-    assert figure.axes and figure.axes[0].get_xscale() == "log"

@@ -143,3 +143,11 @@ def test_only_the_cli_imports_the_cli():
     for name, targets in edges.items():
         if not name.startswith("drakegrasp.cli"):
             assert not any(t.startswith("drakegrasp.cli") for t in targets), f"{name} imports the CLI"
+
+
+def test_only_the_bench_command_imports_the_benchmarks():
+    edges, _ = graph()
+    assert "drakegrasp.benchmarks.planners" in edges["drakegrasp.cli.bench"]
+    for name, targets in edges.items():
+        if name != "drakegrasp.cli.bench" and not name.startswith("drakegrasp.benchmarks"):
+            assert not any(t.startswith("drakegrasp.benchmarks") for t in targets), f"{name} imports the benchmarks"

@@ -33,7 +33,7 @@ SIZES_IMAGE = "part1-a"
 SIZE_FACTORS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 
 
-def _vision_inputs(meta: dict):
+def vision_inputs(meta: dict):
     """Grey image, scale and parameters of an image, as ``drakegrasp plan`` builds them."""
     from drakegrasp.config import VisionParams
     from drakegrasp.vision import ImageScale
@@ -86,8 +86,8 @@ def _rounds(image, scale, params, repeats: int) -> tuple[list[float], list[float
 
 
 def time_image(meta: dict, repeats: int) -> dict:
-    """Median seconds of the readable and the fast vision on one stored image, side by side."""
-    grey, scale, params = _vision_inputs(meta)
+    """Median seconds of the readable and the fast vision on one image, side by side."""
+    grey, scale, params = vision_inputs(meta)
     readable, fast, models = _rounds(grey, scale, params, repeats)
     r, f = statistics.median(readable), statistics.median(fast)
     return {"name": meta["name"], "part": meta["part"], "held_out": meta["held_out"],
@@ -96,13 +96,13 @@ def time_image(meta: dict, repeats: int) -> dict:
 
 
 def resampled(meta: dict, factor: float) -> tuple[np.ndarray, object]:
-    """The stored image resampled by ``factor`` per side, and its scale (the intrinsics resampled
+    """The image resampled by ``factor`` per side, and its scale (the intrinsics resampled
     with it: focal lengths times the factor, pixel centres kept where they are on the sensor)."""
     import cv2
 
     from drakegrasp.vision import ImageScale
 
-    grey, _, _ = _vision_inputs(meta)
+    grey, _, _ = vision_inputs(meta)
     h, w = grey.shape
     size = (max(1, round(w * factor)), max(1, round(h * factor)))
     fx, fy = size[0] / w, size[1] / h

@@ -31,7 +31,7 @@ def test_the_rendered_images_are_the_stored_ones(name):
     """What the benchmarks render is what tests/data/vision/make_images.py stored: the same
     metadata and command line flags, the same image up to a few edge pixels, the same edge model."""
     from drakegrasp.benchmarks.images import palm_image
-    from drakegrasp.benchmarks.vision import _vision_inputs, compare_models
+    from drakegrasp.benchmarks.vision import compare_models, vision_inputs
     from drakegrasp.vision import edge_model_from_image
 
     rendered, stored = palm_image(name), palm_image(name, DATA)
@@ -44,8 +44,8 @@ def test_the_rendered_images_are_the_stored_ones(name):
     if "depth_image" in stored:
         differ = rendered["depth_image"] != stored["depth_image"]
         assert np.count_nonzero(differ) <= MAX_DIFFERING_DEPTH * differ.size
-    models = compare_models(edge_model_from_image(*_vision_inputs(rendered)),
-                            edge_model_from_image(*_vision_inputs(stored)))
+    models = compare_models(edge_model_from_image(*vision_inputs(rendered)),
+                            edge_model_from_image(*vision_inputs(stored)))
     footprint = rendered["camera_height_above_top"] / rendered["intrinsics"]["fx"]
     assert models["same_structure"] and models["max_difference"]["points_m"] <= MAX_POINT_OFFSET_PX * footprint
 

@@ -62,17 +62,29 @@ def outline_distance(model, view, depth_free: bool = True) -> dict:
 
 
 def quality_in(result, contacts: np.ndarray, footprint: float) -> Optional[float]:
-    """Q_g, over ``result``'s best Q_g, of the immobilizing grasp of ``result`` whose contacts lie
-    within ``SAME_GRASP_TOLERANCE_PX`` of ``contacts`` (N x 2, in the result's model frame), or
-    None when it has none: how good one plan's choice is in the other plan."""
-    from drakegrasp.planning import ranked_grasps
+    """Q_g, over ``result``'s best Q_g, of the first immobilizing grasp of ``result`` in rank order
+    (the best, then by decreasing Q_g as :func:`drakegrasp.planning.ranked_grasps` orders them)
+    whose contacts lie within ``SAME_GRASP_TOLERANCE_PX`` of ``contacts`` (N x 2, in the result's
+    model frame), or None when it has none: how good one plan's choice is in the other plan.
 
-    for grasp in ranked_grasps(result):
-        c = np.array([f.contact for f in grasp.fingers])
-        if len(c) == len(contacts) and np.linalg.norm(c[:, None] - contacts[None], axis=2).min(axis=1).max() \
-                <= SAME_GRASP_TOLERANCE_PX * footprint:
-            return grasp.quality / result.best.quality
-    return None
+    Read from the immobilizing set's arrays: building every grasp (and its robustness) would
+    take gigabytes on a part's hundreds of thousands of grasps."""
+    from drakegrasp.planning.planner import best_index
+
+    found, ctx = result.immobilizing, result.context
+    if result.best is None or found is None or ctx is None or len(found) == 0:
+        return None
+    c = ctx.points.contacts[found.points]  # (grasps, fingers, 2)
+    if c.shape[1] != len(contacts):
+        return None
+    offsets = np.linalg.norm(c[:, :, None] - np.asarray(contacts)[None, None], axis=3).min(axis=2).max(axis=1)
+    close = offsets <= SAME_GRASP_TOLERANCE_PX * footprint
+    best = best_index(result)
+    if close[best]:
+        return float(found.quality[best]) / result.best.quality
+    order = np.lexsort((found.key, -found.quality))
+    matches = order[close[order]]
+    return float(found.quality[matches[0]]) / result.best.quality if len(matches) else None
 
 
 def compare_scene(name: str, supersampling: Optional[int] = None,

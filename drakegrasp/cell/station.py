@@ -411,7 +411,7 @@ def _add_camera(builder, plant, scene_graph, cell: CellLayout):
     """The palm camera: an RgbdSensor at the scenario's ``palm_camera`` config, rendering colour
     and depth with one sample per pixel; the station's colour output supersamples it k x k
     (k = supersampling) where that can change a pixel (:class:`SupersampledColor`; part1's first
-    image 1.5 to 1.6 times faster than the whole view at k = 3, ``drakegrasp bench --scene``).
+    image 1.5 to 1.6 times faster than the whole view at k = 3, ``drakegrasp bench --scene-planning``).
     The vision reads depth at pixel centres only (rendering it k x k finer cost 1.6 s at k = 3)."""
     from pydrake.geometry import RenderEngineVtkParams
 

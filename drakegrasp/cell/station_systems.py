@@ -137,7 +137,7 @@ class SupersampledColor(LeafSystem):
     window of :func:`supersampling_window` replaced by the mean of each pixel's k x k samples
     (:func:`block_means`), rendered by the same renderer with the same rays as the k times finer
     image of the whole view. Outside the window the scene is uniform and the sample is the mean.
-    Measured (``drakegrasp bench --scene``, one run): the window is 0.38 of part1's first image
+    Measured (``drakegrasp bench --scene-planning``, one run): the window is 0.38 of part1's first image
     and 0.15 of the squares', rendered 1.5 to 3.3 times faster than the whole view; against the
     whole view's render 5 to 115 pixels differ (the renderer's single-precision projection moves
     a few samples on edges), the edge models keep their segments with points within 14 um

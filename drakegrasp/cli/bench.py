@@ -1,4 +1,5 @@
-"""``drakegrasp bench``: the planners side by side in one process, medians and ratios."""
+"""``drakegrasp bench``: the planners side by side in one process, medians and ratios; with one flag
+another stage. A thin caller of :mod:`drakegrasp.benchmarks`: parse, run, print."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import argparse
 import json
 
 from drakegrasp.cli.common import check_outputs, save_figure
+from drakegrasp.cli.flags import add_flags
 
 #: Most repeats per case ``--repeats`` takes (a full bench at 7 takes minutes; beyond this, hours).
 MAX_REPEATS = 100
@@ -23,9 +25,9 @@ def repeats(text: str) -> int:
 
 def add_parser(sub) -> None:
     bench = sub.add_parser("bench", help="time the fast planner against the reference, side by side")
-    bench.add_argument("--json", action="store_true", help="print one JSON object")
-    bench.add_argument("--plot", metavar="FILE.png", help="log-log plot of time against n_potential (with --fingers: "
-                       "for each finger count; with --vision: vision time against image size)")
+    add_flags(bench, "--json", "--plot", helps={"--plot": "log-log plot of time against n_potential (with "
+                                                "--finger-counts: for each finger count; with --vision: vision "
+                                                "time against image size)"})
     bench.add_argument("--repeats", type=repeats, default=7, help=f"repeats per case, 1 to {MAX_REPEATS} "
                        "(median reported)")
     bench.add_argument("--quick", action="store_true", help="small sweep (for smoke tests)")
@@ -36,12 +38,12 @@ def add_parser(sub) -> None:
                        help="time execution planning of the parts instead (with --simulate: and a simulated "
                        "execution of each, about a minute apiece)")
     stage.add_argument("--vision", action="store_true",
-                       help="time the fast vision against the readable one on the stored palm camera images, "
-                       "and drakegrasp plan IMAGE.png as a process, instead")
+                       help="time the fast vision against the readable one on the palm camera images (rendered "
+                       "in the station), and drakegrasp plan IMAGE.png as a process, instead")
     stage.add_argument("--pipeline", action="store_true",
-                       help="time the warm pipeline image -> edge model -> plan -> finger positions on part1's stored "
-                       "palm camera image (median and the split per stage) instead")
-    stage.add_argument("--scene", action="store_true",
+                       help="time the warm pipeline image -> edge model -> plan -> finger positions on part1's "
+                       "palm camera image, rendered in the station (median and the split per stage) instead")
+    stage.add_argument("--scene-planning", action="store_true",
                        help="time drakegrasp plan --scene part1 as a process, and compare the palm camera's windowed "
                        "supersampling with the whole view's on the parts and squares, instead")
     stage.add_argument("--planar-check", action="store_true",
@@ -50,21 +52,21 @@ def add_parser(sub) -> None:
                        help="time the full check (execution, lift, loads, shake, margins) of part1, part2 and part3 "
                        "instead, as it was (held in the cell) and as it is (held in the hand's plant), side by side "
                        "(one run each, about a minute each)")
-    stage.add_argument("--fingers", action="store_true",
+    stage.add_argument("--finger-counts", action="store_true",
                        help="time three, four and five fingers (fast planner against the vectorized and reference "
                        "planners) and the friction test alone, instead; --plot draws time against candidates")
     bench.add_argument("--simulate", action="store_true", help="with --execution: simulate each execution too")
     bench.add_argument("--supersampling", type=int, choices=range(1, 9), metavar="K",
-                       help="with --scene: render the stations' windowed images at K x K samples per pixel (the "
-                       "whole-view reference stays at 3)")
+                       help="with --scene-planning: render the stations' windowed images at K x K samples per "
+                       "pixel (the whole-view reference stays at 3)")
     bench.set_defaults(run=run)
 
 
 def _run_stage(args) -> int:
-    """``--vision``, ``--fingers``, ``--pipeline``, ``--scene``, ``--execution``, ``--planar-check`` or
+    """``--vision``, ``--finger-counts``, ``--pipeline``, ``--scene-planning``, ``--execution``, ``--planar-check`` or
     ``--full-check``: medians of that stage, as lines or JSON."""
-    if args.fingers:
-        from drakegrasp.bench_fingers import fingers_figure, run_fingers_bench, summary_lines
+    if args.finger_counts:
+        from drakegrasp.benchmarks.fingers import fingers_figure, run_fingers_bench, summary_lines
 
         check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})
         report = run_fingers_bench(args.repeats, quick=args.quick,
@@ -74,70 +76,63 @@ def _run_stage(args) -> int:
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
         return 0 if all(c["identical"] for c in report["cases"] + report["friction_test"]) else 1
     if args.vision:
-        from drakegrasp.bench_vision import run_vision_bench, summary_lines
+        from drakegrasp.benchmarks.vision import run_vision_bench, summary_lines
 
         check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})
         report = run_vision_bench(args.repeats, freed_memory_kept=bool(getattr(args, "freed_memory_kept", False)),
                                   sizes=bool(args.plot))
         if args.plot:
-            from drakegrasp.bench_vision import sizes_figure
+            from drakegrasp.benchmarks.vision import sizes_figure
 
             save_figure(args.plot, sizes_figure(report), "--plot")
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
         return 0 if all(c["same_structure"] for c in report["cases"] + report.get("sizes", [])) else 1
     if args.pipeline:
-        from drakegrasp.bench_pipeline import run_pipeline_bench, summary_lines
+        from drakegrasp.benchmarks.pipeline import run_pipeline_bench, summary_lines
 
         report = run_pipeline_bench(args.repeats)
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
         return 0 if report["same_plan"] and report["executable"] else 1
-    if args.scene:
-        from drakegrasp.bench_scene import run_scene_bench, summary_lines
+    if args.scene_planning:
+        from drakegrasp.benchmarks.scene import run_scene_bench, summary_lines
 
         report = run_scene_bench(process_runs=args.repeats, supersampling=args.supersampling)
         print(json.dumps(report) if args.json else "\n".join(summary_lines(report)))
         return 0 if report["all_same_best"] else 1
     if args.execution:
-        from drakegrasp.bench_execution import run_execution_bench
+        from drakegrasp.benchmarks.execution import run_execution_bench, summary_lines
 
         report = run_execution_bench(args.repeats, simulate=args.simulate)
-        lines = [f"{c['name']:9s} execution planning {c['execution_planning_s'] * 1e3:6.1f} ms (median of "
-                 f"{report['repeats']}), grasp rank {c['grasp_rank']}"
-                 + (f"; simulated execution {c['execution_wall_s']:.1f} s wall for {c['simulated_s']:.1f} s "
-                    f"simulated, lifted {c['lifted']}, slip {c['slip_m'] * 1e3:.2f} mm" if args.simulate else "")
-                 for c in report["cases"]]
     elif args.full_check:
-        from drakegrasp.bench_execution import full_check_lines, run_full_check_bench
+        from drakegrasp.benchmarks.full_check import run_full_check_bench, summary_lines
 
         report = run_full_check_bench()
-        lines = full_check_lines(report)
     else:
-        from drakegrasp.sim.planar_check import time_planar_check
+        from drakegrasp.benchmarks.planar_check import summary_lines, time_planar_check
 
         report = time_planar_check()
-        lines = [f"{name:12s} planar check {r['median_s']:.2f} s wall per grasp (median of {len(r['check_s'])}), "
-                 f"build {r['build_s']:.2f} s, verdicts {r['verdicts']}" for name, r in report.items()]
+    lines = summary_lines(report)
     print(json.dumps(report) if args.json else "\n".join(lines))
     return 0
 
 
 def run(args) -> int:
-    from drakegrasp.bench import run_bench
+    from drakegrasp.benchmarks.planners import run_bench
     from drakegrasp.errors import InvalidParameterError
 
     if args.simulate and not args.execution:
         raise InvalidParameterError("--simulate goes with --execution")
-    if args.supersampling is not None and not args.scene:
-        raise InvalidParameterError("--supersampling goes with --scene")
-    if (args.execution or args.planar_check or args.full_check or args.vision or args.fingers or args.pipeline
-            or args.scene):
+    if args.supersampling is not None and not args.scene_planning:
+        raise InvalidParameterError("--supersampling goes with --scene-planning")
+    if (args.execution or args.planar_check or args.full_check or args.vision or args.finger_counts or args.pipeline
+            or args.scene_planning):
         return _run_stage(args)
 
     check_outputs({"--plot": args.plot}, suffixes={"--plot": ".png"})
     report = run_bench(args.repeats, quick=args.quick, progress=None if args.json else print,
                        freed_memory_kept=bool(getattr(args, "freed_memory_kept", False)))
     if args.plot:
-        from drakegrasp.viz.plot import sweep_figure
+        from drakegrasp.benchmarks.planners import sweep_figure
 
         save_figure(args.plot, sweep_figure(report["sweep"]), "--plot")
     if args.json:

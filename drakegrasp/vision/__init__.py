@@ -15,7 +15,7 @@ on the palm camera's images in ``tests/data/vision``):
   edge's and piece's geometry in one pass; numpy and OpenCV only (scipy's import alone costs
   a command-line process about a quarter of a second). On the palm camera's 1280 x 960
   images of the real parts it takes 12 to 15 ms warm where the readable one takes 55 to 65
-  ms (``drakegrasp.bench_vision``, a quiet moment of the shared 2-core machine).
+  ms (``drakegrasp.benchmarks.vision``, a quiet moment of the shared 2-core machine).
 """
 
 from __future__ import annotations

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -14,10 +16,10 @@ def _cases():
     for name in ("square-1", "plate-holes", "part2", "triangle"):
         inp = load_planning_input(example=name)
         yield name, inp.model, inp.planner_params
-    from drakegrasp.bench_pipeline import load_case, pipeline_inputs
+    from drakegrasp.benchmarks.pipeline import load_case, pipeline_inputs
     from drakegrasp.vision import edge_model_from_image
 
-    inputs = pipeline_inputs(load_case())
+    inputs = pipeline_inputs(load_case(folder=Path(__file__).resolve().parents[1] / "data" / "vision"))
     model = edge_model_from_image(inputs["grey"], inputs["scale"], inputs["vision_params"], frame="T",
                                   depth_ratio=inputs["depth_ratio"])
     yield "part1-a image", model, inputs["planner_params"]

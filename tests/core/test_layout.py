@@ -16,8 +16,8 @@ PACKAGE = Path(__file__).resolve().parents[2] / "drakegrasp"
 CORE = ("drakegrasp.geometry", "drakegrasp.catalog", "drakegrasp.hardware", "drakegrasp.vision",
         "drakegrasp.planning", "drakegrasp.modelgen", "drakegrasp.execution", "drakegrasp.verification",
         "drakegrasp.config", "drakegrasp.errors",
-        "drakegrasp.inputs", "drakegrasp.bench", "drakegrasp.heap", "drakegrasp.viz.plot",
-        "drakegrasp.bench_vision", "drakegrasp.suites", "drakegrasp.cli.plan", "drakegrasp.cli.common")
+        "drakegrasp.inputs", "drakegrasp.heap", "drakegrasp.viz.plot",
+        "drakegrasp.suites", "drakegrasp.cli.plan", "drakegrasp.cli.common", "drakegrasp.cli.flags")
 #: Modules the core reaches only on a path that needs Drake (plan --scene, plan --verify): checked separately.
 DRAKE_ONLY_CALLS = {"drakegrasp.cli.plan": {"drakegrasp.cell.camera_planning", "drakegrasp.cli.scene",
                                             "drakegrasp.sim.planar_check"}}
@@ -162,3 +162,11 @@ def test_the_drake_layer_never_imports_a_front_end():
     for name in layer:
         up = sorted(t for t in edges[name] if in_packages(t, FRONT_ENDS))
         assert not up, f"{name} of the Drake layer imports the front end {', '.join(up)}"
+
+
+def test_only_the_bench_command_imports_the_benchmarks():
+    edges, _ = graph()
+    assert "drakegrasp.benchmarks.planners" in edges["drakegrasp.cli.bench"]
+    for name, targets in edges.items():
+        if name != "drakegrasp.cli.bench" and not name.startswith("drakegrasp.benchmarks"):
+            assert not any(t.startswith("drakegrasp.benchmarks") for t in targets), f"{name} imports the benchmarks"

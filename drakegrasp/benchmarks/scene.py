@@ -1,24 +1,19 @@
 """Benchmark: scene start-up, and the windowed supersampling of the palm camera against the whole view.
 
-``drakegrasp plan --scene NAME`` is timed as a whole process (a fresh interpreter each run,
-bytecode cached as an installed package has it). Then, for each scene, the station's colour
+``drakegrasp plan --scene NAME`` is timed as a whole process
+(:func:`drakegrasp.benchmarks.processes.time_scene_process`). Then, for each scene, the station's colour
 image (supersampled only in the window where that can change a pixel,
 :class:`drakegrasp.cell.station_systems.SupersampledColor`) is rendered beside the k x k finer
 render of the whole view binned as before, and both are planned: the report says how many
 pixels differ and by how much, how the two edge models differ
-(:func:`drakegrasp.bench_vision.compare_models`), how far each model's points lie from the
+(:func:`drakegrasp.benchmarks.vision.compare_models`), how far each model's points lie from the
 part's true outline, and whether the best grasps are the same. Nothing is printed: the report
 is returned (Drake layer: it builds stations).
 """
 
 from __future__ import annotations
 
-import json
 import os
-import statistics
-import subprocess
-import sys
-import tempfile
 import time
 from typing import Optional
 
@@ -35,8 +30,6 @@ REFERENCE_SUPERSAMPLING = 3
 #: of a contact of the other (edge points are about two pixels apart, so a neighbouring edge
 #: point is a different grasp) and they are of the same type.
 SAME_GRASP_TOLERANCE_PX = 0.25
-#: Wall-clock limit (s) of one ``drakegrasp plan --scene`` process.
-PROCESS_TIMEOUT_S = 300.0
 
 
 def scene_scenario(name: str):
@@ -69,17 +62,29 @@ def outline_distance(model, view, depth_free: bool = True) -> dict:
 
 
 def quality_in(result, contacts: np.ndarray, footprint: float) -> Optional[float]:
-    """Q_g, over ``result``'s best Q_g, of the immobilizing grasp of ``result`` whose contacts lie
-    within ``SAME_GRASP_TOLERANCE_PX`` of ``contacts`` (N x 2, in the result's model frame), or
-    None when it has none: how good one plan's choice is in the other plan."""
-    from drakegrasp.planning import ranked_grasps
+    """Q_g, over ``result``'s best Q_g, of the first immobilizing grasp of ``result`` in rank order
+    (the best, then by decreasing Q_g as :func:`drakegrasp.planning.ranked_grasps` orders them)
+    whose contacts lie within ``SAME_GRASP_TOLERANCE_PX`` of ``contacts`` (N x 2, in the result's
+    model frame), or None when it has none: how good one plan's choice is in the other plan.
 
-    for grasp in ranked_grasps(result):
-        c = np.array([f.contact for f in grasp.fingers])
-        if len(c) == len(contacts) and np.linalg.norm(c[:, None] - contacts[None], axis=2).min(axis=1).max() \
-                <= SAME_GRASP_TOLERANCE_PX * footprint:
-            return grasp.quality / result.best.quality
-    return None
+    Read from the immobilizing set's arrays: building every grasp (and its robustness) would
+    take gigabytes on a part's hundreds of thousands of grasps."""
+    from drakegrasp.planning.planner import best_index
+
+    found, ctx = result.immobilizing, result.context
+    if result.best is None or found is None or ctx is None or len(found) == 0:
+        return None
+    c = ctx.points.contacts[found.points]  # (grasps, fingers, 2)
+    if c.shape[1] != len(contacts):
+        return None
+    offsets = np.linalg.norm(c[:, :, None] - np.asarray(contacts)[None, None], axis=3).min(axis=2).max(axis=1)
+    close = offsets <= SAME_GRASP_TOLERANCE_PX * footprint
+    best = best_index(result)
+    if close[best]:
+        return float(found.quality[best]) / result.best.quality
+    order = np.lexsort((found.key, -found.quality))
+    matches = order[close[order]]
+    return float(found.quality[matches[0]]) / result.best.quality if len(matches) else None
 
 
 def compare_scene(name: str, supersampling: Optional[int] = None,
@@ -93,7 +98,7 @@ def compare_scene(name: str, supersampling: Optional[int] = None,
     default's whole view."""
     from dataclasses import replace
 
-    from drakegrasp.bench_vision import compare_models
+    from drakegrasp.benchmarks.vision import compare_models
     from drakegrasp.cell.camera import render_palm_camera, view_of
     from drakegrasp.cell.camera_planning import plan_camera_image, planner_params_for
     from drakegrasp.cell.station import make_station
@@ -151,32 +156,12 @@ def compare_scene(name: str, supersampling: Optional[int] = None,
             "best": {"windowed": best(rw), "whole": best(rv)}}
 
 
-def time_scene_process(name: str = PROCESS_SCENE, runs: int = PROCESS_RUNS) -> dict:
-    """Median wall-clock seconds of ``drakegrasp plan --scene NAME --json`` as a process (bytecode
-    cached in a private folder after a first run that fills it), with the stage timings of its
-    last run."""
-    seconds, report = [], {}
-    with tempfile.TemporaryDirectory(prefix="drakegrasp-pyc-") as cache:
-        env = {**os.environ, "PYTHONPYCACHEPREFIX": cache}
-        env.pop("PYTHONDONTWRITEBYTECODE", None)
-        for run in range(runs + 1):
-            t = time.perf_counter()
-            done = subprocess.run([sys.executable, "-m", "drakegrasp.cli", "plan", "--scene", name, "--json"],
-                                  capture_output=True, text=True, timeout=PROCESS_TIMEOUT_S, env=env, check=False)
-            dt = time.perf_counter() - t
-            if done.returncode != 0:
-                return {"name": name, "error": (done.stderr.strip().splitlines() or [""])[-1]}
-            if run:
-                seconds.append(dt)
-            report = json.loads(done.stdout)
-    return {"name": name, "runs": runs, "process_s": statistics.median(seconds), "process_min_s": min(seconds),
-            "process_max_s": max(seconds), "all_s": seconds, "timings_s": report.get("timings_s", {})}
-
-
 def run_scene_bench(scenes: tuple[str, ...] = SCENES, process_runs: int = PROCESS_RUNS,
                     supersampling: Optional[int] = None) -> dict:
     """The scene process timed (none with ``process_runs`` 0) and every scene compared (at
     ``supersampling``, see :func:`compare_scene`); the report."""
+    from drakegrasp.benchmarks.processes import time_scene_process
+
     process = time_scene_process(PROCESS_SCENE, process_runs) if process_runs > 0 else None
     cases = [compare_scene(name, supersampling, REFERENCE_SUPERSAMPLING) for name in scenes]
     return {"process": process, "cases": cases, "all_same_best": all(c["same_best"] for c in cases),

@@ -37,7 +37,7 @@ def _inputs(name: str):
     prisms, density = part_prisms(name)
     mass = density * sum(p.footprint.area * (p.z_top - p.z_bottom) for p in prisms)
     facts = part_facts(name, mass, tip.name, get_example(name).height)
-    inp = load_planning_input(example=name, finger_radius=tip.contact_radius(facts))
+    inp = load_planning_input(example=name)  # R_f: the part's own (catalog.settings), the tip's contact radius
     result = plan(inp.model, inp.planner_params)
     grasps = [(np.array([R @ f.contact + t for f in g.fingers]), np.array([R @ f.normal for f in g.fingers]))
               for g in ranked_grasps(result, 20)]

@@ -84,6 +84,7 @@ def pipeline_inputs(case: dict) -> dict:
 
     from drakegrasp.catalog import get_example
     from drakegrasp.catalog.bodies import part_prisms
+    from drakegrasp.catalog.settings import grasp_settings
     from drakegrasp.config import PlannerParams, VisionParams
     from drakegrasp.execution.facts import fingertip_of, part_facts
     from drakegrasp.modelgen import default_fingertip
@@ -100,8 +101,9 @@ def pipeline_inputs(case: dict) -> dict:
     prisms, density = part_prisms(name)
     mass = density * sum(p.footprint.area * (p.z_top - p.z_bottom) for p in prisms)
     facts = part_facts(name, mass, tip.name, float(case["part_height"]))
-    params = replace(PlannerParams(), finger_radius=tip.contact_radius(facts),
-                     path_displacement=example.path_displacement, n_fingers=example.n_fingers)
+    own = grasp_settings(name, tip.name)
+    params = replace(PlannerParams(), finger_radius=own.finger_radius, path_displacement=own.path_displacement,
+                     n_fingers=own.n_fingers)
     return {"grey": np.ascontiguousarray(grey[::-1]),
             "scale": ImageScale.from_intrinsics(k["fx"], k["fy"], k["cx"], grey.shape[0] - 1 - k["cy"],
                                                 camera_height=distance),

@@ -21,13 +21,13 @@ N_GRASPS = 3
 def time_planar_check(names=NAMES, n_grasps: int = N_GRASPS, params=None) -> dict:
     """Wall time of the planar check on built-in shapes: for each, the check built once, then its
     ``n_grasps`` best grasps checked one after the other (``params``: a
-    :class:`~drakegrasp.verification.verdict.PlanarCheckParams`, None for the defaults). Returns,
+    :class:`~drakegrasp.verification.planar_params.PlanarCheckParams`, None for the defaults). Returns,
     per name, the build time and each check's wall time and processor time (s), their medians,
     the plant's time step (s) and the simulated time (s) of a check."""
     from drakegrasp.inputs import load_planning_input
     from drakegrasp.planning import plan
     from drakegrasp.sim.planar_check import PlanarCheck, part_body
-    from drakegrasp.verification import ranked
+    from drakegrasp.verification.ranking import ranked
 
     out = {}
     for name in names:

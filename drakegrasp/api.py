@@ -145,7 +145,15 @@ def run_suite(suite, out, *, workers: Optional[int] = None, scheduler: Optional[
         if session.folder_as_it_was:
             raise RunsLostError(f"{lost}; {out} is as it was", summary["lost"])
         if media:
-            session.media(capture_media)
+            import logging
+
+            drake_log = logging.getLogger("drake")  # no "Meshcat listening ..." line per recording
+            level = drake_log.level
+            drake_log.setLevel(max(level, logging.WARNING))
+            try:
+                session.media(capture_media)
+            finally:
+                drake_log.setLevel(level)
         report = session.report(media=media)
     if summary["lost"]:
         raise RunsLostError(f"{lost}; resume=True runs them again", summary["lost"], report)

@@ -25,6 +25,7 @@ from typing import Optional
 import numpy as np
 
 from drakegrasp.cell.camera import FirstView, first_view
+from drakegrasp.geometry.edges import rotated_model
 
 
 @dataclass(frozen=True)
@@ -83,11 +84,24 @@ def _moved(result, R: np.ndarray, t: np.ndarray, frame: str):
     return replace(result, frame=frame, best=replace(result.best, fingers=fingers))
 
 
+#: Yaw (rad) of the camera about the table's z below which its image axes are taken as the
+#: table's (the cell's palm camera looks straight down with x along T's x; a believed pose that
+#: is off by a yaw error turns the image's edge model by that yaw).
+CAMERA_YAW_TOLERANCE = 1e-9
+
+
+def camera_yaw(X_TC) -> float:
+    """The camera's yaw (rad) about the table's z: the angle of its x axis in the table's plane."""
+    X_TC = np.asarray(X_TC, float)
+    return float(np.arctan2(X_TC[1, 0], X_TC[0, 0]))
+
+
 def plan_camera_image(view: FirstView, planner_params, spacing: float, vision_params=None, planner: str = "fast",
                       edges_at_depth: bool = True):
     """Plan on the view's grey image: the result in T, and the edge model (see :class:`CameraPlan`).
 
-    The pixels are mapped onto the plane of the part's top; with ``edges_at_depth`` (the
+    The pixels are mapped onto the plane of the part's top, turned by the camera's yaw
+    (:func:`camera_yaw`: a believed pose's yaw error turns the plan with it); with ``edges_at_depth`` (the
     default) each edge point is then moved to the depth of its own level (the RGB-D camera's
     depth image, :func:`drakegrasp.vision.camera.edge_surface_ratio`), so that a stepped
     part's lower edges are not displaced by parallax. Measured (seed 1): the best grasp's
@@ -108,6 +122,9 @@ def plan_camera_image(view: FirstView, planner_params, spacing: float, vision_pa
     ratio = edge_surface_ratio(np.ascontiguousarray(image.depth[::-1]), distance) if edges_at_depth else None
     model = edge_model_from_image(np.ascontiguousarray(image.gray[::-1]), scale, vparams, frame="T",
                                   depth_ratio=ratio)
+    yaw = camera_yaw(image.X_TC)
+    if abs(yaw) > CAMERA_YAW_TOLERANCE:  # the image's axes are the camera's: turn them into T's
+        model = rotated_model(model, yaw)
     result = plan(model, planner_params, planner=planner)
     return _moved(result, np.eye(2), image.X_TC[:2, 3].copy(), "T"), model
 

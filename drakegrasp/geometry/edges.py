@@ -229,3 +229,23 @@ def arc_offset_motion(arc: Arc, g: np.ndarray, displacement: float) -> np.ndarra
         angle = np.where(radius > 0, math.copysign(1.0, arc.sweep) * displacement / radius, 0.0)
     c, s = np.cos(angle), np.sin(angle)
     return center + np.stack([c * rel[:, 0] - s * rel[:, 1], s * rel[:, 0] + c * rel[:, 1]], axis=1)
+
+
+def rotated_model(model: EdgeModel, angle: float) -> EdgeModel:
+    """``model`` turned by ``angle`` (rad) about its frame's origin: every point, tangent and
+    normal, and the material (curvatures and point order are unchanged). An image's edge model
+    has no analytic primitives; a segment's primitive, where there is one, is refused."""
+    import shapely.affinity
+
+    if any(seg.primitive is not None for seg in model.segments):
+        raise ValueError("rotated_model turns image edge models, which have no analytic primitives")
+    c, s = math.cos(angle), math.sin(angle)
+    R = np.array([[c, -s], [s, c]])
+    turn = lambda a: np.asarray(a, float) @ R.T  # noqa: E731
+    edges = tuple(Edge(e.kind, turn(e.points), turn(e.tangents), turn(e.normals), e.curvature) for e in model.edges)
+    segments = tuple(Segment(seg.kind, seg.edge_index, seg.edge_kind, turn(seg.contacts), turn(seg.tangents),
+                             turn(seg.normals), seg.curvature, None, seg.arc_lengths, seg.point_indices)
+                     for seg in model.segments)
+    material = shapely.affinity.rotate(model.material, angle, origin=(0.0, 0.0), use_radians=True)
+    return EdgeModel(edges, segments, model.spacing, material, model.frame, model.pixel_size, model.source,
+                     dict(model.info))

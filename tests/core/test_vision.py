@@ -320,3 +320,26 @@ def test_edge_depth_ratio_reads_each_borders_own_level():
     assert np.allclose(ratio(border, normals), 1.0)
     with pytest.raises(InvalidParameterError, match="plane distance"):
         edge_surface_ratio(depth, plane_distance=0.0)
+
+
+def test_a_rotated_image_model_plans_the_rotated_grasp():
+    """``rotated_model`` (a believed camera yaw): the same candidates and verdicts, the best
+    grasp's contacts turned with the model; a model with analytic primitives is refused."""
+    from drakegrasp.config import PlannerParams
+    from drakegrasp.geometry.edges import edge_model_from_shape, rotated_model
+    from drakegrasp.planning import plan
+
+    ex = get_example("square-2")
+    img = render_shape(ex.shape, ex.render_pixel_size)
+    model = edge_model_from_image(img.image, img.scale, VisionParams(spacing=ex.spacing))
+    params = PlannerParams(finger_radius=ex.finger_radius, path_displacement=ex.path_displacement,
+                           robust_samples=0)
+    angle = 0.01
+    base, turned = plan(model, params), plan(rotated_model(model, angle), params)
+    assert (turned.n_potential, turned.n_immobilizing) == (base.n_potential, base.n_immobilizing)
+    R = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    expected = np.array([f.contact for f in base.best.fingers]) @ R.T
+    assert np.allclose([f.contact for f in turned.best.fingers], expected, atol=1e-12)
+    assert rotated_model(model, angle).material.area == pytest.approx(model.material.area, rel=1e-12)
+    with pytest.raises(ValueError, match="primitives"):
+        rotated_model(edge_model_from_shape(ex.shape, ex.spacing), angle)

@@ -175,3 +175,24 @@ def test_edges_at_depth_remove_the_parallax_of_a_stepped_parts_lower_levels(name
     concave = at_depth["segment_match"]["concave"]
     assert concave["outline_matched"] == concave["outline"] and concave["camera_unmatched"] == 0
     assert concave["outline_split"] == 0
+
+
+def test_a_believed_camera_yaw_turns_the_camera_plan_about_the_camera():
+    """The image's axes are the camera's: a believed pose off by a yaw turns the plan in T about
+    the camera's axis by that yaw (before, the yaw was dropped and only the position used)."""
+    from drakegrasp.cell.camera import first_view
+    from drakegrasp.cell.camera_planning import camera_yaw, plan_camera_image, planner_params_for
+
+    view = first_view(Scenario(part="square-2", pose=PlanarPose(0.004, 0.002, 0.3)))
+    params, spacing = planner_params_for(view)
+    params = replace(params, robust_samples=0)
+    yaw = 0.01
+    c, s = np.cos(yaw), np.sin(yaw)
+    X_TC = view.image.X_TC.copy()
+    X_TC[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ X_TC[:3, :3]
+    believed = replace(view, image=replace(view.image, X_TC=X_TC))
+    assert abs(camera_yaw(view.image.X_TC)) < 1e-12 and camera_yaw(X_TC) == pytest.approx(yaw)
+    (base, _), (turned, _) = plan_camera_image(view, params, spacing), plan_camera_image(believed, params, spacing)
+    p = X_TC[:2, 3]
+    expected = (np.array([f.contact for f in base.best.fingers]) - p) @ np.array([[c, -s], [s, c]]).T + p
+    assert np.allclose([f.contact for f in turned.best.fingers], expected, atol=1e-9)

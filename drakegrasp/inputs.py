@@ -36,9 +36,10 @@ from drakegrasp.geometry.edges import CONCAVE, EdgeModel, edge_model_from_shape,
 #: Settings an outline drawing is planned with unless flags say otherwise
 #: (:func:`~drakegrasp.catalog.settings.outline_settings`): the real parts' s = 0.8 mm and
 #: dg = 1.6 mm, R_f = 3.3 mm (the grooved fingertip on a solid part), m.
-OUTLINE_SPACING = outline_settings().spacing
-OUTLINE_PATH_DISPLACEMENT = outline_settings().path_displacement
-OUTLINE_FINGER_RADIUS = outline_settings().finger_radius
+_OUTLINE = outline_settings()
+OUTLINE_SPACING = _OUTLINE.spacing
+OUTLINE_PATH_DISPLACEMENT = _OUTLINE.path_displacement
+OUTLINE_FINGER_RADIUS = _OUTLINE.finger_radius
 #: File name endings read as outline drawings (anything else is an image).
 OUTLINE_SUFFIXES = (".dxf", ".svg")
 #: numpy dtype kinds a depth array may have: signed and unsigned integers, floats (real numbers).

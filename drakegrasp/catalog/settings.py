@@ -27,23 +27,14 @@ OUTLINE_KIND = "solid"
 
 @dataclass(frozen=True)
 class GraspSettings:
-    """What a part is planned with (lengths in m).
-
-    ``finger_radius`` is the planner's R_f (the radius at which the fingertip meets the edge),
-    ``tip_radius`` the fingertip's own radius (None for a numerical example, whose R_f is the
-    paper's), ``spacing`` the edge point spacing s, ``path_displacement`` dg.
-    """
+    """What a part is planned with (lengths in m): ``finger_radius`` the planner's R_f (the
+    radius at which the fingertip meets the edge), ``spacing`` the edge point spacing s,
+    ``path_displacement`` dg."""
 
     finger_radius: float
     spacing: float
     path_displacement: float
     n_fingers: int
-    fingertip: Optional[str] = None
-    tip_radius: Optional[float] = None
-
-    def to_dict(self) -> dict:
-        return {"fingertip": self.fingertip, "tip_radius": self.tip_radius, "finger_radius": self.finger_radius,
-                "spacing": self.spacing, "path_displacement": self.path_displacement, "n_fingers": self.n_fingers}
 
 
 def _fingertip(name: Optional[str], default: str) -> str:
@@ -68,11 +59,11 @@ def grasp_settings(name: str, fingertip: Optional[str] = None, scale: float = 1.
     example = get_example(name, scale=scale)
     spec = PARTS.get(name)
     if spec is None:
-        return GraspSettings(example.finger_radius, example.spacing, example.path_displacement, example.n_fingers,
-                             _fingertip(fingertip, EXAMPLE_FINGERTIP), None)
+        _fingertip(fingertip, EXAMPLE_FINGERTIP)  # a bad name is refused here too
+        return GraspSettings(example.finger_radius, example.spacing, example.path_displacement, example.n_fingers)
     tip = _fingertip(fingertip, spec.fingertip)
     return GraspSettings(contact_radius(tip, spec.kind, spec.thickness) * scale, example.spacing,
-                         example.path_displacement, example.n_fingers, tip, FINGERTIP_RADIUS[tip] * scale)
+                         example.path_displacement, example.n_fingers)
 
 
 def outline_settings(fingertip: str = EXAMPLE_FINGERTIP) -> GraspSettings:
@@ -80,5 +71,4 @@ def outline_settings(fingertip: str = EXAMPLE_FINGERTIP) -> GraspSettings:
     parts' s = 0.8 mm and dg = 1.6 mm, and the radius of ``fingertip`` on a solid part
     (3.3 mm for the grooved tip)."""
     tip = _fingertip(fingertip, EXAMPLE_FINGERTIP)
-    return GraspSettings(contact_radius(tip, OUTLINE_KIND, 0.0), PART_SPACING, PART_PATH_DISPLACEMENT, 3, tip,
-                         FINGERTIP_RADIUS[tip])
+    return GraspSettings(contact_radius(tip, OUTLINE_KIND, 0.0), PART_SPACING, PART_PATH_DISPLACEMENT, 3)

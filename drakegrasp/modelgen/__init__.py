@@ -12,6 +12,7 @@ from pathlib import Path
 
 from drakegrasp.catalog import example_names
 from drakegrasp.catalog.bodies import part_prisms
+from drakegrasp.catalog.settings import default_fingertip
 from drakegrasp.geometry import mesh
 from drakegrasp.hardware import package
 from drakegrasp.hardware.fingertips import FINGERTIPS
@@ -24,7 +25,6 @@ from drakegrasp.hardware.hand import GROOVE_DEPTH
 
 #: Files of the package written by hand, not by the generator.
 HAND_WRITTEN = (package.SCENARIOS_YAML,)
-from drakegrasp.catalog.settings import default_fingertip
 
 
 def package_xml() -> str:

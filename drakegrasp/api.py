@@ -113,12 +113,12 @@ def execute(scene, rank: Optional[int] = None, meshcat=None, verify_top: Optiona
     the planar check holds (``execute --verify planar --verify-top K``)."""
     from drakegrasp.errors import InvalidParameterError
     from drakegrasp.sim.execute import execute as execute_scene
-    from drakegrasp.verification.loop import MAX_VERIFY_TOP
+    from drakegrasp.verification.loop import check_top
 
-    if verify_top is not None and (rank is not None or isinstance(verify_top, bool) or
-                                   not isinstance(verify_top, int) or not 1 <= verify_top <= MAX_VERIFY_TOP):
-        raise InvalidParameterError(f"verify_top must be a whole number from 1 to {MAX_VERIFY_TOP}, without rank; "
-                                    f"got {verify_top!r}")
+    if verify_top is not None:  # refused before the cell is built
+        if rank is not None:
+            raise InvalidParameterError(f"verify_top {verify_top!r} chooses the grasp: give it without rank")
+        check_top(verify_top)
     return execute_scene(_scenario(scene), rank=rank, meshcat=meshcat, verify_top=verify_top)
 
 

@@ -159,7 +159,7 @@ def planner_order(result: PlanResult, top: Optional[int] = None) -> list[int]:
     best = best_index(result)
     by_quality = [int(i) for i in np.lexsort((found.key, -found.quality)) if i != best]
     window = by_quality[: len(by_quality) if top is None else max(0, ORDER_WINDOW * top)]
-    fill_robustness(ctx, found, window)
+    fill_robustness(ctx, found, [best] + window)
     if len(found.robustness) == len(found):
         threshold = ctx.params.robustness_threshold
         window = sorted(window, key=lambda i: not (found.robustness[i] >= threshold))  # passing first
@@ -172,12 +172,9 @@ def ranked_grasps(result: PlanResult, count: Optional[int] = None) -> list[Grasp
     optimum first, matched by its grasp points, so in the model's frame), as Grasps with their
     robustness. ``count`` limits how many are built."""
     found, ctx = result.immobilizing, result.context
-    order = planner_order(result, count)
+    order = planner_order(result, count)  # their robustness evaluated
     if not order:
         return []
-    from drakegrasp.planning.robustness import fill_robustness
-
-    fill_robustness(ctx, found, order)
     holder = Evaluation(n_potential=result.n_potential, n_trials=result.n_trials, rejected=result.rejected,
                         found=found)
     return [_grasp(ctx, holder, int(i)) for i in order]

@@ -19,7 +19,7 @@ def verified_execution_plan(camera_plan, facts, tip, height_at, params, q_refere
 
     from drakegrasp.execution.plan import ExecutionPlan, plan_execution
     from drakegrasp.sim.planar_check import PlanarCheck, part_body
-    from drakegrasp.verification.loop import first_that_holds
+    from drakegrasp.verification.loop import first_that_holds, why_passed_over
 
     result = camera_plan.camera
     shift = camera_plan.X_T_camera_model[:2, 3]
@@ -40,14 +40,9 @@ def verified_execution_plan(camera_plan, facts, tip, height_at, params, q_refere
     check = PlanarCheck(part_body(camera_plan.camera_model, None, check_params), planner.finger_radius,
                         planner.n_fingers, check_params)
     loop = first_that_holds(result, check, top, accept=accept)
-    skipped = [{"rank": c.rank - 1, "reason": c.reason or _why(c)} for c in loop.passed_over]
+    skipped = [{"rank": c.rank - 1, "reason": why_passed_over(c)} for c in loop.passed_over]
     if loop.chosen is None:
         return ExecutionPlan(None, [], None, skipped, loop.message, 0.0), loop
     plan = plans[-1]  # the chosen grasp is the last one accepted: the loop stops when it holds
     plan.grasp_rank, plan.skipped = loop.chosen.rank - 1, skipped
     return plan, loop
-
-
-def _why(candidate) -> str:
-    reasons = candidate.verdict.reasons if candidate.verdict is not None else ()
-    return reasons[0] if reasons else (candidate.verdict.verdict if candidate.verdict is not None else "")

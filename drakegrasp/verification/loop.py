@@ -74,13 +74,21 @@ class LoopResult:
         if not self.passed_over:
             return "the planner's optimum held in the contact check"
         return (f"grasp {self.chosen.rank} of the planner's order held; passed over "
-                + "; ".join(f"{c.rank} ({_why(c)})" for c in self.passed_over))
+                + "; ".join(f"{c.rank} ({why_passed_over(c)})" for c in self.passed_over))
 
 
-def _why(c: Candidate) -> str:
+def why_passed_over(c: Candidate) -> str:
+    """The first reason a candidate was passed over: its refusal or why it was not simulated, else
+    the check's first reason (or its verdict)."""
     if c.verdict is None:
         return c.reason
     return c.verdict.reasons[0] if c.verdict.reasons else c.verdict.verdict
+
+
+def check_top(top) -> None:
+    """Refuse a ``top`` (``--verify-top``) that is not a whole number from 1 to ``MAX_VERIFY_TOP``."""
+    if isinstance(top, bool) or not isinstance(top, int) or not 1 <= top <= MAX_VERIFY_TOP:
+        raise InvalidParameterError(f"--verify-top must be a whole number from 1 to {MAX_VERIFY_TOP}, got {top!r}")
 
 
 def first_that_holds(result, check, top: int = 5, accept=None) -> LoopResult:
@@ -92,8 +100,7 @@ def first_that_holds(result, check, top: int = 5, accept=None) -> LoopResult:
     from drakegrasp.planning.planner import planner_order
     from drakegrasp.verification.ranking import geometry_of as _geometry
 
-    if isinstance(top, bool) or not isinstance(top, int) or not 1 <= top <= MAX_VERIFY_TOP:
-        raise InvalidParameterError(f"--verify-top must be a whole number from 1 to {MAX_VERIFY_TOP}, got {top!r}")
+    check_top(top)
     found = result.immobilizing
     passed: list[Candidate] = []
     for rank, index in enumerate(planner_order(result, top), start=1):

@@ -41,3 +41,4 @@ def test_a_bad_setting_or_name_is_one_clear_error():
         drakegrasp.verify(example="square-2", check="deep")
     with pytest.raises(InvalidParameterError, match="unknown setting.*depth"):
         drakegrasp.plan(example="square-2", depth=True)  # the depth image's name is depth_image
+

@@ -46,8 +46,6 @@ CAMERA_RUN_CHECK = replace(PlanarCheckParams(), max_settle_displacement=PlanarCh
                            max_settle_rotation=PlanarCheckParams.max_rotation)
 
 
-#: Resolution (dots per inch) of the media's outline drawing (the plan plot's is the media step's).
-MEDIA_DPI = 80
 #: Key of a media run's plots in ``media`` (drawn by :mod:`drakegrasp.suites.media`, not here).
 PLOTS = "plots"
 
@@ -162,33 +160,6 @@ def _png_of_image(image: np.ndarray) -> bytes:
     if not ok:
         raise RuntimeError("could not encode the image as PNG")
     return data.tobytes()
-
-
-def _png_of_figure(figure) -> bytes:
-    import io
-
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=MEDIA_DPI)
-    return buffer.getvalue()
-
-
-def _outline_figure(model, title: str):
-    """A Figure of the input outline (the edge model's material, holes included), in mm."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(4.5, 4.0))
-    ax = fig.subplots()
-    material = model.material
-    for ring, fill in [(material.exterior, "#d9d9d9"), *[(r, "white") for r in material.interiors]]:
-        xy = np.asarray(ring.coords) * 1e3
-        ax.fill(xy[:, 0], xy[:, 1], color=fill, zorder=0)
-        ax.plot(xy[:, 0], xy[:, 1], color="k", lw=1.0)
-    ax.set_aspect("equal")
-    ax.set_xlabel(f"x_{model.frame} (mm)")
-    ax.set_ylabel(f"y_{model.frame} (mm)")
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    return fig
 
 
 def _plan_media(media, model, result, title: str) -> None:
@@ -332,7 +303,8 @@ def _direct_run(spec, row: dict, media=None) -> None:
 
             media["input.png"] = _png_of_image(cv2.cvtColor(cv2.imread(path, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB))
         else:
-            media["input.png"] = _png_of_figure(_outline_figure(model, f"{spec.id}: {spec.kind} {spec.target}"))
+            media.setdefault(PLOTS, {})["input.png"] = {"kind": "outline", "model": model,
+                                                        "title": f"{spec.id}: {spec.kind} {spec.target}"}
     result = plan(model, params)
     row.update({"plan": _plan_summary(result), "planner_on_true_outline": None})
     _plan_media(media, model, result, f"{spec.id}: {spec.kind} {spec.target}")
@@ -377,8 +349,9 @@ def capture_media(spec) -> dict:
     it), "files": {name: bytes or str}, "plots": {name: data}, "seconds": wall time}``. The files
     (whichever the run reached): ``input.png`` (the image the planner got, or a drawing of the
     input outline) and ``recording.html`` (Meshcat's static page of the check's recording); the
-    plots: ``plan.png``'s data (``{"kind": "plan", "model", "result", "title"}``), which
-    :func:`drakegrasp.suites.media.draw_plots` turns into the file on the same worker. A failure
+    plots: ``plan.png``'s data (``{"kind": "plan", "model", "result", "title"}``) and, for an
+    outline run, ``input.png``'s (``{"kind": "outline", "model", "title"}``), which
+    :func:`drakegrasp.suites.media.draw_plots` turns into the files on the same worker. A failure
     is in the row, never an exception."""
     t = time.perf_counter()
     files: dict = {}

@@ -22,7 +22,7 @@ from drakegrasp.suites.executors import on_worker
 from drakegrasp.suites.folder import MEDIA_MANIFEST, SuiteFolder, claimed
 from drakegrasp.suites.report import row_digest, suite_rows, worst_runs
 
-#: Resolution (dots per inch) of the plots drawn for the media (the plan plot).
+#: Resolution (dots per inch) of the plots drawn for the media (the plan plot, an outline drawing).
 PLOT_DPI = 80
 
 
@@ -35,18 +35,24 @@ def _png(figure) -> bytes:
 def draw_plots(got: dict) -> dict:
     """``got`` (what a capture returned) with its ``plots`` drawn into its files: each
     ``{name: {"kind": "plan", "model", "result", "title"}}`` becomes the PNG ``name`` of
-    :func:`drakegrasp.viz.plot.plan_figure`; the drawing's time is added to ``seconds``."""
+    :func:`drakegrasp.viz.plot.plan_figure`, each ``{"kind": "outline", "model", "title"}`` that of
+    :func:`drakegrasp.viz.plot.outline_figure`; the drawing's time is added to ``seconds``."""
     plots = got.get("plots") or {}
     if not plots:
         return got
-    from drakegrasp.viz.plot import plan_figure
+    from drakegrasp.viz.plot import outline_figure, plan_figure
 
     t = time.perf_counter()
     files = dict(got["files"])
     for name, data in plots.items():
-        if data.get("kind") != "plan":
+        title = data.get("title", "")
+        if data.get("kind") == "plan":
+            figure = plan_figure(data["model"], data["result"], title=title)
+        elif data.get("kind") == "outline":
+            figure = outline_figure(data["model"], title=title)
+        else:
             raise ValueError(f"plot {name!r}: unknown kind {data.get('kind')!r}")
-        files[name] = _png(plan_figure(data["model"], data["result"], title=data.get("title", "")))
+        files[name] = _png(figure)
     out = {key: value for key, value in got.items() if key != "plots"}
     out.update(files=files, seconds=got["seconds"] + time.perf_counter() - t)
     return out

@@ -76,3 +76,23 @@ def plan_figure(model: EdgeModel, result: PlanResult, title: str = ""):
         axq.set_axis_off()
     fig.tight_layout()
     return fig
+
+
+def outline_figure(model: EdgeModel, title: str = ""):
+    """A Figure of an edge model's material (holes included), in mm: what a suite's outline run
+    got as its input."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(4.5, 4.0))
+    ax = fig.subplots()
+    material = model.material
+    for ring, fill in [(material.exterior, "#d9d9d9"), *[(r, "white") for r in material.interiors]]:
+        xy = np.asarray(ring.coords) * 1e3
+        ax.fill(xy[:, 0], xy[:, 1], color=fill, zorder=0)
+        ax.plot(xy[:, 0], xy[:, 1], color="k", lw=1.0)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"x_{model.frame} (mm)")
+    ax.set_ylabel(f"y_{model.frame} (mm)")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -263,5 +263,9 @@ def test_the_media_step_draws_the_plan_plot_from_the_run_s_data(suite):
     for run_id in ("000-0001", "000-0002"):
         assert (folder.path / MEDIA / run_id / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert json.loads((folder.path / MEDIA / run_id / MANIFEST).read_text())["files"] == ["input.png", "plan.png"]
+    outline = draw_plots({"row": {}, "files": {}, "seconds": 0.0,
+                          "plots": {"input.png": {"kind": "outline", "model": inp.model, "title": "square-2"}}})
+    image = cv2.imdecode(np.frombuffer(outline["files"]["input.png"], np.uint8), cv2.IMREAD_COLOR)
+    assert image.shape[0] > 200 and image.std() > 10 and "plots" not in outline
     with pytest.raises(ValueError, match="unknown kind"):
         draw_plots({"row": {}, "files": {}, "seconds": 0.0, "plots": {"x.png": {"kind": "pie"}}})

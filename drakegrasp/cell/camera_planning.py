@@ -46,6 +46,12 @@ class CameraPlan:
         X[:2, 3] = self.view.image.X_TC[:2, 3]
         return X
 
+    def material_T(self):
+        """The camera edge model's material (a shapely geometry) moved into T."""
+        import shapely.affinity
+
+        return shapely.affinity.translate(self.camera_model.material, *self.X_T_camera_model[:2, 3])
+
     def camera_in_model_frame(self):
         """The camera plan with its grasp moved back into the camera edge model's frame (for plots)."""
         return _moved(self.camera, np.eye(2), -self.X_T_camera_model[:2, 3], self.camera.frame)

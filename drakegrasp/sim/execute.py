@@ -246,15 +246,7 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
     timings["first_image_and_plans"] = time.perf_counter() - t0
 
     t1 = time.perf_counter()
-    verification = None
-    if verify_top is not None:
-        from drakegrasp.sim.verified_execution import verified_execution_plan
-
-        plan, loop = verified_execution_plan(seen.camera_plan, seen.facts, seen.tip, seen.height_at, params,
-                                             rig.station.cell.q_arm, verify_top)
-        verification = loop.to_dict()
-    else:
-        plan = _plan_execution(seen, rig.station.cell, params, rank)
+    plan, verification = _plan_execution(seen, rig.station.cell, params, rank, verify_top)
     timings["execution_planning"] = time.perf_counter() - t1
     result = ExecutionResult(seen.camera_plan, plan, timings_s=timings, verification=verification)
     if not plan.executable:
@@ -332,26 +324,32 @@ def _first_image_and_plans(scenario, station, planner_params, perceive) -> _Perc
     return _Perception(camera_plan, facts, tip, height_at, top)
 
 
-def _plan_execution(seen: _Perception, cell, params: ExecutionParams, rank: Optional[int]) -> ExecutionPlan:
-    """The execution plan of the best executable of the camera plan's ``GRASPS_TRIED`` best grasps
-    (or of the grasp of ``rank`` alone), in T."""
-    import shapely.affinity
-
+def _plan_execution(seen: _Perception, cell, params: ExecutionParams, rank: Optional[int],
+                    verify_top: Optional[int]) -> tuple[ExecutionPlan, Optional[dict]]:
+    """The execution plan, in T, of the best executable of the camera plan's ``GRASPS_TRIED`` best
+    grasps (or of the grasp of ``rank`` alone; or, with ``verify_top``, of the first of that many
+    that is executable and holds in the planar check), and the verification loop's dict (None
+    without ``verify_top``)."""
     from drakegrasp.planning import ranked_grasps
 
     camera_plan = seen.camera_plan
+    if verify_top is not None:
+        from drakegrasp.sim.verified_execution import verified_execution_plan
+
+        plan, loop = verified_execution_plan(camera_plan, seen.facts, seen.tip, seen.height_at, params, cell.q_arm,
+                                             verify_top)
+        return plan, loop.to_dict()
     shift = camera_plan.X_T_camera_model[:2, 3]
     grasps = [(np.array([f.contact for f in g.fingers]) + shift, np.array([f.normal for f in g.fingers]))
               for g in ranked_grasps(camera_plan.camera, GRASPS_TRIED if rank is None else rank)]
     if rank is not None:
         grasps = grasps[rank - 1:rank]
-    material_T = shapely.affinity.translate(camera_plan.camera_model.material, *shift)
-    plan = plan_execution(grasps, material_T, seen.facts, seen.tip, seen.height_at, params, q_reference=cell.q_arm)
+    plan = plan_execution(grasps, camera_plan.material_T(), seen.facts, seen.tip, seen.height_at, params, q_reference=cell.q_arm)
     if rank is not None and plan.grasp_rank is not None:
         plan.grasp_rank += rank - 1
     if rank is not None and not grasps:
         plan.reason = f"there is no immobilizing grasp of rank {rank}"
-    return plan
+    return plan, None
 
 
 def _arm_path_collisions(station, plan: ExecutionPlan) -> list[str]:

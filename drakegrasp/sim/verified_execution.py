@@ -15,15 +15,13 @@ def verified_execution_plan(camera_plan, facts, tip, height_at, params, q_refere
     """(ExecutionPlan, LoopResult) of the camera plan's first ``top`` grasps: the plan of the
     first executable grasp that the planar check holds, or a plan that is not executable, whose
     reason is the loop's message."""
-    import shapely.affinity
-
     from drakegrasp.execution.plan import ExecutionPlan, plan_execution
     from drakegrasp.sim.planar_check import PlanarCheck, part_body
     from drakegrasp.verification.loop import first_that_holds, why_passed_over
 
     result = camera_plan.camera
     shift = camera_plan.X_T_camera_model[:2, 3]
-    material_T = shapely.affinity.translate(camera_plan.camera_model.material, *shift)
+    material_T = camera_plan.material_T()
     found, points = result.immobilizing, result.context.points
     plans = []  # the execution plan of each grasp accepted for the check, in order
 

@@ -63,13 +63,6 @@ def _number(text: str) -> float:
     return value
 
 
-def positive_float(text: str) -> float:
-    value = _number(text)
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {shown(text)}")
-    return value
-
-
 def finite_float(text: str) -> float:
     value = _number(text)
     if not math.isfinite(value):

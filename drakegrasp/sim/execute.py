@@ -153,6 +153,7 @@ def depth_heights(image):
     every = image.pixel_to_table_depth(np.column_stack([cols.ravel(), rows.ravel()]).astype(float))
     z_all = np.nan_to_num(every[:, 2], nan=0.0)
     top = float(np.quantile(z_all[z_all > 1e-4], 0.999)) if np.any(z_all > 1e-4) else 0.0
+    z_seen = z_all.reshape(image.depth.shape[:2])  # the height seen at each pixel (row, column)
     X_CT = np.linalg.inv(image.X_TC)
     k = image.intrinsics
 
@@ -164,7 +165,7 @@ def depth_heights(image):
             v = int(round(k.fy * p_C[1] / p_C[2] + k.cy))
             if not (0 <= u < k.width and 0 <= v < k.height):
                 return 0.0
-            z = float(np.nan_to_num(image.pixel_to_table_depth(np.array([[u, v]], float))[0, 2], nan=0.0))
+            z = float(z_seen[v, u])
         return z
 
     return height_at, top

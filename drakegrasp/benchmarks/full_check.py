@@ -11,10 +11,12 @@ import statistics
 
 
 #: The full check's configurations :func:`run_full_check_bench` sets side by side: as it was (the
-#: arm's transit simulated, the held phases in the cell at its 1 ms step, the fingertips on the
-#: model file's collision mesh, no margins) and as it is (the defaults: the arm starting at the
-#: probing pose, the hand's plant, the gridded contact mesh, the margins).
-FULL_CHECK_CONFIGS = ("cell", "hand")
+#: arm's transit simulated, the execution's full lift, the held phases in the cell at its 1 ms
+#: step, the fingertips on the model file's collision mesh, no margins) and as it is (the
+#: defaults: the arm starting at the probing pose, a lift clear of the table, the hand's plant,
+#: the gridded contact mesh, the margins), and between them the defaults with the execution's own
+#: 80 mm lift and hold (``full-lift``, the check before its lift was cut to clear the table).
+FULL_CHECK_CONFIGS = ("cell", "full-lift", "hand")
 
 
 def _full_check_config(name: str, scenario):
@@ -24,8 +26,10 @@ def _full_check_config(name: str, scenario):
     from drakegrasp.verification.full import HELD_IN_CELL, FullCheckParams
 
     if name == "cell":
-        return (replace(scenario, fingertip_contact_cell=0.0), FullCheckParams(held_model=HELD_IN_CELL, margins=False),
-                True)
+        return (replace(scenario, fingertip_contact_cell=0.0),
+                FullCheckParams(held_model=HELD_IN_CELL, margins=False, lift_height=None, lift_hold=None), True)
+    if name == "full-lift":
+        return scenario, FullCheckParams(lift_height=None, lift_hold=None), None
     return scenario, FullCheckParams(), None
 
 
@@ -69,7 +73,7 @@ def summary_lines(report: dict) -> list[str]:
         for config, r in part["runs"].items():
             margins = "; ".join(f"{f} " + ("above the ceiling" if m["above_ceiling"] else f"{m['capacity']:.3g} {m['unit']}")
                                 for f, m in r["margins"].items())
-            lines.append(f"{name:6s} {config:4s} check {r['check_s']:5.1f} s wall (to the lift {r['execution_s'] or 0:.1f} s, "
+            lines.append(f"{name:6s} {config:9s} check {r['check_s']:5.1f} s wall (to the lift {r['execution_s'] or 0:.1f} s, "
                          f"held {r['held_s'] or 0:.1f} s) + margins {r['margins_s']:.1f} s, {r['simulated_s']:.1f} s "
                          f"simulated: {r['verdict']}" + (f" ({'; '.join(r['reasons'][:2])})" if r["reasons"] else "")
                          + (f"\n       margins: {margins}" if margins else ""))

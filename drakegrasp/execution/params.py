@@ -73,6 +73,8 @@ class ExecutionParams:
     """How far (m) below the estimated top a guarded move goes before it gives up."""
     lift_height: float = 0.08
     """Lift (m) of the palm after the grasp."""
+    lift_hold: float = 0.3
+    """Hold (s) after the lift before the part's rise is read."""
 
     def __post_init__(self):
         for name, value in self.__dict__.items():

@@ -48,10 +48,10 @@ GRASP_SPEED = FINGER_SPEED / 3
 #: Shortest duration (s) of a move, and the pause (s) after the grasp before the lift.
 MIN_MOVE_TIME = 0.15
 SETTLE_TIME = 0.3
-#: Time (s) to lift, waypoints of the straight lift (closed-form IK at each), hold after it.
-LIFT_TIME = 1.0
+#: Speed (m/s) of the straight lift (80 mm in 1 s; never shorter than ``MIN_MOVE_TIME``) and its
+#: waypoints (closed-form IK at each); ``ExecutionParams.lift_hold`` is the hold after it.
+LIFT_SPEED = 0.08
 LIFT_WAYPOINTS = 9
-HOLD_TIME = 0.3
 #: Clearance (m) checked along the lift: the fingertips start it just above the table
 #: (ExecutionParams.table_clearance), the palm well above the part.
 LIFT_PATH_CLEARANCE = 1e-3
@@ -498,8 +498,9 @@ def _lift(sim: _Simulation, plan: ExecutionPlan, params: ExecutionParams, q_hand
     result.timings_s["lift_path_check"] = time.perf_counter() - t
     watch.slip_from = watch.X_HP(context)
     watch.lift_forces = watch.finger_forces(context)
-    source.set_arm(through(context.get_time(), [LIFT_TIME / (LIFT_WAYPOINTS - 1)] * (LIFT_WAYPOINTS - 1), q))
-    sim.simulator.AdvanceTo(source.arm.end_time() + HOLD_TIME)
+    lift_time = max(MIN_MOVE_TIME, params.lift_height / LIFT_SPEED)
+    source.set_arm(through(context.get_time(), [lift_time / (LIFT_WAYPOINTS - 1)] * (LIFT_WAYPOINTS - 1), q))
+    sim.simulator.AdvanceTo(source.arm.end_time() + params.lift_hold)
     plant_context = cell.plant.GetMyContextFromRoot(context)
     rise = float(cell.plant.EvalBodyPoseInWorld(plant_context, cell.part_body).translation()[2]) - z0
     slip = watch.slip

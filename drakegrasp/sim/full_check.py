@@ -104,6 +104,11 @@ def full_check(scenario, params: Optional[FullCheckParams] = None, execution_par
             timings["margins"] = time.perf_counter() - t
         measured["end_time"] = view.context.get_time()
 
+    lift = {k: v for k, v in (("lift_height", p.lift_height), ("lift_hold", p.lift_hold)) if v is not None}
+    if lift:  # the check's own lift, clear of the table (FullCheckParams.lift_height)
+        from drakegrasp.execution.params import ExecutionParams
+
+        execution_params = replace(execution_params or ExecutionParams(), **lift)
     execution = execute(scenario, execution_params, planner_params, meshcat, after_lift=after_lift, rank=rank,
                         perceive=perceive, arm_transit=arm_transit)
     wall = time.perf_counter() - t0

@@ -41,6 +41,12 @@ MARGIN_FAMILIES = {"in_plane_force": "g", "torque": "m g r_g", "vertical_force":
 GRAVITY = 9.81
 #: Longest time step (s) of the hand's plant: the sheet parts' T_n is 9 ms.
 MAX_HELD_TIME_STEP = 0.01
+#: Range (m) of the full check's lift: at least clear of the table's compliant top, at most the
+#: fingers' Z stroke.
+MIN_LIFT_HEIGHT = 5e-3
+MAX_LIFT_HEIGHT = 0.08
+#: Longest hold (s) after the full check's lift.
+MAX_LIFT_HOLD = 2.0
 
 
 @dataclass(frozen=True)
@@ -75,8 +81,12 @@ class FullCheckParams:
     """Each load held at its full value, in T_n."""
     rest_time: float = 4.0
     """Rest after each release, in T_n, before what is left of the motion is read."""
-    min_settle_time: float = 0.1
-    """s: the least settling time."""
+    min_settle_time: float = 0.35
+    """s: the least settling time. The cell holds the part only briefly after its lift
+    (``lift_hold``), so the rest after the lift is here, in the cheaper plant: grooved part1's
+    margins at its shipped pose came out the same to four digits with the cell's 0.3 s hold and
+    a 0.1 s settle as with a 0.05 s hold and this settle (tilting moment 18.0 m g r_g), and the
+    tilting margin fell to 13.5 with a 0.05 s hold and a 0.1 s settle."""
     min_load_ramp: float = 0.04
     """s: the least ramp. With ramps of 27 ms and holds of 36 ms (3 and 4 T_n of a sheet part)
     part2's best grasp held 1 g in the plane; with 40 and 60 ms it lost a finger and left its
@@ -145,6 +155,16 @@ class FullCheckParams:
     about -x) 173 um in the cell, 172, 204 and 545 um in the hand's plant at 1, 2 and 4 ms (the
     last past the verdict's 0.5 mm: the verdict changed), its peak displacement 251, 249, 317
     and 898 um, at 28.5, 19.9, 11.5 and 6.5 s of wall time."""
+    lift_height: Optional[float] = 0.01
+    """m: how far the cell lifts the part before the check holds it (None: the execution's own
+    ``ExecutionParams.lift_height``, 80 mm). Once its underside is clear of the table nothing the
+    check measures needs more, and the cell's lift is its dearest phase: a sheet in its grooves
+    costs about 7 s of wall time per simulated second there (part1 at its shipped pose: 9.7 s for
+    the 80 mm lift and its hold, 1.3 s simulated). See docs/benchmarks.md for the verdicts and
+    margins with either lift."""
+    lift_hold: Optional[float] = 0.05
+    """s: the hold after that lift before the part's rise is read and the check holds it (None:
+    the execution's ``ExecutionParams.lift_hold``, 0.3 s); the check's own settling follows."""
     margins: bool = True
     """Whether the margins are measured after the nominal loads: every load family ramped up
     from the settled grasp until it fails or reaches ``margin_ceiling``
@@ -189,6 +209,14 @@ class FullCheckParams:
                                         f"got {self.held_model!r}")
         if not isinstance(self.margins, bool):
             raise InvalidParameterError(f"margins must be true or false, got {self.margins!r}")
+        if self.lift_height is not None and (isinstance(self.lift_height, bool) or not (
+                isinstance(self.lift_height, (int, float)) and MIN_LIFT_HEIGHT <= self.lift_height <= MAX_LIFT_HEIGHT)):
+            raise InvalidParameterError(f"lift_height must be None or a number from {MIN_LIFT_HEIGHT} to "
+                                        f"{MAX_LIFT_HEIGHT} m, got {self.lift_height!r}")
+        if self.lift_hold is not None and (isinstance(self.lift_hold, bool) or not (
+                isinstance(self.lift_hold, (int, float)) and 0 <= self.lift_hold <= MAX_LIFT_HOLD)):
+            raise InvalidParameterError(f"lift_hold must be None or a number from 0 to {MAX_LIFT_HOLD} s, "
+                                        f"got {self.lift_hold!r}")
         for name in ("held_time_step", "friction_held_time_step"):
             if getattr(self, name) > MAX_HELD_TIME_STEP:
                 raise InvalidParameterError(f"{name} must be at most {MAX_HELD_TIME_STEP} s, "

@@ -68,12 +68,14 @@ def test_phase_durations_scale_with_the_parts_period_above_their_floors():
     light = p.durations(0.009)  # a sheet part on the finger servos
     heavy = p.durations(0.025)  # part3
     assert light == (p.min_settle_time, p.min_load_ramp, p.min_load_hold, p.min_rest_time)
-    assert heavy == pytest.approx((0.25, 0.075, 0.1, 0.1))
+    assert heavy == pytest.approx((0.35, 0.075, 0.1, 0.1))  # 10 T_n of settling is below its floor
+    assert p.durations(0.05)[0] == pytest.approx(0.5)
 
 
 @pytest.mark.parametrize("field, value", [("held_model", "arm"), ("margins", 1), ("held_time_step", 0.02),
                                           ("margin_ceiling", 0.1), ("margin_doubling", 0.0),
-                                          ("friction_held_time_step", 0.011)])
+                                          ("friction_held_time_step", 0.011), ("lift_height", 0.001),
+                                          ("lift_height", 0.5), ("lift_hold", -0.1), ("lift_hold", True)])
 def test_bad_held_and_margin_parameters_are_refused_by_name(field, value):
     with pytest.raises(InvalidParameterError, match=field):
         FullCheckParams(**{field: value})

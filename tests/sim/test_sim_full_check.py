@@ -58,6 +58,10 @@ def test_the_json_has_the_out_of_plane_metrics(full_checked):
     assert 0 < s["out_of_plane"]["peak_tilt"] <= d["check_params"]["max_tilt"]
     assert {p["name"] for p in s["phases"]} >= {"force up", "force down", "tilt about x", "tilt about -y", "shake"}
     assert d["execution"]["outcome"]["lifted"] is True
+    # the cell lifts the part clear of the table, the check's own lift, not the execution's 80 mm
+    from drakegrasp.verification.full import FullCheckParams
+
+    assert d["execution"]["outcome"]["lift_height_m"] == pytest.approx(FullCheckParams().lift_height, rel=0.15)
 
 
 def test_a_grasp_loaded_past_what_it_holds_is_found_mobile():

@@ -11,6 +11,10 @@ from typing import Optional
 from drakegrasp.errors import InvalidParameterError
 
 
+#: The execution parameters that are switches (true or false); every other one is a number.
+SWITCHES = ("probe_together",)
+
+
 @dataclass(frozen=True)
 class ExecutionParams:
     """How the six finger positions, the palm placement and the guarded moves are chosen."""
@@ -75,9 +79,16 @@ class ExecutionParams:
     """Lift (m) of the palm after the grasp."""
     lift_hold: float = 0.3
     """Hold (s) after the lift before the part's rise is read."""
+    probe_together: bool = True
+    """Whether the fingers probe at once where none of their moves can bring two fingertips within
+    ``fingertip_clearance`` of each other (:mod:`drakegrasp.sim.probing`); else one at a time."""
 
     def __post_init__(self):
         for name, value in self.__dict__.items():
+            if name in SWITCHES:
+                if not isinstance(value, bool):
+                    raise InvalidParameterError(f"execution parameter {name} must be true or false, got {value!r}")
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value == value \
                     or value in (float("inf"), float("-inf")):
                 raise InvalidParameterError(f"execution parameter {name} must be a finite number, got {value!r}")

@@ -4,7 +4,8 @@
 its position inputs, plans through the palm camera's first image, plans the execution
 (:mod:`drakegrasp.execution`) on what the camera saw (the edge model's material, heights from
 the depth image), and simulates the paper's Fig. 7 sequence finger by finger: arm to the
-probing pose, then for each finger Probe -> guarded move down until the servo's force estimate
+probing pose, then for each finger (all together where their moves stay apart,
+:mod:`drakegrasp.sim.probing`) Probe -> guarded move down until the servo's force estimate
 passes ``probe_force`` (Contact made; its height recorded) -> Retract -> Drop; then all fingers
 Approach -> Grasp; then a lift of ``lift_height``. A monitor (:mod:`drakegrasp.sim.monitor`)
 watches every step: a fingertip touching the part or another fingertip before Grasp (but the
@@ -29,24 +30,21 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
 from drakegrasp.execution.facts import fingertip_of, part_facts
-from drakegrasp.execution.palm import arm_posture, to_palm
+from drakegrasp.execution.palm import arm_posture
 from drakegrasp.execution.params import ExecutionParams
 from drakegrasp.execution.plan import ExecutionPlan, plan_execution
-from drakegrasp.execution.positions import with_probed_height
-from drakegrasp.hardware import hand
 from drakegrasp.sim.arm_paths import path_collisions, straight_path
-from drakegrasp.sim.commands import CommandSource, linear_move, smooth_move, through
+from drakegrasp.sim.commands import CommandSource, smooth_move, through
 from drakegrasp.sim.disturbance import DisturbanceSource
 from drakegrasp.sim.monitor import ExecutionMonitor
+from drakegrasp.sim.probing import FINGER_SPEED, MIN_MOVE_TIME, ProbeRecord, duration, probe_fingers
 
-#: Speeds of the free moves: arm joints (rad/s) and finger axes (m/s).
+#: Speed of the arm's free moves (rad/s); the fingers' are ``drakegrasp.sim.probing.FINGER_SPEED``.
 ARM_SPEED = 1.0
-FINGER_SPEED = 0.3
 #: Speed (m/s) of the fingers' last move, from the approach positions onto the part: a third of
 #: the free moves', so that the servos meet the part gently.
 GRASP_SPEED = FINGER_SPEED / 3
-#: Shortest duration (s) of a move, and the pause (s) after the grasp before the lift.
-MIN_MOVE_TIME = 0.15
+#: The pause (s) after the grasp before the lift.
 SETTLE_TIME = 0.3
 #: Speed (m/s) of the straight lift (80 mm in 1 s; never shorter than ``MIN_MOVE_TIME``) and its
 #: waypoints (closed-form IK at each); ``ExecutionParams.lift_hold`` is the hold after it.
@@ -71,33 +69,15 @@ GRASPS_TRIED = 20
 
 
 @dataclass
-class ProbeRecord:
-    """One finger's guarded move: the height found (m, fingertip bottom in T), the part's true top
-    there (from its model at the pose it was put down in), the largest servo force (N), how long it
-    took (s), and the height of the part's top surface under the probe at that moment (m, from
-    the simulated part's pose: a part pressed at an overhang tilts a little under the probe)."""
-
-    finger: int
-    probed_height: Optional[float]
-    true_height: float
-    max_force: float
-    seconds: float
-    surface_height: Optional[float] = None
-
-    def to_dict(self) -> dict:
-        return {"finger": self.finger, "probed_height": self.probed_height, "true_height": self.true_height,
-                "surface_height": self.surface_height,
-                "error": None if self.probed_height is None else self.probed_height - self.true_height,
-                "max_force": self.max_force, "seconds": self.seconds}
-
-
-@dataclass
 class ExecutionResult:
     """The camera plan, the execution plan (probed heights filled in), the probes and the outcome."""
 
     camera_plan: object
     plan: ExecutionPlan
     probes: list[ProbeRecord] = field(default_factory=list)
+    probing: Optional[str] = None
+    """How the fingers probed: ``"together"`` or ``"one at a time"`` (:mod:`drakegrasp.sim.probing`;
+    None: not probed)."""
     lifted: bool = False
     lift_height_m: float = 0.0
     slip_m: float = 0.0
@@ -120,7 +100,7 @@ class ExecutionResult:
         for finger in execution["fingers"]:
             finger["true_height"] = truth.get(finger["finger"])
         return {"plan": self.camera_plan.camera.to_dict(), "execution": execution,
-                "probes": [p.to_dict() for p in self.probes],
+                "probes": [p.to_dict() for p in self.probes], "probing": self.probing,
                 "outcome": {"lifted": self.lifted, "lift_height_m": self.lift_height_m, "slip_m": self.slip_m,
                             "touches_before_grasp": self.touches_before_grasp,
                             "lift_path_collisions": self.lift_path_collisions, "message": self.message,
@@ -220,10 +200,6 @@ class _Simulation:
         self.finish_hand_move()
 
 
-def _duration(delta, speed: float) -> float:
-    return max(MIN_MOVE_TIME, float(np.max(np.abs(delta))) / speed)
-
-
 def execute(scenario, params: ExecutionParams | None = None, planner_params=None, meshcat=None,
             after_lift: Optional[Callable[[HeldPart], None]] = None, rank: Optional[int] = None,
             perceive: Optional[Callable] = None, arm_transit: Optional[bool] = None,
@@ -268,7 +244,11 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
         frame_cell(meshcat, rig.station.cell, plan.palm.X_TH, recording=True)
     t2 = time.perf_counter()
     _to_probing_pose(sim, plan.palm.q_arm, arm_transit or (arm_transit is None and meshcat is not None))
-    probed, q_hand = _probe_fingers(sim, scenario, plan, seen, params, result)
+    X_PT = np.linalg.inv(sim.cell.X_TP.GetAsMatrix4())
+    result.probes, probed, q_hand, result.probing = probe_fingers(sim, scenario.part, plan, seen, params, X_PT)
+    if len(probed) < len(plan.fingers):
+        result.message = f"finger {result.probes[len(probed)].finger}'s probe found no surface within " \
+                         f"{params.probe_depth * 1e3:.0f} mm"
     timings["simulated_probing_s"] = sim.now()
     timings["probing"] = time.perf_counter() - t2
     if len(probed) == len(plan.fingers):
@@ -365,7 +345,7 @@ def _to_probing_pose(sim: _Simulation, q_probe, transit: bool) -> None:
     recording), else set there and the part left to settle (``ARM_TRANSIT_SETTLE_TIME``)."""
     cell, source = sim.cell, sim.source
     if transit:
-        source.set_arm(smooth_move(sim.now(), _duration(q_probe - cell.q_arm, ARM_SPEED), cell.q_arm, q_probe))
+        source.set_arm(smooth_move(sim.now(), duration(q_probe - cell.q_arm, ARM_SPEED), cell.q_arm, q_probe))
         sim.run(source.arm.end_time() - sim.now() + ARM_TRANSIT_PAUSE)
     else:
         cell.plant.SetPositions(cell.plant.GetMyMutableContextFromRoot(sim.context), cell.arm, q_probe)
@@ -373,107 +353,14 @@ def _to_probing_pose(sim: _Simulation, q_probe, transit: bool) -> None:
         sim.run(ARM_TRANSIT_SETTLE_TIME)
 
 
-def _hand_target(finger_plan, name: str, X_TH) -> np.ndarray:
-    """The finger's three joint positions (m) that bring its fingertip to the plan's point ``name``."""
-    return to_palm(getattr(finger_plan, name), X_TH)[0] - np.asarray(hand.FINGER_HOMES[finger_plan.finger - 1])
-
-
-def _probe_fingers(sim: _Simulation, scenario, plan: ExecutionPlan, seen: _Perception, params: ExecutionParams,
-                   result: ExecutionResult) -> tuple[list, np.ndarray]:
-    """Each finger in turn: over its probe point, down to contact (its record in ``result.probes``),
-    then retract and drop beside the contact. The finger plans with their probed heights (fewer
-    than the plan's where a probe found nothing: ``result.message`` says which) and the hand's
-    joint positions at the end."""
-    X_PT = np.linalg.inv(sim.cell.X_TP.GetAsMatrix4())
-    q_hand = sim.cell.q_hand.copy()
-    X_TH = plan.palm.X_TH
-    probed = []
-    for finger_plan in plan.fingers:
-        i = finger_plan.finger
-        _over_probe_point(sim, finger_plan, q_hand, X_TH)
-        record = _probe(sim, finger_plan, q_hand, X_PT, scenario.part, params)
-        result.probes.append(record)
-        if record.probed_height is None:
-            result.message = f"finger {i}'s probe found no surface within {params.probe_depth * 1e3:.0f} mm"
-            break
-        finger_plan = with_probed_height(finger_plan, record.probed_height, seen.facts, seen.tip, params)
-        probed.append(finger_plan)
-        q_hand = _retract_and_drop(sim, finger_plan, X_TH)
-    return probed, q_hand
-
-
-def _over_probe_point(sim: _Simulation, finger_plan, q_hand: np.ndarray, X_TH) -> None:
-    """The finger up (or down) to its probe height, then across over the probe point; ``q_hand``
-    (the hand's joint positions) is updated in place."""
-    i = finger_plan.finger
-    rows = slice(3 * (i - 1), 3 * i)
-    above = _hand_target(finger_plan, "probe", X_TH)
-    waypoints = [q_hand[rows].copy(), np.array([q_hand[rows][0], q_hand[rows][1], above[2]]), above]
-    moves = [_duration(b - a, FINGER_SPEED) for a, b in zip(waypoints[:-1], waypoints[1:])]
-    sim.move_hand(through(sim.now(), moves, [np.concatenate([q_hand[:3 * (i - 1)], w, q_hand[3 * i:]])
-                                             for w in waypoints]))
-    q_hand[rows] = above
-
-
-def _probe(sim: _Simulation, finger_plan, q_hand: np.ndarray, X_PT: np.ndarray, part: str,
-           params: ExecutionParams) -> ProbeRecord:
-    """Quickly down to ``probe_start_gap`` above the estimated top, then the guarded move at
-    ``probe_speed`` until the servo's force estimate passes ``probe_force`` or the finger has gone
-    ``probe_depth`` below the estimate; the fingertip's height then is the probed height."""
-    from drakegrasp.catalog.bodies import top_height_at
-
-    cell, watch = sim.cell, sim.watch
-    i = finger_plan.finger
-    z_row = 3 * (i - 1) + 2
-    start_z = q_hand[z_row] - (finger_plan.probe[2] - finger_plan.height_estimate - params.probe_start_gap)
-    if start_z < q_hand[z_row]:
-        lower = q_hand.copy()
-        lower[z_row] = start_z
-        sim.move_hand(smooth_move(sim.now(), _duration(lower - q_hand, FINGER_SPEED), q_hand, lower))
-        q_hand = lower
-    bottom = q_hand.copy()
-    bottom[z_row] -= q_hand[z_row] - start_z + params.probe_start_gap + params.probe_depth
-    start = sim.now()
-    sim.source.set_hand(linear_move(start, (q_hand[z_row] - bottom[z_row]) / params.probe_speed, q_hand, bottom))
-    watch.guarded, watch.allowed_touch, watch.max_force = i, i, 0.0
-    watch.guarded_from = start + params.probe_blanking
-    sim.simulator.AdvanceTo(sim.source.hand.end_time())
-    touched = watch.z_force(sim.context, i) > params.probe_force
-    watch.guarded = None
-    plant_context = cell.plant.GetMyContextFromRoot(sim.context)
-    tip_frame = cell.plant.GetFrameByName(f"finger{i}", cell.hand)
-    z = float(cell.plant.CalcRelativeTransform(plant_context, cell.table_frame, tip_frame).translation()[2])
-    p_P = X_PT[:2, :2] @ np.asarray(finger_plan.probe[:2]) + X_PT[:2, 3]
-    X_WP_now = cell.plant.EvalBodyPoseInWorld(plant_context, cell.part_body).GetAsMatrix4()
-    p_W = X_WP_now @ np.array([*p_P, top_height_at(part, p_P), 1.0])
-    return ProbeRecord(i, z if touched else None, top_height_at(part, p_P), watch.max_force, sim.now() - start,
-                       float(p_W[2]))
-
-
-def _retract_and_drop(sim: _Simulation, finger_plan, X_TH) -> np.ndarray:
-    """The probed finger back up, then down beside its contact: the hand's joint positions there."""
-    i = finger_plan.finger
-    rows = slice(3 * (i - 1), 3 * i)
-    here = sim.source.hand_at(sim.now())
-    retract = here.copy()
-    retract[rows] = _hand_target(finger_plan, "retract", X_TH)
-    drop = retract.copy()
-    drop[rows] = _hand_target(finger_plan, "drop", X_TH)
-    sim.watch.allowed_touch = i
-    sim.move_hand(through(sim.now(), [_duration(retract - here, FINGER_SPEED),
-                                      _duration(drop - retract, FINGER_SPEED)], [here, retract, drop]))
-    sim.watch.allowed_touch = None
-    return drop
-
-
 def _grasp(sim: _Simulation, plan: ExecutionPlan, q_hand: np.ndarray) -> np.ndarray:
     """All fingers to their approach positions, then onto the part at ``GRASP_SPEED``, and a pause
     of ``SETTLE_TIME``: the hand's joint positions of the grasp."""
     approach = plan.hand_joint_positions("approach")
     grasp = plan.hand_joint_positions("grasp")
-    sim.move_hand(smooth_move(sim.now(), _duration(approach - q_hand, FINGER_SPEED), q_hand, approach))
+    sim.move_hand(smooth_move(sim.now(), duration(approach - q_hand, FINGER_SPEED), q_hand, approach))
     sim.watch.check_touches = False  # from here on the fingertips touch the part on purpose
-    sim.source.set_hand(smooth_move(sim.now(), _duration(grasp - approach, GRASP_SPEED), approach, grasp))
+    sim.source.set_hand(smooth_move(sim.now(), duration(grasp - approach, GRASP_SPEED), approach, grasp))
     sim.finish_hand_move(then=SETTLE_TIME)
     return grasp
 

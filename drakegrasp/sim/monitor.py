@@ -37,12 +37,15 @@ class ExecutionMonitor:
         self.tips = {i: set(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(f"finger{i}", cell.hand)))
                      for i in range(1, 4)}
         self.part = set(plant.GetCollisionGeometriesForBody(cell.part_body))
-        self.guarded: Optional[int] = None
+        self.guarded: set[int] = set()
+        """Fingers in a guarded move that have not made contact yet."""
         self.guarded_from = 0.0
-        self.allowed_touch: Optional[int] = None
+        self.max_forces: dict[int, float] = {}
+        self._stopped: list[int] = []
+        self.allowed_touch: set[int] = set()
+        """Fingers allowed to touch the part's top (the probing ones)."""
         self.check_touches = True
         self.touches: list[str] = []
-        self.max_force = 0.0
         self.slip_from = None
         self.slip = 0.0
         self.lift_forces: Optional[np.ndarray] = None
@@ -72,12 +75,34 @@ class ExecutionMonitor:
             self.slip = max(self.slip, float(np.linalg.norm(d_H)))
             if self.lift_record is None and self.slip > LIFT_RECORD_DISPLACEMENT:
                 self._record_lift(context, d_H)
-        if self.guarded is not None and context.get_time() >= self.guarded_from:
-            force = self.z_force(context, self.guarded)
-            self.max_force = max(self.max_force, force)
-            if force > self.probe_force:
+        if self.guarded and context.get_time() >= self.guarded_from:
+            for finger in sorted(self.guarded):
+                force = self.z_force(context, finger)
+                self.max_forces[finger] = max(self.max_forces[finger], force)
+                if force > self.probe_force:
+                    self.guarded.discard(finger)
+                    self._stopped.append(finger)
+            if self._stopped:
                 return EventStatus.ReachedTermination(self.diagram, "contact made")
         return EventStatus.DidNothing()
+
+    def start_guarded(self, fingers: set[int], from_time: float) -> None:
+        """A guarded move of ``fingers`` begins; their force estimates are read from ``from_time``
+        (s) on, and each that passes the probe force stops the simulation once (:meth:`take_stopped`)."""
+        self.guarded, self.guarded_from = set(fingers), from_time
+        self.allowed_touch = set(fingers)
+        self.max_forces = {f: 0.0 for f in fingers}
+        self._stopped = []
+
+    def take_stopped(self) -> list[int]:
+        """The fingers that made contact since the last call."""
+        stopped, self._stopped = self._stopped, []
+        return stopped
+
+    def stop_guarded(self) -> dict[int, float]:
+        """End the guarded move: each of its fingers' largest force estimate (N)."""
+        self.guarded = set()
+        return dict(self.max_forces)
 
     def finger_forces(self, context) -> np.ndarray:
         """Each finger's contact force magnitude (N) on the part, in finger order."""
@@ -109,7 +134,7 @@ class ExecutionMonitor:
             fingers = [i for i, ids in self.tips.items() if pair & ids]
             if len(fingers) == 2:
                 self._note(f"fingertips {fingers[0]} and {fingers[1]} touched at t = {context.get_time():.3f} s")
-            elif fingers and pair & self.part and fingers[0] != self.allowed_touch:
+            elif fingers and pair & self.part and fingers[0] not in self.allowed_touch:
                 self._note(f"fingertip {fingers[0]} touched the part at t = {context.get_time():.3f} s")
 
     def _note(self, text: str) -> None:

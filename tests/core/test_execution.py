@@ -156,6 +156,34 @@ def test_bad_execution_parameters_are_refused():
         ExecutionParams(push_sheet=float("nan"))
     with pytest.raises(InvalidParameterError, match="kind"):
         PartFacts("liquid", 0.0, 1.0, 0.3, 0.01)
+    with pytest.raises(InvalidParameterError, match="probe_together"):
+        ExecutionParams(probe_together=1)
+    with pytest.raises(InvalidParameterError, match="lift_hold"):
+        ExecutionParams(lift_hold=-0.1)
+
+
+def test_fingers_probe_together_only_where_no_two_paths_come_close():
+    """Paths from where each finger waits, to its probe point, to its Drop point: apart by at
+    least 2 R + clearance allows probing together; a path that passes another finger's does not."""
+    from types import SimpleNamespace
+
+    from drakegrasp.sim.probing import can_probe_together
+
+    R, clearance = 3e-3, 2e-3
+
+    def finger(i, probe, drop):
+        return SimpleNamespace(finger=i, probe=(*probe, 0.05), drop=(*drop, 0.05))
+
+    start = {1: (-0.1, 0.0), 2: (0.1, 0.0), 3: (0.0, 0.1)}
+    apart = [finger(1, (-0.05, 0.0), (-0.06, 0.0)), finger(2, (0.05, 0.0), (0.06, 0.0)),
+             finger(3, (0.0, 0.05), (0.0, 0.06))]
+    assert can_probe_together(apart, start, R, clearance)
+    # finger 3's path straight down the table passes 7.9 mm from finger 1's probe point, just
+    # inside the 8 mm gap; 8.1 mm is clear
+    crossing = apart[:2] + [finger(3, (-0.05 + 0.0079, -0.02), (-0.05 + 0.0079, -0.03))]
+    assert not can_probe_together(crossing, {**start, 3: (-0.05 + 0.0079, 0.1)}, R, clearance)
+    clear = apart[:2] + [finger(3, (-0.05 + 0.0081, -0.02), (-0.05 + 0.0081, -0.03))]
+    assert can_probe_together(clear, {**start, 3: (-0.05 + 0.0081, 0.1)}, R, clearance)
 
 
 def test_a_grip_is_planned_at_the_fingertips_friction_or_the_hardwares_when_that_is_nearly_nil():

@@ -81,6 +81,18 @@ class CameraImage:
         p_C = np.column_stack([(uv[:, 0] - k.cx) / k.fx * z_C, (uv[:, 1] - k.cy) / k.fy * z_C, z_C])
         return p_C @ self.X_TC[:3, :3].T + self.X_TC[:3, 3]
 
+    def table_heights(self) -> np.ndarray:
+        """The height z_T (m) seen at every pixel (rows x columns, NaN without depth): the z of
+        :meth:`pixel_to_table_depth` at each pixel centre, computed for the whole image at once."""
+        k = self.intrinsics
+        rows, cols = self.depth.shape[:2]
+        z_C = self.depth.astype(float)
+        z_C[~np.isfinite(z_C)] = np.nan
+        R = self.X_TC[:3, :3]
+        x = (np.arange(cols, dtype=float) - k.cx) / k.fx  # per column
+        y = (np.arange(rows, dtype=float) - k.cy) / k.fy  # per row
+        return z_C * (R[2, 0] * x[None, :] + R[2, 1] * y[:, None] + R[2, 2]) + self.X_TC[2, 3]
+
     def plane_scale(self, z: float = 0.0) -> tuple[float, float, float, float, float]:
         """(fx, fy, cx, cy, distance): the pinhole mapping onto the plane z_T = z (m), for a
         camera looking straight down; ``distance`` is the camera's height above that plane."""

@@ -129,11 +129,9 @@ class HeldPart:
 
 def depth_heights(image):
     """``height_at(p_T) -> z`` (m) from a palm camera image looking down, and the top's estimate."""
-    rows, cols = np.mgrid[0:image.depth.shape[0], 0:image.depth.shape[1]]
-    every = image.pixel_to_table_depth(np.column_stack([cols.ravel(), rows.ravel()]).astype(float))
-    z_all = np.nan_to_num(every[:, 2], nan=0.0)
+    z_seen = np.nan_to_num(image.table_heights(), nan=0.0)  # the height seen at each pixel (row, column)
+    z_all = z_seen.ravel()
     top = float(np.quantile(z_all[z_all > 1e-4], 0.999)) if np.any(z_all > 1e-4) else 0.0
-    z_seen = z_all.reshape(image.depth.shape[:2])  # the height seen at each pixel (row, column)
     X_CT = np.linalg.inv(image.X_TC)
     k = image.intrinsics
 

@@ -215,3 +215,16 @@ def test_mask_border_back_projects_onto_the_outline(rendered):
     assert np.median(distance) < BORDER_MEDIAN_PIXELS * footprint
     signed = np.where(shapely.contains_xy(outline, p_P[:, 0], p_P[:, 1]), -distance, distance)
     assert abs(np.median(signed)) < BORDER_BIAS_PIXELS * footprint, "the border is biased in or out"
+
+
+def test_the_whole_images_heights_are_the_back_projected_pixels_heights(rendered):
+    """``table_heights`` (every pixel at once, as execution reads heights) gives the z of
+    ``pixel_to_table_depth`` (the readable one, pixel by pixel), and NaN where that has no depth."""
+    _, _, image = rendered
+    heights = image.table_heights()
+    rows, cols = np.mgrid[0:image.depth.shape[0], 0:image.depth.shape[1]]
+    z = image.pixel_to_table_depth(np.column_stack([cols.ravel(), rows.ravel()]).astype(float))[:, 2]
+    z = z.reshape(heights.shape)
+    assert np.array_equal(np.isnan(heights), np.isnan(z))
+    assert np.nanmax(np.abs(heights - z)) <= 1e-12
+    assert np.nanmax(heights) > 1e-3  # the part's top is in view

@@ -10,7 +10,7 @@ import re
 
 import pytest
 
-from drakegrasp.suites.folder import MEDIA, MEDIA_MANIFEST as MANIFEST, RESULTS, SuiteFolder, identity
+from drakegrasp.suites.folder import MEDIA, MEDIA_MANIFEST as MANIFEST, SuiteFolder, identity
 from drakegrasp.suites.media import make_media
 from drakegrasp.suites.report import build_report, outcome, row_digest, success_by_error, worst_runs
 from drakegrasp.suites.spec import load_suite

@@ -13,24 +13,29 @@ import statistics
 #: The full check's configurations :func:`run_full_check_bench` sets side by side: as it was (the
 #: arm's transit simulated, the execution's full lift, the held phases in the cell at its 1 ms
 #: step, the fingertips on the model file's collision mesh, no margins) and as it is (the
-#: defaults: the arm starting at the probing pose, a lift clear of the table, the hand's plant,
-#: the gridded contact mesh, the margins), and between them the defaults with the execution's own
-#: 80 mm lift and hold (``full-lift``, the check before its lift was cut to clear the table).
+#: defaults: the arm starting at the probing pose, the fingers probing together, a lift clear of
+#: the table, the hand's plant, the gridded contact mesh, the margins), and between them the
+#: defaults with the fingers probing one at a time and the execution's own 80 mm lift and hold
+#: (``full-lift``, the check before it probed together and lifted only clear of the table).
 FULL_CHECK_CONFIGS = ("cell", "full-lift", "hand")
 
 
 def _full_check_config(name: str, scenario):
-    """(scenario, FullCheckParams, arm_transit) of configuration ``name`` (see ``FULL_CHECK_CONFIGS``)."""
+    """(scenario, FullCheckParams, ExecutionParams, arm_transit) of configuration ``name`` (see
+    ``FULL_CHECK_CONFIGS``)."""
     from dataclasses import replace
 
+    from drakegrasp.execution.params import ExecutionParams
     from drakegrasp.verification.full import HELD_IN_CELL, FullCheckParams
 
+    one_at_a_time = ExecutionParams(probe_together=False)
     if name == "cell":
         return (replace(scenario, fingertip_contact_cell=0.0),
-                FullCheckParams(held_model=HELD_IN_CELL, margins=False, lift_height=None, lift_hold=None), True)
+                FullCheckParams(held_model=HELD_IN_CELL, margins=False, lift_height=None, lift_hold=None,
+                                min_settle_time=0.1), one_at_a_time, True)
     if name == "full-lift":
-        return scenario, FullCheckParams(lift_height=None, lift_hold=None), None
-    return scenario, FullCheckParams(), None
+        return scenario, FullCheckParams(lift_height=None, lift_hold=None, min_settle_time=0.1), one_at_a_time, None
+    return scenario, FullCheckParams(), None, None
 
 
 def run_full_check_bench(names=("part1", "part2", "part3"), configs=FULL_CHECK_CONFIGS) -> dict:
@@ -50,8 +55,8 @@ def run_full_check_bench(names=("part1", "part2", "part3"), configs=FULL_CHECK_C
         base = load_scenario(scenario_name=name) if name in named_scenarios() else Scenario(part=name)
         runs = {}
         for config in configs:
-            scenario, params, arm_transit = _full_check_config(config, base)
-            checked = full_check(scenario, params, arm_transit=arm_transit)
+            scenario, params, execution_params, arm_transit = _full_check_config(config, base)
+            checked = full_check(scenario, params, execution_params, arm_transit=arm_transit)
             v, t = checked.verdict, checked.timings_s
             margins = t.get("margins", 0.0)
             runs[config] = {"wall_s": v.wall_time_s, "check_s": v.wall_time_s - margins, "margins_s": margins,

@@ -1,9 +1,10 @@
 """The monitor of an execution in the station: guarded moves, touches before the grasp, slip in the lift.
 
 :class:`ExecutionMonitor` is the simulator's monitor during :func:`drakegrasp.sim.execute.execute`:
-it stops a guarded move when the probing finger's servo force estimate passes the probe force,
+it stops the simulation when a finger in a guarded move makes contact (its servo force estimate
+passes the probe force; the probing code then holds that finger and lets the others go on),
 records a fingertip touching the part or another fingertip before the grasp (but the probing
-finger on the part's top), and during the lift the part's largest displacement relative to the
+fingers on the part's top), and during the lift the part's largest displacement relative to the
 palm, with a record of how it moved once it moved ``LIFT_RECORD_DISPLACEMENT``.
 :func:`finger_forces` reads each finger's contact force on the part from the contact results.
 """
@@ -28,8 +29,8 @@ LIFT_RECORD_DISPLACEMENT = 2e-3
 
 
 class ExecutionMonitor:
-    """The per-step monitor: guarded-move stop, touches before Grasp, slip during the lift. A
-    guarded move stops when the servo's force estimate passes ``probe_force`` (N)."""
+    """The per-step monitor: guarded-move stops, touches before Grasp, slip during the lift. A
+    finger's guarded move stops when its servo's force estimate passes ``probe_force`` (N)."""
 
     def __init__(self, station, diagram, source: CommandSource, cell, probe_force: float):
         self.station, self.diagram, self.source, self.cell = station, diagram, source, cell

@@ -111,6 +111,18 @@ def _best_geometry(result):
     return found[0] if found else (None, None)
 
 
+class _MobileVerdict:
+    """The row's ``simulation`` of a camera run whose grasp fails before any contact is simulated."""
+
+    def __init__(self, reason: str):
+        self.reason = reason
+
+    def to_dict(self) -> dict:
+        from drakegrasp.verification.verdict import MOBILE
+
+        return {"verdict": MOBILE, "reasons": [self.reason]}
+
+
 class _NotSimulatedVerdict:
     """The row's ``simulation`` of a grasp that no try of the contact solver could simulate."""
 
@@ -218,7 +230,12 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     from drakegrasp.planning.result import INSIDE_OUT
     from drakegrasp.geometry.edges import edge_model_from_shape
     from drakegrasp.sim.planar_check import part_body
-    from drakegrasp.verification.closing import close_on_part
+    import shapely.affinity
+
+    from drakegrasp.execution.facts import fingertip_of
+    from drakegrasp.execution.params import ExecutionParams
+    from drakegrasp.execution.positions import MaterialQueries, drop_point
+    from drakegrasp.verification.closing import close_on_part, lowered_onto_part
     from drakegrasp.verification.verdict import GraspGeometry
 
     station = make_station(Scenario(part=spec.target, seed=spec.seed % (2 ** 31)))
@@ -251,10 +268,23 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     truth = edge_model_from_shape(example.shape, spacing)
     on_outline = check_grasp(prepare(truth, params), contacts, result.best.type == INSIDE_OUT)
     row["planner_on_true_outline"] = "immobilizing" if on_outline.immobilizing else on_outline.failed_step
-    closed, touched = close_on_part(truth.material, believed, params.finger_radius)
+    # each finger is lowered at its Drop point, planned on what the camera saw, then closes
+    tip = fingertip_of(station.cell.fingertip)
+    seen_material = shapely.affinity.affine_transform(
+        model.material, [*X_PT[0, :2], *X_PT[1, :2], *(X_PT[:2, :2] @ shift + X_PT[:2, 3])])
+    queries = MaterialQueries(seen_material, tip.radius)
+    drops = [drop_point(queries, c, n, tip, ExecutionParams()) for c, n in zip(contacts, normals)]
+    on_part = lowered_onto_part(truth.material, drops, tip.radius)
+    row["fingers_lowered_onto_part"] = list(on_part)
+    closed, touched = close_on_part(truth.material, believed, params.finger_radius, starts=drops)
     row["fingers_touched"] = list(touched)
-    verdict = _check(spec.verification, part_body(example=example), closed, params.finger_radius,
-                     params.n_fingers, media, CAMERA_RUN_CHECK)
+    if any(on_part):  # no simulation: a fingertip comes down on the part's top
+        verdict = None if spec.verification == "none" else _MobileVerdict(
+            "finger(s) " + ", ".join(str(i + 1) for i, o in enumerate(on_part) if o) +
+            " lowered onto the part: the Drop point planned on the camera's outline lies on the true part")
+    else:
+        verdict = _check(spec.verification, part_body(example=example), closed, params.finger_radius,
+                         params.n_fingers, media, CAMERA_RUN_CHECK)
     row["grasp"] = closed.to_dict()
     row["simulation"] = None if verdict is None else verdict.to_dict()
 

@@ -8,11 +8,15 @@ grasp the part then feels: :func:`close_on_part` returns it, with the true conta
 boundary point nearest the fingertip's centre) and the finger's approach direction as the
 direction the finger pushes along (its servo knows only the believed normal).
 
-A finger believed inside the grown part (its believed point lies too deep) is backed off along
-+n, at most ``BACK_OFF`` R_f, to where its disc just touches the part; one believed outside closes
-from its believed point (so a finger believed in a hole or bay starts there, not across it); one
-that passes the part by within ``TRAVEL`` R_f ends its travel there without a contact (the check
-then finds the grasp mobile).
+Where the cell lowers each finger is its Drop point (``starts``: on the believed normal, beside
+the believed contact, where the believed outline leaves the tip the most room). A finger whose
+Drop point lies on the true part is lowered onto it (:func:`lowered_onto_part`: the grasp fails
+there, whatever the fingers would do next); the others close from their Drop points. Without
+``starts``, a finger believed inside the grown part (its believed point lies too deep) is backed
+off along +n, at most ``BACK_OFF`` R_f, to where its disc just touches the part, and one believed
+outside closes from its believed point (so a finger believed in a hole or bay starts there, not
+across it). A finger that passes the part by within ``TRAVEL`` R_f ends its travel there without
+a contact (the check then finds the grasp mobile).
 """
 
 from __future__ import annotations
@@ -36,17 +40,21 @@ TRAVEL = 4.0
 QUAD_SEGMENTS = 64
 
 
-def close_on_part(material, grasp: GraspGeometry, finger_radius: float) -> tuple[GraspGeometry, tuple[bool, ...]]:
+def close_on_part(material, grasp: GraspGeometry, finger_radius: float,
+                  starts=None) -> tuple[GraspGeometry, tuple[bool, ...]]:
     """``grasp`` (believed, in the true part's frame) closed on ``material`` (a shapely Polygon of
     the true part, same frame): the closed grasp (true contacts, the fingertips' centres where
-    they stopped, and the approach normals) and, per finger, whether it touched the part."""
+    they stopped, and the approach normals) and, per finger, whether it touched the part.
+    ``starts`` (per finger, a point in the same frame or None) are where the fingers are lowered
+    (their Drop points); a finger without one starts as the module docstring says."""
     r = float(finger_radius)
     grown = material.buffer(r, quad_segs=QUAD_SEGMENTS)
     boundary = material.boundary
     contacts, centres, touched = [], [], []
-    for g, n in zip(np.asarray(grasp.grasp_points, float), np.asarray(grasp.normals, float)):
+    starts = [None] * len(grasp.grasp_points) if starts is None else list(starts)
+    for g, n, drop in zip(np.asarray(grasp.grasp_points, float), np.asarray(grasp.normals, float), starts):
         n = n / np.linalg.norm(n)
-        start = _backed_off(grown, g, n, BACK_OFF * r)
+        start = _backed_off(grown, g, n, BACK_OFF * r) if drop is None else np.asarray(drop, float)
         centre = None if start is None else _first_touch(grown, start, -n, TRAVEL * r + float(np.dot(start - g, n)))
         touched.append(centre is not None)
         centre = g - TRAVEL * r * n if centre is None else centre
@@ -54,6 +62,13 @@ def close_on_part(material, grasp: GraspGeometry, finger_radius: float) -> tuple
         centres.append(centre)
         contacts.append(contact)
     return GraspGeometry.of(contacts, centres, grasp.normals, grasp.segments), tuple(touched)
+
+
+def lowered_onto_part(material, starts, tip_radius: float) -> tuple[bool, ...]:
+    """Per finger, whether its fingertip (a disc of ``tip_radius``) lowered at its start point
+    (None: not known, False) would come down on ``material``."""
+    return tuple(bool(s is not None and material.distance(Point(np.asarray(s, float))) < tip_radius)
+                 for s in starts)
 
 
 def _backed_off(grown, g: np.ndarray, n: np.ndarray, limit: float):

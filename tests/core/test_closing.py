@@ -59,3 +59,23 @@ def test_a_finger_believed_in_a_hole_closes_on_the_hole_and_not_across_it():
     closed, touched = close_on_part(ring, too_deep, R)
     assert touched == (True,)
     np.testing.assert_allclose(closed.grasp_points[0], (0.012 + R, 0.02), atol=2e-5)
+
+
+def test_fingers_lowered_at_their_drop_points_close_from_there_or_come_down_on_the_part():
+    """The cell lowers a finger at its Drop point, planned on what the camera saw: in a hole of
+    8 mm radius a Drop point 2 mm from the centre is clear of a 3 mm tip, one 5.5 mm off the
+    centre (the camera 5.5 mm off) lands on the part; a lowered finger closes from its Drop point."""
+    from drakegrasp.verification.closing import lowered_onto_part
+
+    ring = box(0.0, 0.0, 0.04, 0.04).difference(Point(0.02, 0.02).buffer(0.008, quad_segs=256))
+    believed = _believed([(0.012 + R, 0.02)], [(1.0, 0.0)])
+    assert lowered_onto_part(ring, [(0.018, 0.02)], R) == (False,)
+    assert lowered_onto_part(ring, [(0.018, 0.02 - 0.0055)], R) == (True,)
+    assert lowered_onto_part(ring, [None], R) == (False,)
+    closed, touched = close_on_part(ring, believed, R, starts=[(0.018, 0.02)])
+    assert touched == (True,)
+    np.testing.assert_allclose(closed.grasp_points[0], (0.012 + R, 0.02), atol=2e-5)
+    # a Drop point beside the edge, 1 mm off the believed line: the finger closes along its own line
+    closed, touched = close_on_part(ring, believed, R, starts=[(0.018, 0.021)])
+    assert touched == (True,) and closed.grasp_points[0][1] == pytest.approx(0.021)
+    assert ring.boundary.distance(Point(closed.grasp_points[0])) == pytest.approx(R, abs=2e-5)

@@ -111,28 +111,16 @@ def _best_geometry(result):
     return found[0] if found else (None, None)
 
 
-class _MobileVerdict:
-    """The row's ``simulation`` of a camera run whose grasp fails before any contact is simulated."""
+class _UnsimulatedVerdict:
+    """The row's ``simulation`` of a grasp with a verdict but no simulated contact: "not simulated"
+    (no try of the contact solver could simulate it) or "mobile" (a camera run's fingertip came
+    down on the part)."""
 
-    def __init__(self, reason: str):
-        self.reason = reason
-
-    def to_dict(self) -> dict:
-        from drakegrasp.verification.verdict import MOBILE
-
-        return {"verdict": MOBILE, "reasons": [self.reason]}
-
-
-class _NotSimulatedVerdict:
-    """The row's ``simulation`` of a grasp that no try of the contact solver could simulate."""
-
-    def __init__(self, reason: str):
-        self.reason = reason
+    def __init__(self, verdict: str, reason: str):
+        self.verdict, self.reason = verdict, reason
 
     def to_dict(self) -> dict:
-        from drakegrasp.verification.verdict import NOT_SIMULATED
-
-        return {"verdict": NOT_SIMULATED, "reasons": [self.reason]}
+        return {"verdict": self.verdict, "reasons": [self.reason]}
 
 
 def _check(verification: str, body, geometry, finger_radius: float, n_fingers: int, media=None, params=None):
@@ -143,7 +131,7 @@ def _check(verification: str, body, geometry, finger_radius: float, n_fingers: i
     if verification == "none" or geometry is None:
         return None
     from drakegrasp.sim.planar_check import PlanarCheck
-    from drakegrasp.verification.verdict import NotSimulated
+    from drakegrasp.verification.verdict import NOT_SIMULATED, NotSimulated
 
     meshcat = None
     if media is not None:
@@ -153,7 +141,7 @@ def _check(verification: str, body, geometry, finger_radius: float, n_fingers: i
     try:
         verdict = PlanarCheck(body, finger_radius, n_fingers, params, meshcat=meshcat).check(geometry)
     except NotSimulated as error:  # a verdict of its own (the report counts it apart), not a failed run
-        return _NotSimulatedVerdict(str(error))
+        return _UnsimulatedVerdict(NOT_SIMULATED, str(error))
     if meshcat is None:
         return verdict
     from drakegrasp.sim.recording import frame_planar_check
@@ -236,7 +224,7 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     from drakegrasp.execution.params import ExecutionParams
     from drakegrasp.execution.positions import MaterialQueries, drop_point
     from drakegrasp.verification.closing import close_on_part, lowered_onto_part
-    from drakegrasp.verification.verdict import GraspGeometry
+    from drakegrasp.verification.verdict import MOBILE, GraspGeometry
 
     station = make_station(Scenario(part=spec.target, seed=spec.seed % (2 ** 31)))
     view = view_of(station)
@@ -257,12 +245,13 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     geometry, _ = _best_geometry(result)
     if geometry is None:
         return
-    # the best grasp carried to the true part: camera-model frame -> T (believed) -> P (true pose)
+    # the best grasp carried to the true part: camera-model frame -> T (believed, + shift) -> P (true
+    # pose, p_P = A p_T + t), the points and the camera's outline alike
     shift = seen.image.X_TC[:2, 3]
     X_PT = np.linalg.inv(view.X_TP)
-    to_P = lambda p: X_PT[:2, :2] @ (np.asarray(p) + shift) + X_PT[:2, 3]  # noqa: E731
-    contacts = np.array([to_P(c) for c in geometry.contacts])
-    normals = np.array([X_PT[:2, :2] @ np.asarray(n) for n in geometry.normals])
+    A, t = X_PT[:2, :2], X_PT[:2, 3]
+    contacts = np.array([A @ (np.asarray(c) + shift) + t for c in geometry.contacts])
+    normals = np.array([A @ np.asarray(n) for n in geometry.normals])
     believed = GraspGeometry.of(contacts, contacts + params.finger_radius * normals, normals)
     example = get_example(spec.target)
     truth = edge_model_from_shape(example.shape, spacing)
@@ -270,8 +259,7 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     row["planner_on_true_outline"] = "immobilizing" if on_outline.immobilizing else on_outline.failed_step
     # each finger is lowered at its Drop point, planned on what the camera saw, then closes
     tip = fingertip_of(station.cell.fingertip)
-    seen_material = shapely.affinity.affine_transform(
-        model.material, [*X_PT[0, :2], *X_PT[1, :2], *(X_PT[:2, :2] @ shift + X_PT[:2, 3])])
+    seen_material = shapely.affinity.affine_transform(model.material, [*A[0], *A[1], *(A @ shift + t)])
     queries = MaterialQueries(seen_material, tip.radius)
     drops = [drop_point(queries, c, n, tip, ExecutionParams()) for c, n in zip(contacts, normals)]
     on_part = lowered_onto_part(truth.material, drops, tip.radius)
@@ -279,8 +267,8 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     closed, touched = close_on_part(truth.material, believed, params.finger_radius, starts=drops)
     row["fingers_touched"] = list(touched)
     if any(on_part):  # no simulation: a fingertip comes down on the part's top
-        verdict = None if spec.verification == "none" else _MobileVerdict(
-            "finger(s) " + ", ".join(str(i + 1) for i, o in enumerate(on_part) if o) +
+        verdict = None if spec.verification == "none" else _UnsimulatedVerdict(
+            MOBILE, "finger(s) " + ", ".join(str(i + 1) for i, o in enumerate(on_part) if o) +
             " lowered onto the part: the Drop point planned on the camera's outline lies on the true part")
     else:
         verdict = _check(spec.verification, part_body(example=example), closed, params.finger_radius,

@@ -152,19 +152,22 @@ def _guarded(sim, fingers, q_hand: np.ndarray, X_PT: np.ndarray, part: str, para
     end = start + float(np.max(lower - bottom)) / params.probe_speed
     sim.source.set_hand(linear_move(start, end - start, lower, bottom))
     watch.start_guarded({f.finger for f in fingers}, start + params.probe_blanking)
+    under = {f.finger: _top_under_probe(f, X_PT, part) for f in fingers}  # (p_P, true top z)
     found = {}
     times, knots = [start], [lower]
     while watch.guarded and sim.now() < end:
         sim.simulator.AdvanceTo(end)
         for finger in watch.take_stopped():
-            plan = next(f for f in fingers if f.finger == finger)
-            found[finger] = (sim.now() - start, _fingertip_height(sim, finger), _surface_height(sim, plan, X_PT, part))
+            found[finger] = (sim.now() - start, _fingertip_height(sim, finger), _surface_height(sim, *under[finger]))
         if watch.guarded and sim.now() < end:
             sim.source.set_hand(_held_where_stopped(sim, times, knots, end, bottom, [rows[f] for f in found]))
     forces = watch.stop_guarded()
     q_hand[:] = sim.source.hand_at(sim.now())
-    return [_record(f, found.get(f.finger), forces.get(f.finger, 0.0), sim.now() - start,
-                    _surface_height(sim, f, X_PT, part), part, X_PT) for f in fingers]
+    records = []
+    for f in fingers:  # a finger that found nothing: its time and the surface under it at the end
+        seconds, z, surface = found.get(f.finger) or (sim.now() - start, None, _surface_height(sim, *under[f.finger]))
+        records.append(ProbeRecord(f.finger, z, under[f.finger][1], forces.get(f.finger, 0.0), seconds, surface))
+    return records
 
 
 def _held_where_stopped(sim, times: list, knots: list, end: float, bottom: np.ndarray, held_rows: list):
@@ -190,25 +193,21 @@ def _fingertip_height(sim, finger: int) -> float:
     return float(cell.plant.CalcRelativeTransform(plant_context, cell.table_frame, tip_frame).translation()[2])
 
 
-def _surface_height(sim, finger_plan, X_PT: np.ndarray, part: str) -> float:
-    """The height (m) of the part's top surface under ``finger_plan``'s probe point now."""
+def _top_under_probe(finger_plan, X_PT: np.ndarray, part: str) -> tuple[np.ndarray, float]:
+    """``finger_plan``'s probe point in the part's frame P (as the part was put down) and the
+    height of the part's top there (its model's)."""
     from drakegrasp.catalog.bodies import top_height_at
 
+    p_P = X_PT[:2, :2] @ np.asarray(finger_plan.probe[:2]) + X_PT[:2, 3]
+    return p_P, top_height_at(part, p_P)
+
+
+def _surface_height(sim, p_P: np.ndarray, top: float) -> float:
+    """The height (m) in the world now of the part's top point ``(p_P, top)`` (P's coordinates)."""
     cell = sim.cell
     plant_context = cell.plant.GetMyContextFromRoot(sim.context)
-    p_P = X_PT[:2, :2] @ np.asarray(finger_plan.probe[:2]) + X_PT[:2, 3]
     X_WP_now = cell.plant.EvalBodyPoseInWorld(plant_context, cell.part_body).GetAsMatrix4()
-    return float((X_WP_now @ np.array([*p_P, top_height_at(part, p_P), 1.0]))[2])
-
-
-def _record(finger_plan, found, max_force: float, elapsed: float, surface_now: float, part: str,
-            X_PT: np.ndarray) -> ProbeRecord:
-    """The probe record of ``finger_plan`` from its stop (seconds, height, surface height) or None."""
-    from drakegrasp.catalog.bodies import top_height_at
-
-    p_P = X_PT[:2, :2] @ np.asarray(finger_plan.probe[:2]) + X_PT[:2, 3]
-    seconds, z, surface = found if found is not None else (elapsed, None, surface_now)
-    return ProbeRecord(finger_plan.finger, z, top_height_at(part, p_P), max_force, seconds, surface)
+    return float((X_WP_now @ np.array([*p_P, top, 1.0]))[2])
 
 
 def _retract_and_drop(sim, fingers, X_TH) -> np.ndarray:

@@ -29,12 +29,12 @@ def _full_check_config(name: str, scenario):
     from drakegrasp.verification.full import HELD_IN_CELL, FullCheckParams
 
     one_at_a_time = ExecutionParams(probe_together=False)
+    execution_lift = {"lift_height": None, "lift_hold": None, "min_settle_time": 0.1}  # as before the 10 mm lift
     if name == "cell":
         return (replace(scenario, fingertip_contact_cell=0.0),
-                FullCheckParams(held_model=HELD_IN_CELL, margins=False, lift_height=None, lift_hold=None,
-                                min_settle_time=0.1), one_at_a_time, True)
+                FullCheckParams(held_model=HELD_IN_CELL, margins=False, **execution_lift), one_at_a_time, True)
     if name == "full-lift":
-        return scenario, FullCheckParams(lift_height=None, lift_hold=None, min_settle_time=0.1), one_at_a_time, None
+        return scenario, FullCheckParams(**execution_lift), one_at_a_time, None
     return scenario, FullCheckParams(), None, None
 
 

@@ -46,13 +46,12 @@ def run_full_check_bench(names=("part1", "part2", "part3"), configs=FULL_CHECK_C
     of the margins, the simulated time, the verdict and its reasons, the margins; per
     configuration the median ``check_s``; per part whether the verdicts agree. One run each (the
     old configuration takes about a minute a part)."""
-    from drakegrasp.cell.scenario import Scenario
-    from drakegrasp.cell.scenario_loading import load_scenario, named_scenarios
+    from drakegrasp.cell.scenario_loading import scenario_of
     from drakegrasp.sim.full_check import full_check
 
     parts = {}
     for name in names:
-        base = load_scenario(scenario_name=name) if name in named_scenarios() else Scenario(part=name)
+        base = scenario_of(name)
         runs = {}
         for config in configs:
             scenario, params, execution_params, arm_transit = _full_check_config(config, base)

@@ -32,18 +32,6 @@ REFERENCE_SUPERSAMPLING = 3
 SAME_GRASP_TOLERANCE_PX = 0.25
 
 
-def scene_scenario(name: str):
-    """The scenario of a named scenario or, failing that, of a part or example at the default pose."""
-    from drakegrasp.cell.scenario_loading import load_scenario
-
-    try:
-        return load_scenario(scenario_name=name)
-    except Exception:  # not a named scenario: a part or example name
-        scenario = load_scenario()
-        scenario.part = name
-        return scenario
-
-
 def outline_distance(model, view, depth_free: bool = True) -> dict:
     """Distances (m) of a camera edge model's points (in T, shifted by the camera's x, y; see
     :class:`drakegrasp.cell.camera_planning.CameraPlan`) from the part's true outline posed at
@@ -102,9 +90,10 @@ def compare_scene(name: str, supersampling: Optional[int] = None,
     from drakegrasp.cell.camera import render_palm_camera, view_of
     from drakegrasp.cell.camera_planning import plan_camera_image, planner_params_for
     from drakegrasp.cell.station import make_station
+    from drakegrasp.cell.scenario_loading import scenario_of
     from drakegrasp.cell.station_systems import block_means, window_camera
 
-    scenario = scene_scenario(name)
+    scenario = scenario_of(name)
     if supersampling is not None:
         scenario.supersampling = supersampling
     station = make_station(scenario)

@@ -77,6 +77,16 @@ def named_scenarios() -> list[str]:
     return [key.value for key, _ in root.value] if isinstance(root, yaml.MappingNode) else []
 
 
+def scenario_of(name: str) -> Scenario:
+    """The scenario ``name`` of ``models/scenarios.yaml`` where there is one, else the default
+    scenario with the part or example ``name`` at its default pose."""
+    if name in named_scenarios():
+        return load_scenario(scenario_name=name)
+    scenario = load_scenario()
+    scenario.part = name
+    return scenario
+
+
 def _first_line(error: Exception) -> str:
     text = str(error).strip()
     return text.splitlines()[0] if text else type(error).__name__

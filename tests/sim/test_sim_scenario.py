@@ -71,3 +71,13 @@ def test_every_bad_value_is_one_error_naming_it(text, field):
 def test_a_missing_file_is_named():
     with pytest.raises(DrakeGraspError, match="nowhere.yaml"):
         load_scenario("nowhere.yaml")
+
+
+def test_a_scenario_of_a_name_is_the_named_entry_else_the_default_with_that_part():
+    from drakegrasp.cell.scenario_loading import scenario_of
+
+    named = scenario_of("part1")  # an entry of models/scenarios.yaml
+    assert named.part == "part1" and named.pose == load_scenario(scenario_name="part1").pose
+    assert named.pose is not None
+    other = scenario_of("square-2")  # no entry: the default scenario, holding that part
+    assert other.part == "square-2" and other.pose == load_scenario().pose

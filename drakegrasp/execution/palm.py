@@ -76,12 +76,13 @@ def finger_z_range() -> tuple[float, float]:
 
 
 def place_palm(points_T: list[np.ndarray], z_needed: tuple[float, float], part_top: float, margin: float,
-               palm_clearance: float, yaw_steps: int, q_reference=None) -> tuple[Optional[PalmPlacement], str]:
+               palm_clearance: float, yaw_steps: int, q_reference=None,
+               also_T: Optional[np.ndarray] = None) -> tuple[Optional[PalmPlacement], str]:
     """The best palm placement for the contacts' position sets.
 
-    ``points_T[k]`` (N_k x 2, m) are the xy positions contact k's finger takes; ``z_needed`` the
-    lowest and highest fingertip heights (m, in T) any finger needs. Returns (placement, "") or
-    (None, why).
+    ``points_T[k]`` (N_k x 2, m) are the xy positions contact k's finger takes; ``also_T``
+    (M x 2) positions some finger takes besides (the touches'); ``z_needed`` the lowest and
+    highest fingertip heights (m, in T) any finger needs. Returns (placement, "") or (None, why).
     """
     reach = np.asarray(hand.FINGER_REACH_XY, float)
     lowest, highest = finger_z_range()
@@ -100,7 +101,7 @@ def place_palm(points_T: list[np.ndarray], z_needed: tuple[float, float], part_t
         c, s = math.cos(yaw), math.sin(yaw)
         R_HT = np.array([[c, s], [-s, c]])
         rotated = [pts @ R_HT.T for pts in points_T]
-        every = np.concatenate(rotated)
+        every = np.concatenate(rotated if also_T is None else rotated + [np.asarray(also_T) @ R_HT.T])
         lo, hi = every.min(axis=0), every.max(axis=0)
         center_H = 0.5 * (lo + hi)
         score = float(np.min(reach - 0.5 * (hi - lo)))

@@ -12,7 +12,7 @@ from drakegrasp.errors import InvalidParameterError
 
 
 #: The execution parameters that are switches (true or false); every other one is a number.
-SWITCHES = ("probe_together",)
+SWITCHES = ("probe_together", "localise_by_touch")
 
 
 @dataclass(frozen=True)
@@ -83,6 +83,44 @@ class ExecutionParams:
     """Whether the fingers probe at once where none of their moves can bring two fingertips within
     ``fingertip_clearance`` of each other (:mod:`drakegrasp.sim.probing`); else one at a time."""
 
+    localise_by_touch: bool = True
+    """Whether the part's pose is measured by touching its outer edge before the grasp, and the
+    camera plan's grasp carried by the correction found (:mod:`drakegrasp.execution.touch`)."""
+    touch_standoff: float = 6e-3
+    """Gap (m) between a touching fingertip, where it is lowered, and the believed edge: three
+    standard deviations of a 2 mm error in the camera's pose, so that the fingertip is lowered
+    clear of the true part. The touch gives up at twice this travel."""
+    touch_edge_margin: float = 4e-3
+    """Length (m) of straight edge needed on either side of a touch site, so that a pose error of
+    up to this much slides the touch along one line."""
+    touch_flatness: float = 0.3e-3
+    """Largest spread (m) of the believed outline's points about a straight line over a site's
+    edge (``touch_edge_margin`` either side)."""
+    touch_count: int = 4
+    """Touches made (3 or more): four fix the shift, turn and scale of the camera's outline; with
+    three the scale is kept as the camera has it."""
+    touch_lowering_speed: float = 0.05
+    """Speed (m/s) of a touching finger's guarded move down beside the edge, from
+    ``probe_start_gap`` above the edge's probed height: a finger that meets the part there was
+    lowered onto it (its touch has failed) and stops at ``probe_force``."""
+    touch_speed: float = 0.01
+    """Speed (m/s) of a touching finger's guarded move across, onto the edge."""
+    touch_force: float = 0.3
+    """Force (N) of the servo's estimate that ends a touch's move across: a light push, so that
+    the part resting on the table is not pushed away by the touch."""
+    touch_weight_share: float = 0.2
+    """A part is touched only if ``touch_force`` is at most this share of its weight: half what a
+    table friction of 0.4 (the cell's) holds, so that a touch does not push the part away. A
+    lighter part (square-2's 4.5 g) is not touched: pushed at 0.3 N it slides before the servo
+    feels the touch, and a lower threshold is below the force estimate's noise (at 4.5 mN every
+    touch stopped the moment it began)."""
+    touch_site_spacing: float = 2e-3
+    """Spacing (m) of the candidate touch sites along the outer edge."""
+    touch_min_singular: float = 0.3
+    """Least singular value of the touches' Jacobian (shifts in m, the turn as its arc at the
+    outline's radius of gyration) for a direction to be corrected; directions the touches see
+    less well (a disc's turn) are left as the camera has them."""
+
     def __post_init__(self):
         for name, value in self.__dict__.items():
             if name in SWITCHES:
@@ -93,8 +131,13 @@ class ExecutionParams:
                     or value in (float("inf"), float("-inf")):
                 raise InvalidParameterError(f"execution parameter {name} must be a finite number, got {value!r}")
             if value < 0 or (value == 0 and name in ("servo_stiffness", "probe_speed", "yaw_steps",
-                                                      "probe_force", "grip_safety", "min_grip_friction")):
+                                                      "probe_force", "grip_safety", "min_grip_friction",
+                                                      "touch_standoff", "touch_site_spacing",
+                                                      "touch_lowering_speed", "touch_speed", "touch_force")):
                 raise InvalidParameterError(f"execution parameter {name} must be positive, got {value!r}")
+        if not isinstance(self.touch_count, int) or self.touch_count < 3:
+            raise InvalidParameterError(f"execution parameter touch_count must be a whole number of at least 3, "
+                                        f"got {self.touch_count!r}")
 
 
 @dataclass(frozen=True)

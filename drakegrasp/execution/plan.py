@@ -10,16 +10,17 @@ Numbers and shapely only: no pydrake.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Optional
 
 import numpy as np
-import shapely
 
 from drakegrasp.execution.palm import PalmPlacement, finger_joint_positions, place_palm, to_palm
 from drakegrasp.execution.params import ExecutionParams, Fingertip, PartFacts
 from drakegrasp.hardware import hand
 from drakegrasp.execution.positions import POSITION_NAMES, FingerPlan, MaterialQueries, finger_plan, grip_friction
+from drakegrasp.execution.conflicts import fingertip_conflicts
+from drakegrasp.execution.touch_plan import TouchPlan, assign_touches, plan_touches
 
 #: How many of the best grasps are tried before giving up.
 MAX_GRASPS_TRIED = 20
@@ -34,7 +35,9 @@ class ExecutionPlan:
     grasp can be (``reason`` then says why the last one tried failed). ``grip_basis`` and
     ``grip_friction`` say how the grip force was planned
     (:func:`~drakegrasp.execution.positions.grip_friction`), ``fingertip_friction`` the
-    fingertips' own friction with the part.
+    fingertips' own friction with the part. ``touches`` are the touch localisation's moves
+    (:mod:`drakegrasp.execution.touch_plan`; None when it is off; not ``planned``, with the
+    reason, when the grasp is executed where the camera put it).
     """
 
     palm: Optional[PalmPlacement]
@@ -46,6 +49,7 @@ class ExecutionPlan:
     grip_basis: str = ""
     grip_friction: Optional[float] = None
     fingertip_friction: Optional[float] = None
+    touches: Optional[TouchPlan] = None
 
     @property
     def executable(self) -> bool:
@@ -64,72 +68,52 @@ class ExecutionPlan:
                 "reason": self.reason, "palm": None if self.palm is None else self.palm.to_dict(),
                 "grip": {"basis": self.grip_basis, "friction": self.grip_friction,
                          "fingertip_friction": self.fingertip_friction},
-                "fingers": [f.to_dict() for f in self.fingers]}
-
-
-def _segments_apart(a0, a1, b0, b1) -> float:
-    return float(shapely.LineString([a0, a1]).distance(shapely.LineString([b0, b1]))) if \
-        not (np.allclose(a0, a1) and np.allclose(b0, b1)) else float(np.linalg.norm(np.subtract(a0, b0)))
-
-
-def fingertip_conflicts(plans: list[FingerPlan], parked_T: dict[int, np.ndarray], tip: Fingertip,
-                        params: ExecutionParams) -> str:
-    """Why the fingers' moves would bring two fingertips together, or "".
-
-    Fingers probe one at a time (parked -> Probe -> Contact -> Retract -> Drop), the others
-    waiting at their parked corners or Drop points, all at the safe height; then all move
-    together Drop -> Approach -> Grasp.
-    """
-    gap = 2 * tip.radius + params.fingertip_clearance
-    waiting = {p.finger: np.asarray(parked_T[p.finger]) for p in plans}
-    for plan in plans:
-        moves = [(waiting[plan.finger], np.asarray(plan.probe[:2])), (np.asarray(plan.probe[:2]),
-                                                                       np.asarray(plan.drop[:2]))]
-        for other in plans:
-            if other.finger == plan.finger:
-                continue
-            for start, end in moves:
-                if _segments_apart(start, end, waiting[other.finger], waiting[other.finger]) < gap:
-                    return f"fingers {plan.finger} and {other.finger} would meet while finger {plan.finger} probes"
-        waiting[plan.finger] = np.asarray(plan.drop[:2])
-    for i, a in enumerate(plans):
-        for b in plans[i + 1:]:
-            if _segments_apart(a.drop[:2], a.grasp[:2], b.drop[:2], b.grasp[:2]) < gap:
-                return f"fingers {a.finger} and {b.finger} would meet on the way to the grasp"
-    return ""
+                "fingers": [f.to_dict() for f in self.fingers],
+                "touches": None if self.touches is None else self.touches.to_dict()}
 
 
 def plan_grasp_execution(contacts_T, normals_T, queries: MaterialQueries, part: PartFacts, tip: Fingertip,
                          height_at: Callable[[np.ndarray], float], params: ExecutionParams,
-                         q_reference=None) -> tuple[Optional[PalmPlacement], list[FingerPlan], str]:
-    """Palm placement and finger plans for one grasp (contacts and normals in T), or a reason."""
+                         q_reference=None, touches: Optional[TouchPlan] = None
+                         ) -> tuple[Optional[PalmPlacement], list[FingerPlan], str, Optional[TouchPlan]]:
+    """Palm placement, finger plans and the touches (assigned to the fingers, or not planned with
+    the reason) for one grasp (contacts and normals in T), or (None, [], reason, None). The palm
+    is placed for the grasp's and the touches' positions together; where none fits both, for the
+    grasp's alone, and the grasp is executed where the camera put it."""
     n = len(contacts_T)
     plans = []
     for k, (c, normal) in enumerate(zip(contacts_T, normals_T)):
         plan, why = finger_plan(k + 1, c, normal, queries, part, tip, n, params, height_at)
         if plan is None:
-            return None, [], why.replace(f"finger {k + 1}", f"contact {k + 1}")
+            return None, [], why.replace(f"finger {k + 1}", f"contact {k + 1}"), None
         plans.append(plan)
     xy = [np.array([getattr(p, name)[:2] for name in POSITION_NAMES]) for p in plans]
     z_low = min(min(p.grasp[2], p.height_estimate - params.probe_depth) for p in plans)
     z_low = max(z_low, params.table_clearance)
     z_high = max(p.probe[2] for p in plans)
-    palm, why = place_palm(xy, (z_low, z_high), part.top, params.joint_margin, params.palm_clearance,
-                           params.yaw_steps, q_reference)
+    palm = None
+    if touches is not None and touches.fingers:
+        low, high = touches.heights()
+        palm, _ = place_palm(xy, (max(min(z_low, low), params.table_clearance), max(z_high, high)), part.top,
+                             params.joint_margin, params.palm_clearance, params.yaw_steps, q_reference,
+                             also_T=touches.points_T())
+        touches = assign_touches(touches, palm.X_TH, tip, params) if palm is not None else \
+            replace(touches, reason="no palm placement reaches the touches and the grasp together")
     if palm is None:
-        return None, [], why
+        palm, why = place_palm(xy, (z_low, z_high), part.top, params.joint_margin, params.palm_clearance,
+                               params.yaw_steps, q_reference)
+    if palm is None:
+        return None, [], why, None
     plans = sorted((_renumbered(p, palm.fingers[k]) for k, p in enumerate(plans)), key=lambda p: p.finger)
     parked_T = {f: palm.X_TH[:2, :2] @ np.asarray(home[:2]) + palm.X_TH[:2, 3]
                 for f, home in enumerate(hand.PARKED_XY, start=1)}
     conflict = fingertip_conflicts(plans, parked_T, tip, params)
     if conflict:
-        return None, [], conflict
-    return palm, plans, ""
+        return None, [], conflict, None
+    return palm, plans, "", touches
 
 
 def _renumbered(plan: FingerPlan, finger: int) -> FingerPlan:
-    from dataclasses import replace
-
     return replace(plan, finger=finger)
 
 
@@ -146,10 +130,11 @@ def plan_execution(grasps_T: list[tuple[np.ndarray, np.ndarray]], material_T, pa
     queries = MaterialQueries(material_T, tip.radius + params.probe_margin)
     mu, basis = grip_friction(part, tip, params)
     grip = {"grip_basis": basis, "grip_friction": mu, "fingertip_friction": part.friction}
+    touches = plan_touches(material_T, part, tip, height_at, params) if params.localise_by_touch else None
     for rank, (contacts, normals) in enumerate(grasps_T[:MAX_GRASPS_TRIED]):
-        palm, plans, why = plan_grasp_execution(np.asarray(contacts), np.asarray(normals), queries, part, tip,
-                                                height_at, params, q_reference)
+        palm, plans, why, touched = plan_grasp_execution(np.asarray(contacts), np.asarray(normals), queries, part,
+                                                         tip, height_at, params, q_reference, touches)
         if palm is not None:
-            return ExecutionPlan(palm, plans, rank, skipped, "", time.perf_counter() - t, **grip)
+            return ExecutionPlan(palm, plans, rank, skipped, "", time.perf_counter() - t, **grip, touches=touched)
         skipped.append({"rank": rank, "reason": why})
     return ExecutionPlan(None, [], None, skipped, why, time.perf_counter() - t, **grip)

@@ -38,6 +38,7 @@ from drakegrasp.sim.commands import CommandSource, smooth_move, through
 from drakegrasp.sim.disturbance import DisturbanceSource
 from drakegrasp.sim.monitor import ExecutionMonitor
 from drakegrasp.sim.probing import FINGER_SPEED, MIN_MOVE_TIME, ProbeRecord, duration, probe_fingers
+from drakegrasp.sim.touching import TouchRecord
 
 #: Speed of the arm's free moves (rad/s); the fingers' are ``drakegrasp.sim.probing.FINGER_SPEED``.
 ARM_SPEED = 1.0
@@ -93,6 +94,10 @@ class ExecutionResult:
     verification: Optional[dict] = None
     """With ``execute --verify planar``: the loop's candidates (the chosen one and why each better
     one was passed over: not executable, or not held in the planar check); None otherwise."""
+    touching: Optional[TouchRecord] = None
+    """The touch localisation's record (:mod:`drakegrasp.sim.touching`; None: no touches made)."""
+    correction_applied: str = ""
+    """Whether the grasp was carried by the touches' correction: "yes", or why not ("" without touches)."""
 
     def to_dict(self) -> dict:
         execution = self.plan.to_dict()
@@ -106,6 +111,8 @@ class ExecutionResult:
                             "lift_path_collisions": self.lift_path_collisions, "message": self.message,
                             "lift_record": self.lift_record},
                 **({"verification": self.verification} if self.verification is not None else {}),
+                "touching": None if self.touching is None else {**self.touching.to_dict(),
+                                                                "correction_applied": self.correction_applied},
                 "timings_s": self.timings_s}
 
 
@@ -243,20 +250,23 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
     t2 = time.perf_counter()
     _to_probing_pose(sim, plan.palm.q_arm, arm_transit or (arm_transit is None and meshcat is not None))
     X_PT = np.linalg.inv(sim.cell.X_TP.GetAsMatrix4())
+    if plan.touches is not None and plan.touches.planned:
+        _touch_and_correct(sim, scenario.part, plan, seen, params, X_PT, result)
+        timings["touching"] = time.perf_counter() - t2
     result.probes, probed, q_hand, result.probing = probe_fingers(sim, scenario.part, plan, seen, params, X_PT)
     if len(probed) < len(plan.fingers):
         result.message = f"finger {result.probes[len(probed)].finger}'s probe found no surface within " \
                          f"{params.probe_depth * 1e3:.0f} mm"
     timings["simulated_probing_s"] = sim.now()
-    timings["probing"] = time.perf_counter() - t2
+    timings["probing"] = time.perf_counter() - t2 - timings.get("touching", 0.0)
     if len(probed) == len(plan.fingers):
         plan.fingers[:] = probed
         grasp = _grasp(sim, plan, q_hand)
-        timings["grasp"] = time.perf_counter() - t2 - timings["probing"]
+        timings["grasp"] = time.perf_counter() - t2 - timings["probing"] - timings.get("touching", 0.0)
         result.lifted, result.lift_height_m, result.slip_m = _lift(sim, plan, params, grasp, result)
         result.message = ("lifted" if result.lifted else "not lifted") + \
             f" {result.lift_height_m * 1e3:.1f} mm, slip {result.slip_m * 1e3:.2f} mm"
-        timings["lift"] = time.perf_counter() - t2 - timings["probing"] - timings["grasp"]
+        timings["lift"] = time.perf_counter() - t2 - timings.get("touching", 0.0) - timings["probing"] - timings["grasp"]
         timings["simulated_lift_end_s"] = sim.now()
         if result.lifted and after_lift is not None:
             after_lift(_held_part(sim, plan, params, grasp))
@@ -329,6 +339,29 @@ def _plan_execution(seen: _Perception, cell, params: ExecutionParams, rank: Opti
     if rank is not None and not grasps:
         plan.reason = f"there is no immobilizing grasp of rank {rank}"
     return plan, None
+
+
+def _touch_and_correct(sim: _Simulation, part: str, plan: ExecutionPlan, seen: _Perception, params: ExecutionParams,
+                       X_PT: np.ndarray, result: ExecutionResult) -> None:
+    """The touches (:func:`~drakegrasp.sim.touching.touch_part`), then the grasp's finger plans
+    carried by their correction where it can be (:func:`~drakegrasp.execution.touch_plan.corrected_plan`);
+    ``result.touching`` and ``result.correction_applied`` say what happened."""
+    from drakegrasp.execution.touch_plan import corrected_plan
+    from drakegrasp.sim.touching import touch_part
+
+    material_T = seen.camera_plan.material_T()
+    result.touching = touch_part(sim, part, plan, seen, params, X_PT, material_T)
+    localisation = result.touching.localisation
+    if localisation.correction is None:
+        result.correction_applied = f"no correction: {localisation.reason}"
+        return
+    fingers, why = corrected_plan(plan.fingers, localisation, material_T, seen.facts, seen.tip, seen.height_at,
+                                  plan.palm.X_TH, params)
+    if fingers is None:
+        result.correction_applied = f"not applied: {why}"
+        return
+    plan.fingers[:] = fingers
+    result.correction_applied = "yes"
 
 
 def _arm_path_collisions(station, plan: ExecutionPlan) -> list[str]:

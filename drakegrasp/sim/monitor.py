@@ -26,6 +26,8 @@ TOUCH_FORCE = 0.05
 #: on it (:attr:`~drakegrasp.sim.execute.ExecutionResult.lift_record`): a groove's half width,
 #: and the full check's largest displacement under a load.
 LIFT_RECORD_DISPLACEMENT = 2e-3
+#: A guarded move's direction unless told otherwise: down the finger's z axis (a probe).
+DOWN = np.array([0.0, 0.0, -1.0])
 
 
 class ExecutionMonitor:
@@ -55,18 +57,23 @@ class ExecutionMonitor:
         self.gains = (servo.p, servo.d)
         self.time_step = plant.time_step()
         self.probe_force = probe_force
+        self.stop_force = probe_force
+        self.directions: dict[int, np.ndarray] = {}
 
-    def z_force(self, context, finger: int) -> float:
-        """The servo's force estimate (N) on finger's z axis, positive when pushed up: its PD law on
-        the following error. With the commanded velocity fed forward and gravity compensated it is
-        nil in a free move at constant speed; a touch stops the finger, and the damping term rises
-        at once (the paper's "the finger stops moving", as a force). The state at t answers the
-        command the plant's last discrete step read, at t minus one time step."""
+    def guard_force(self, context, finger: int) -> float:
+        """The servo's force estimate (N) against finger's guarded move, positive when the move is
+        resisted: its PD law on the following error along the move's direction (down, unless
+        :meth:`start_guarded` was given another). With the commanded velocity fed forward and
+        gravity compensated it is nil in a free move at constant speed; a touch stops the finger,
+        and the damping term rises at once (the paper's "the finger stops moving", as a force).
+        The state at t answers the command the plant's last discrete step read, at t minus one
+        time step."""
         x = self.station.GetOutputPort("hand.state_estimated").Eval(self.station.GetMyContextFromRoot(context))
-        i = 3 * (finger - 1) + 2
+        rows = slice(3 * (finger - 1), 3 * finger)
         t = context.get_time() - self.time_step
-        q_cmd, v_cmd = self.source.hand_at(t)[i], self.source.hand_at(t, 1)[i]
-        return -(self.gains[0] * (q_cmd - x[i]) + self.gains[1] * (v_cmd - x[9 + i]))
+        q_cmd, v_cmd = self.source.hand_at(t)[rows], self.source.hand_at(t, 1)[rows]
+        push = self.gains[0] * (q_cmd - x[rows]) + self.gains[1] * (v_cmd - x[9:][rows])
+        return float(np.dot(push, self.directions.get(finger, DOWN)))
 
     def __call__(self, context):
         if self.check_touches:
@@ -78,19 +85,24 @@ class ExecutionMonitor:
                 self._record_lift(context, d_H)
         if self.guarded and context.get_time() >= self.guarded_from:
             for finger in sorted(self.guarded):
-                force = self.z_force(context, finger)
+                force = self.guard_force(context, finger)
                 self.max_forces[finger] = max(self.max_forces[finger], force)
-                if force > self.probe_force:
+                if force > self.stop_force:
                     self.guarded.discard(finger)
                     self._stopped.append(finger)
             if self._stopped:
                 return EventStatus.ReachedTermination(self.diagram, "contact made")
         return EventStatus.DidNothing()
 
-    def start_guarded(self, fingers: set[int], from_time: float) -> None:
+    def start_guarded(self, fingers: set[int], from_time: float, directions: Optional[dict] = None,
+                      force: Optional[float] = None) -> None:
         """A guarded move of ``fingers`` begins; their force estimates are read from ``from_time``
-        (s) on, and each that passes the probe force stops the simulation once (:meth:`take_stopped`)."""
+        (s) on, and each that passes ``force`` (the probe force by default) stops the simulation
+        once (:meth:`take_stopped`). ``directions`` (per finger, a unit vector along its three
+        axes, in the palm's frame) are the moves' directions; down by default."""
         self.guarded, self.guarded_from = set(fingers), from_time
+        self.directions = {f: np.asarray(d, float) for f, d in (directions or {}).items()}
+        self.stop_force = self.probe_force if force is None else float(force)
         self.allowed_touch = set(fingers)
         self.max_forces = {f: 0.0 for f in fingers}
         self._stopped = []

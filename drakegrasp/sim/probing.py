@@ -12,7 +12,7 @@ finger's path from where it waits to its probe point, and from there to its Drop
 far from every other finger's paths (:func:`can_probe_together`). Then one guarded move lowers
 all of them, and each finger stops where it makes contact while the others go on. Otherwise
 they probe one at a time, the others waiting where the execution plan has them wait
-(:func:`drakegrasp.execution.plan.fingertip_conflicts`). Together, part1's fingers at its shipped
+(:func:`drakegrasp.execution.conflicts.fingertip_conflicts`). Together, part1's fingers at its shipped
 pose have probed 2.15 s into the simulation instead of 4.85 s.
 """
 
@@ -81,14 +81,16 @@ def can_probe_together(fingers, start_T: dict, tip_radius: float, clearance: flo
     return all(paths[a].distance(paths[b]) >= gap for i, a in enumerate(keys) for b in keys[i + 1:])
 
 
-def probe_fingers(sim, part: str, plan, seen, params, X_PT: np.ndarray) -> tuple[list, list, np.ndarray, str]:
-    """Probe every finger of ``plan`` (together where :func:`can_probe_together`, else one at a
-    time). Returns the probe records, the finger plans with their probed heights (fewer than the
-    plan's where a probe found nothing), the hand's joint positions at the end, and how they
-    probed (``TOGETHER`` or ``ONE_AT_A_TIME``)."""
-    q_hand = sim.cell.q_hand.copy()
+def probe_fingers(sim, part: str, plan, seen, params, X_PT: np.ndarray, fingers=None,
+                  q_hand: Optional[np.ndarray] = None) -> tuple[list, list, np.ndarray, str]:
+    """Probe every finger of ``plan`` (or the FingerPlans ``fingers``, at the plan's palm;
+    together where :func:`can_probe_together`, else one at a time), the hand starting at
+    ``q_hand`` (its parked joint positions by default). Returns the probe records, the finger
+    plans with their probed heights (fewer than the plan's where a probe found nothing), the
+    hand's joint positions at the end, and how they probed (``TOGETHER`` or ``ONE_AT_A_TIME``)."""
+    q_hand = (sim.cell.q_hand if q_hand is None else q_hand).copy()
     X_TH = plan.palm.X_TH
-    fingers = plan.fingers
+    fingers = plan.fingers if fingers is None else fingers
     start_T = {f.finger: _fingertip_T(q_hand, f.finger, X_TH) for f in fingers}
     with_height = lambda f, r: with_probed_height(f, r.probed_height, seen.facts, seen.tip, params)  # noqa: E731
     records, probed = [], []
@@ -160,7 +162,7 @@ def _guarded(sim, fingers, q_hand: np.ndarray, X_PT: np.ndarray, part: str, para
         for finger in watch.take_stopped():
             found[finger] = (sim.now() - start, _fingertip_height(sim, finger), _surface_height(sim, *under[finger]))
         if watch.guarded and sim.now() < end:
-            sim.source.set_hand(_held_where_stopped(sim, times, knots, end, bottom, [rows[f] for f in found]))
+            sim.source.set_hand(held_where_stopped(sim, times, knots, end, bottom, [rows[f] for f in found]))
     forces = watch.stop_guarded()
     q_hand[:] = sim.source.hand_at(sim.now())
     records = []
@@ -170,7 +172,7 @@ def _guarded(sim, fingers, q_hand: np.ndarray, X_PT: np.ndarray, part: str, para
     return records
 
 
-def _held_where_stopped(sim, times: list, knots: list, end: float, bottom: np.ndarray, held_rows: list):
+def held_where_stopped(sim, times: list, knots: list, end: float, bottom: np.ndarray, held_rows: list):
     """The guarded move's command from its start, with the stopped fingers' axes (``held_rows``)
     held from now where they were commanded; the others go on at the same speed to ``bottom`` at
     ``end``. One trajectory from the start, so that the command the monitor reads a step back

@@ -44,6 +44,10 @@ ROW_DIGITS = 12
 #: What follows (loads, releases, the residual) is judged as in every check.
 CAMERA_RUN_CHECK = replace(PlanarCheckParams(), max_settle_displacement=PlanarCheckParams.max_displacement,
                            max_settle_rotation=PlanarCheckParams.max_rotation)
+#: Standard deviation (m) of a touch's measured travel in a camera run's planar model of the touch
+#: localisation (:mod:`drakegrasp.execution.touch`): twice the largest error of the cell's probed
+#: heights (24 to 48 micrometres), whose guarded moves stop on the same force estimate.
+TOUCH_ERROR = 50e-6
 
 
 #: Key of a media run's plots in ``media`` (drawn by :mod:`drakegrasp.suites.media`, not here).
@@ -186,8 +190,11 @@ def _full_run(spec, rng, row: dict, media=None) -> None:
         from pydrake.geometry import Meshcat
 
         meshcat = Meshcat()
+    from drakegrasp.execution.params import ExecutionParams
+
     checked = full_check(Scenario(part=spec.target, seed=spec.seed % (2 ** 31)), meshcat=meshcat,
-                         perceive=perceive if spec.kind == "part" else None)
+                         perceive=perceive if spec.kind == "part" else None,
+                         execution_params=ExecutionParams(localise_by_touch=spec.settings.get("touch", True)))
     execution = checked.execution
     camera_plan = execution.camera_plan
     row["plan"] = _plan_summary(camera_plan.camera)
@@ -223,6 +230,8 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     from drakegrasp.execution.facts import fingertip_of
     from drakegrasp.execution.params import ExecutionParams
     from drakegrasp.execution.positions import MaterialQueries, drop_point
+    from drakegrasp.execution.touch import corrected_geometry, corrected_points, corrected_vectors
+    from drakegrasp.execution.touch_plan import too_light_to_touch
     from drakegrasp.verification.closing import close_on_part, lowered_onto_part
     from drakegrasp.verification.verdict import MOBILE, GraspGeometry
 
@@ -260,8 +269,21 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     # each finger is lowered at its Drop point, planned on what the camera saw, then closes
     tip = fingertip_of(station.cell.fingertip)
     seen_material = shapely.affinity.affine_transform(model.material, [*A[0], *A[1], *(A @ shift + t)])
+    execution = ExecutionParams(localise_by_touch=spec.settings.get("touch", True))
+    body = part_body(example=example)
+    light = too_light_to_touch(body.mass_properties.mass, execution)
+    if execution.localise_by_touch and light:
+        row["touch"] = {"reason": light}
+    elif execution.localise_by_touch:  # the fingers touch the true part's edge; the grasp follows
+        localised = _touched(seen_material, truth.material, params.finger_radius, execution, rng)
+        row["touch"] = localised.to_dict()
+        if localised.correction is not None:
+            c = localised.correction
+            contacts, normals = corrected_points(contacts, c), corrected_vectors(normals, c)
+            seen_material = corrected_geometry(seen_material, c)
+            believed = GraspGeometry.of(contacts, contacts + params.finger_radius * normals, normals)
     queries = MaterialQueries(seen_material, tip.radius)
-    drops = [drop_point(queries, c, n, tip, ExecutionParams()) for c, n in zip(contacts, normals)]
+    drops = [drop_point(queries, c, n, tip, execution) for c, n in zip(contacts, normals)]
     on_part = lowered_onto_part(truth.material, drops, tip.radius)
     row["fingers_lowered_onto_part"] = list(on_part)
     closed, touched = close_on_part(truth.material, believed, params.finger_radius, starts=drops)
@@ -271,10 +293,24 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
             MOBILE, "finger(s) " + ", ".join(str(i + 1) for i, o in enumerate(on_part) if o) +
             " lowered onto the part: the Drop point planned on the camera's outline lies on the true part")
     else:
-        verdict = _check(spec.verification, part_body(example=example), closed, params.finger_radius,
+        verdict = _check(spec.verification, body, closed, params.finger_radius,
                          params.n_fingers, media, CAMERA_RUN_CHECK)
     row["grasp"] = closed.to_dict()
     row["simulation"] = None if verdict is None else verdict.to_dict()
+
+
+def _touched(believed, true, radius: float, params, rng):
+    """The planar model of the touch localisation: the sites chosen on the ``believed`` material,
+    each touch's travel to the ``true`` material, with a sensing error of ``TOUCH_ERROR``."""
+    from drakegrasp.execution.touch import localisation_of, touch_sites, touched_travel
+
+    sites, singular, model = touch_sites(believed, radius, params)
+    grown = true.buffer(radius, quad_segs=32)
+    travels = []
+    for site in sites:
+        travel = touched_travel(grown, site, params)
+        travels.append(travel if not travel else travel + float(rng.normal(0.0, TOUCH_ERROR)))
+    return localisation_of(believed, radius, sites, singular, model, travels, params)
 
 
 def _plan_summary(result) -> dict:

@@ -105,7 +105,8 @@ def describe_case(case: dict) -> str:
                      if noise else "no camera error")
     settings = case.get("settings") or {}
     if settings:
-        parts.append(", ".join(f"{SETTING_LABELS.get(k, (k, None))[0]} {quantity(v, SETTING_LABELS.get(k, (k, None))[1])}"
+        parts.append(", ".join(("touches " + ("on" if v else "off")) if k == "touch" else
+                               f"{SETTING_LABELS.get(k, (k, None))[0]} {quantity(v, SETTING_LABELS.get(k, (k, None))[1])}"
                                for k, v in settings.items()))
     return "; ".join(parts)
 

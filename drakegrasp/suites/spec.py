@@ -56,7 +56,7 @@ GENERATORS = ("random-notched",)
 #: The case kinds, by their key.
 KINDS = ("part", "example", "image", "outline", "shapes")
 #: Planner settings a suite's ``defaults`` (or a case's ``settings``) may give.
-SETTINGS = ("spacing", "delta_g", "finger_radius", "fingers", "pixel_size", "weights")
+SETTINGS = ("spacing", "delta_g", "finger_radius", "fingers", "pixel_size", "weights", "touch")
 #: The camera errors of a part case (standard deviations).
 CAMERA_NOISE = ("pixel_sigma", "blur_sigma", "exposure", "height_error", "xy_error", "yaw_error", "focal_error")
 #: The camera errors a part run records in its row (``camera_errors``), each with the field of
@@ -155,6 +155,10 @@ def _settings(value, where: str) -> dict:
             out[key] = [_number(w, f"{where}.weights") for w in v]
         elif key == "fingers":
             out[key] = _number(v, f"{where}.fingers", 3, integer=True, high=MAX_FINGERS)
+        elif key == "touch":  # the camera runs' touch localisation (ExecutionParams.localise_by_touch)
+            if not isinstance(v, bool):
+                raise InvalidParameterError(f"suite {where}.touch must be true or false, got {quoted(v)}")
+            out[key] = v
         else:
             out[key] = _number(v, f"{where}.{key}", MIN_LENGTH, high=MAX_LENGTH)
     return out

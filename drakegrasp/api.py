@@ -73,11 +73,13 @@ def plan(source=None, *, example: Optional[str] = None, image=None, outline=None
 
 def verify(source=None, *, example: Optional[str] = None, image=None, outline=None, scene=None,
            check: str = "planar", contacts=None, sample: Optional[int] = None, rank: Optional[int] = None,
-           seed: int = 0, density: Optional[float] = None, with_friction: Optional[float] = None, **settings):
+           seed: int = 0, density: Optional[float] = None, with_friction: Optional[float] = None,
+           touch: bool = True, **settings):
     """Check a plan in contact simulation. ``check="planar"`` (an image, outline or example): the
     planar check of the best grasp (or ``rank``, ``contacts`` X1 Y1 ..., a ``sample`` of K), with
     and without the fingertips' friction. ``check="full"`` (a ``scene``): the best executable grasp
-    executed in the cell, lifted, loaded and shaken."""
+    executed in the cell (with the touches that correct the camera's pose unless ``touch`` is
+    false), lifted, loaded and shaken."""
     from drakegrasp.errors import InvalidParameterError
     from drakegrasp.verification.planar_params import FINGERTIP_FRICTION
 
@@ -86,9 +88,10 @@ def verify(source=None, *, example: Optional[str] = None, image=None, outline=No
     if check == "full":
         if scene is None or any(x is not None for x in (source, example, image, outline, contacts, sample)):
             raise InvalidParameterError("check='full' checks a scene: give scene= (and at most rank=)")
+        from drakegrasp.execution.params import ExecutionParams
         from drakegrasp.sim.full_check import full_check
 
-        return full_check(_scenario(scene), rank=rank)
+        return full_check(_scenario(scene), rank=rank, execution_params=ExecutionParams(localise_by_touch=touch))
     if scene is not None:
         raise InvalidParameterError("a scene is checked with check='full'")
     from drakegrasp.sim.verify_planar import verify_planar
@@ -107,10 +110,11 @@ def plan_scene(scene, planner_params=None, **overrides):
     return plan_through_camera(_scenario(scene), planner_params, **overrides)
 
 
-def execute(scene, rank: Optional[int] = None, meshcat=None, verify_top: Optional[int] = None):
-    """Plan and execute the grasp of a scene's part (probing, six finger positions, lift);
-    ``verify_top`` K executes the first of the K best grasps that the cell can execute and that
-    the planar check holds (``execute --verify planar --verify-top K``)."""
+def execute(scene, rank: Optional[int] = None, meshcat=None, verify_top: Optional[int] = None, touch: bool = True):
+    """Plan and execute the grasp of a scene's part (the touches that correct the camera's pose
+    error unless ``touch`` is false, probing, six finger positions, lift); ``verify_top`` K
+    executes the first of the K best grasps that the cell can execute and that the planar check
+    holds (``execute --verify planar --verify-top K``)."""
     from drakegrasp.errors import InvalidParameterError
     from drakegrasp.sim.execute import execute as execute_scene
     from drakegrasp.verification.loop import check_top
@@ -119,7 +123,10 @@ def execute(scene, rank: Optional[int] = None, meshcat=None, verify_top: Optiona
         if rank is not None:
             raise InvalidParameterError(f"verify_top {verify_top!r} chooses the grasp: give it without rank")
         check_top(verify_top)
-    return execute_scene(_scenario(scene), rank=rank, meshcat=meshcat, verify_top=verify_top)
+    from drakegrasp.execution.params import ExecutionParams
+
+    params = ExecutionParams(localise_by_touch=touch)  # refuses a touch that is not true or false
+    return execute_scene(_scenario(scene), params, rank=rank, meshcat=meshcat, verify_top=verify_top)
 
 
 def run_suite(suite, out, *, workers: Optional[int] = None, scheduler: Optional[str] = None,

@@ -12,7 +12,7 @@ from drakegrasp.cli.flags import REQUIRED_SCENE_HELP, SCENE_FLAGS, SCENE_USAGE, 
 def add_parser(sub) -> None:
     p = sub.add_parser("execute", help="plan a scene's grasp and execute it in simulation: probe, grasp, lift",
                        usage=SCENE_USAGE.format(command="execute"))
-    add_flags(p, "--scene", *SCENE_FLAGS, "--verify", "--verify-top", "--json", "--html",
+    add_flags(p, "--scene", *SCENE_FLAGS, "--verify", "--verify-top", "--no-touch", "--json", "--html",
               helps={"--scene": REQUIRED_SCENE_HELP,
                      "--verify": "check the camera plan's best grasps in the planar contact check (Drake) and "
                      "execute the best one that the cell can execute and that holds, with why each better one "
@@ -34,6 +34,14 @@ def summary(result) -> str:
         found = "nothing" if probe.probed_height is None else f"{probe.probed_height * 1e3:.2f} mm"
         lines.append(f"  finger {probe.finger}: probed {found} (true {probe.true_height * 1e3:.2f} mm), "
                      f"largest probe force {probe.max_force:.1f} N")
+    if result.touching is not None:
+        c = result.touching.localisation.correction
+        found = "no correction" if c is None else \
+            (f"the part is {c.dx * 1e3:+.2f}, {c.dy * 1e3:+.2f} mm, {c.dtheta * 1e3:+.1f} mrad and "
+             f"{c.dscale * 1e2:+.2f} % in scale from where the camera put it")
+        lines.append(f"touches: {found}; grasp carried: {result.correction_applied}")
+    elif plan.touches is not None:
+        lines.append(f"touches: none made ({plan.touches.reason})")
     lines.append(f"outcome: {result.message}")
     if result.touches_before_grasp:
         lines.append("touches before the grasp: " + "; ".join(result.touches_before_grasp))
@@ -46,6 +54,7 @@ def summary(result) -> str:
 def run(args) -> int:
     from drakegrasp.cli.scene import drake_log_deferred, scenario_from_args
     from drakegrasp.errors import InvalidParameterError
+    from drakegrasp.execution.params import ExecutionParams
     from drakegrasp.sim.execute import execute
 
     if args.scene is None and args.scenario_name is None:
@@ -59,7 +68,8 @@ def run(args) -> int:
             from drakegrasp.viz.meshcat import start_meshcat
 
             meshcat = start_meshcat()
-        result = execute(scenario, meshcat=meshcat, verify_top=top)
+        result = execute(scenario, params=ExecutionParams(localise_by_touch=not args.no_touch), meshcat=meshcat,
+                         verify_top=top)
     if args.html is not None:
         from pathlib import Path
 

@@ -83,6 +83,9 @@ FLAGS: dict[str, dict] = {
     "--json": dict(action="store_true", help="print one JSON object instead of a summary"),
     "--plot": dict(metavar="FILE.png", help="draw the edges, the best grasp and Q_g"),
     "--html": dict(metavar="FILE", help="write the simulation as a Meshcat recording in one HTML file"),
+    "--no-touch": dict(action="store_true", help="execute without touching the part's edge first: the grasp "
+                       "goes where the camera puts the part (by default four touches measure and correct the "
+                       "camera's pose error)"),
 }
 
 #: The usage line of a subcommand that needs a scene: --scene NAME, or --scenario-name NAME (whose

@@ -49,8 +49,10 @@ def add_parser(sub) -> None:
     p.add_argument("--check", choices=CHECKS, default="planar",
                    help="planar: the part in the plane between servoed fingertips (default); full: the grasp "
                    "executed in the cell (--scene), the part lifted, loaded in and out of the plane and shaken")
-    add_flags(p, "--html", helps={"--html": "with --check full: write the simulation as a Meshcat recording in "
-                                            "one HTML file"})
+    add_flags(p, "--html", "--no-touch", helps={"--html": "with --check full: write the simulation as a Meshcat "
+                                                          "recording in one HTML file",
+                                                "--no-touch": "with --check full: execute without touching the "
+                                                "part's edge first (the grasp goes where the camera puts the part)"})
     p.add_argument("--density", type=density, metavar="KG_M3",
                    help=f"density of the part (default: the catalog's; at most {MAX_DENSITY:g})")
     p.add_argument("--with-friction", type=finite_float, default=FINGERTIP_FRICTION, metavar="MU",

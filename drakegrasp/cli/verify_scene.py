@@ -72,8 +72,11 @@ def _full(args, scenario, planner_params):
         from drakegrasp.viz.meshcat import start_meshcat
 
         meshcat = start_meshcat()
+    from drakegrasp.execution.params import ExecutionParams
+
     rank = args.rank
-    checked = full_check(scenario, planner_params=planner_params, meshcat=meshcat, rank=rank)
+    checked = full_check(scenario, planner_params=planner_params, meshcat=meshcat, rank=rank,
+                         execution_params=ExecutionParams(localise_by_touch=not args.no_touch))
     if args.html is not None:
         write_atomically(args.html, lambda tmp: Path(tmp).write_text(meshcat.StaticHtml()), "--html")
     execution, verdict = checked.execution, checked.verdict

@@ -44,6 +44,8 @@ MAX_ITERATIONS = 12
 STEP_TOLERANCE = 1e-8
 #: A touch meets the believed part "at the site" when its first contact lies this close (m) to it.
 SITE_TOLERANCE = 0.2e-3
+#: Points of the outline read along a site's edge (over twice ``touch_edge_margin``) for its straightness.
+EDGE_SAMPLES = 17
 #: Segments per quarter circle of the grown outlines' round corners.
 QUAD_SEGMENTS = 32
 
@@ -137,29 +139,50 @@ def _outer_ring(material):
 def _candidates(material, radius: float, params) -> list[TouchSite]:
     """Sites every ``touch_site_spacing`` along the outer edge where a touch can be made."""
     ring = _outer_ring(material)
-    coords = np.asarray(ring.coords)[:-1]
     grown = material.buffer(radius, quad_segs=QUAD_SEGMENTS)
-    standoff, margin = params.touch_standoff, params.touch_edge_margin
+    standoff = params.touch_standoff
     sites = []
-    for s in np.arange(0.0, ring.length, params.touch_site_spacing):
-        p = np.asarray(ring.interpolate(s).coords[0])
-        near = np.array([ring.interpolate((s + u) % ring.length).coords[0]
-                         for u in np.linspace(-margin, margin, 9)])
-        near = np.vstack([near, coords[np.linalg.norm(coords - p, axis=1) <= margin]])
-        centred = near - near.mean(axis=0)
-        vt = np.linalg.svd(centred, full_matrices=False)[2]
-        tangent = vt[0] if np.dot(vt[0], near[8] - near[0]) > 0 else -vt[0]
-        if np.ptp(centred @ vt[1]) > params.touch_flatness or np.linalg.norm(near[8] - near[0]) < 1.5 * margin:
-            continue  # not straight, or the outline turns back within the margin
-        normal = np.array([tangent[1], -tangent[0]])  # outward on a counter-clockwise ring
-        if material.contains(Point(p + 1e-4 * normal)):
-            continue
+    for p, normal in zip(*_straight_places(ring, material, params)):
         start = p + (radius + standoff) * normal
         travel = first_touch_travel(grown, start, -normal, 2.0 * standoff)
         if travel is None or travel <= 0.0 or abs(travel - standoff) > SITE_TOLERANCE:
             continue  # lowered onto the part, or another part of the edge is met first
-        sites.append(TouchSite(tuple(p), tuple(normal), tuple(start), travel))
+        sites.append(TouchSite(tuple(map(float, p)), tuple(map(float, normal)), tuple(map(float, start)), travel))
     return sites
+
+
+def _straight_places(ring, material, params) -> tuple[np.ndarray, np.ndarray]:
+    """The points every ``touch_site_spacing`` along the (counter-clockwise) ``ring`` whose edge is
+    straight for ``touch_edge_margin`` on either side, and their outward normals: the ring's
+    points there (``EDGE_SAMPLES`` along it, and its vertices within the margin) lie within
+    ``touch_flatness`` of the line through them, and the ring does not turn back within it."""
+    margin, length = params.touch_edge_margin, ring.length
+    s = np.arange(0.0, length, params.touch_site_spacing)
+    u = np.linspace(-margin, margin, EDGE_SAMPLES)
+    along = _along(ring, (s[:, None] + u[None, :]) % length)
+    p = along[:, EDGE_SAMPLES // 2]
+    mean = along.mean(axis=1)
+    vt = np.linalg.svd(along - mean[:, None, :], full_matrices=False)[2]
+    chord = along[:, -1] - along[:, 0]
+    tangent = vt[:, 0] * np.sign(np.einsum("ij,ij->i", vt[:, 0], chord))[:, None]
+    across = vt[:, 1]
+    offsets = np.einsum("nkj,nj->nk", along - mean[:, None, :], across)
+    vertices = np.asarray(ring.coords)[:-1]
+    near = np.linalg.norm(vertices[None, :, :] - p[:, None, :], axis=2) <= margin
+    vertex_offsets = np.einsum("nmj,nj->nm", vertices[None, :, :] - mean[:, None, :], across)
+    high = np.maximum(offsets.max(axis=1), np.where(near, vertex_offsets, -np.inf).max(axis=1))
+    low = np.minimum(offsets.min(axis=1), np.where(near, vertex_offsets, np.inf).min(axis=1))
+    normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])  # outward on a counter-clockwise ring
+    outside = ~shapely.contains_xy(material, *(p + 1e-4 * normal).T)
+    keep = (high - low <= params.touch_flatness) & (np.linalg.norm(chord, axis=1) >= 1.5 * margin) & outside
+    return p[keep], normal[keep]
+
+
+def _along(ring, distances: np.ndarray) -> np.ndarray:
+    """The ring's points at arc lengths ``distances`` (any shape, m, within its length): shape + (2,)."""
+    xy = np.asarray(ring.coords)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    return np.stack([np.interp(distances, arc, xy[:, 0]), np.interp(distances, arc, xy[:, 1])], axis=-1)
 
 
 def radius_of_gyration(material) -> tuple[np.ndarray, float]:

@@ -214,3 +214,34 @@ def test_fingers_go_back_one_at_a_time_where_their_paths_would_cross():
     assert return_order(waiting, crossing, gap) in ([[1], [2]], [[2], [1]])
     blocked = {1: np.array([0.2, 0.0]), 2: np.array([-0.1, 0.0])}  # each must pass where the other waits
     assert return_order(waiting, blocked, gap) is None
+
+
+def _straight_places_one_by_one(ring, material, params):
+    """The readable form of touch._straight_places: each place on its own."""
+    margin, length = params.touch_edge_margin, ring.length
+    coords = np.asarray(ring.coords)[:-1]
+    points, normals = [], []
+    for s in np.arange(0.0, length, params.touch_site_spacing):
+        along = np.array([ring.interpolate((s + u) % length).coords[0]
+                          for u in np.linspace(-margin, margin, touch.EDGE_SAMPLES)])
+        p = along[touch.EDGE_SAMPLES // 2]
+        mean = along.mean(axis=0)
+        vt = np.linalg.svd(along - mean, full_matrices=False)[2]
+        tangent = vt[0] if np.dot(vt[0], along[-1] - along[0]) > 0 else -vt[0]
+        near = coords[np.linalg.norm(coords - p, axis=1) <= margin]
+        offsets = np.concatenate([(along - mean) @ vt[1], (near - mean) @ vt[1]])
+        normal = np.array([tangent[1], -tangent[0]])
+        if np.ptp(offsets) <= params.touch_flatness and np.linalg.norm(along[-1] - along[0]) >= 1.5 * margin \
+                and not material.contains(shapely.Point(p + 1e-4 * normal)):
+            points.append(p)
+            normals.append(normal)
+    return np.array(points), np.array(normals)
+
+
+@pytest.mark.parametrize("name", ["part1", "part3", "square-2", "plate-holes"])
+def test_the_straight_places_are_those_found_one_by_one(name):
+    believed = material(name)
+    ring = touch._outer_ring(believed)
+    fast, slow = touch._straight_places(ring, believed, PARAMS), _straight_places_one_by_one(ring, believed, PARAMS)
+    assert len(fast[0]) == len(slow[0]) > 0
+    assert np.allclose(fast[0], slow[0], atol=1e-12) and np.allclose(fast[1], slow[1], atol=1e-9)

@@ -12,12 +12,14 @@ import statistics
 
 #: The full check's configurations :func:`run_full_check_bench` sets side by side: as it was (the
 #: arm's transit simulated, the execution's full lift, the held phases in the cell at its 1 ms
-#: step, the fingertips on the model file's collision mesh, no margins) and as it is (the
-#: defaults: the arm starting at the probing pose, the fingers probing together, a lift clear of
-#: the table, the hand's plant, the gridded contact mesh, the margins), and between them the
-#: defaults with the fingers probing one at a time and the execution's own 80 mm lift and hold
-#: (``full-lift``, the check before it probed together and lifted only clear of the table).
-FULL_CHECK_CONFIGS = ("cell", "full-lift", "hand")
+#: step, the fingertips on the model file's collision mesh, no margins, no touches) and as it is
+#: (the defaults: the arm starting at the probing pose, the touches, the fingers probing
+#: together, a lift clear of the table, the hand's plant, the gridded contact mesh, the margins),
+#: and between them the defaults with the fingers probing one at a time, the execution's own
+#: 80 mm lift and hold and no touches (``full-lift``, the check before it probed together and
+#: lifted only clear of the table) and the defaults without the touches (``no-touch``: what the
+#: touches cost).
+FULL_CHECK_CONFIGS = ("cell", "full-lift", "no-touch", "hand")
 
 
 def _full_check_config(name: str, scenario):
@@ -28,13 +30,15 @@ def _full_check_config(name: str, scenario):
     from drakegrasp.execution.params import ExecutionParams
     from drakegrasp.verification.full import HELD_IN_CELL, FullCheckParams
 
-    one_at_a_time = ExecutionParams(probe_together=False)
+    one_at_a_time = ExecutionParams(probe_together=False, localise_by_touch=False)
     execution_lift = {"lift_height": None, "lift_hold": None, "min_settle_time": 0.1}  # as before the 10 mm lift
     if name == "cell":
         return (replace(scenario, fingertip_contact_cell=0.0),
                 FullCheckParams(held_model=HELD_IN_CELL, margins=False, **execution_lift), one_at_a_time, True)
     if name == "full-lift":
         return scenario, FullCheckParams(**execution_lift), one_at_a_time, None
+    if name == "no-touch":
+        return scenario, FullCheckParams(), ExecutionParams(localise_by_touch=False), None
     return scenario, FullCheckParams(), None, None
 
 

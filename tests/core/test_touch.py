@@ -245,3 +245,31 @@ def test_the_straight_places_are_those_found_one_by_one(name):
     fast, slow = touch._straight_places(ring, believed, PARAMS), _straight_places_one_by_one(ring, believed, PARAMS)
     assert len(fast[0]) == len(slow[0]) > 0
     assert np.allclose(fast[0], slow[0], atol=1e-12) and np.allclose(fast[1], slow[1], atol=1e-9)
+
+
+def test_a_suite_takes_touch_as_a_switch_and_names_a_bad_value(tmp_path):
+    from drakegrasp.errors import InvalidParameterError
+    from drakegrasp.suites.report import describe_case
+    from drakegrasp.suites.spec import load_suite
+
+    path = tmp_path / "s.yaml"
+    path.write_text("name: s\nseed: 1\ncases:\n  - part: part1\n    settings: {touch: false}\n")
+    assert load_suite(str(path)).runs[0].settings == {"touch": False}
+    assert describe_case({"part": "part1", "settings": {"touch": False}}).endswith("touches off")
+    path.write_text("name: s\nseed: 1\ncases:\n  - part: part1\n    settings: {touch: 0}\n")
+    with pytest.raises(InvalidParameterError, match="touch must be true or false, got 0"):
+        load_suite(str(path))
+
+
+def test_a_part_too_light_to_touch_is_not_touched_and_says_why():
+    from drakegrasp.execution.touch_plan import plan_touches, too_light_to_touch
+
+    assert too_light_to_touch(0.6, PARAMS) == ""
+    why = too_light_to_touch(0.0045, PARAMS)
+    assert why == "the part weighs 4.5 g: a touch of 0.3 N would push it (touches need 153 g or more)"
+    from test_execution import facts_for, planned, tip_for
+
+    _, part_material, height_at = planned("square-1")
+    facts = replace(facts_for("square-1"), mass=0.0045)
+    touches = plan_touches(part_material, facts, tip_for("square-1"), height_at, PARAMS)
+    assert not touches.planned and touches.reason == why

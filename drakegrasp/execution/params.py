@@ -66,6 +66,13 @@ class ExecutionParams:
     probe_start_gap: float = 5e-3
     """Height (m) above the estimated top at which the guarded move starts; the finger gets there
     from the safe height at its free speed."""
+    first_probe_start_gap: float = 12e-3
+    """Height (m) above the estimated top at which the first guarded moves start, before any
+    probe has measured how far the depth image's heights are off. Once one has, a move starts
+    ``probe_start_gap`` above the estimate corrected by the median offset the probes found. With
+    the camera believed 9.4 mm too low (a 2-sigma height error of the camera suite's high
+    level) every estimate lay 9.4 mm under the part's top, and fingers coming down quickly to
+    5 mm above it struck the part at up to 420 N."""
     probe_speed: float = 0.01
     """Speed (m/s) of the guarded move down."""
     probe_force: float = 1.0

@@ -253,7 +253,9 @@ def execute(scenario, params: ExecutionParams | None = None, planner_params=None
     if plan.touches is not None and plan.touches.planned:
         _touch_and_correct(sim, scenario.part, plan, seen, params, X_PT, result)
         timings["touching"] = time.perf_counter() - t2
-    result.probes, probed, q_hand, result.probing = probe_fingers(sim, scenario.part, plan, seen, params, X_PT)
+    offset = None if result.touching is None else result.touching.depth_offset
+    result.probes, probed, q_hand, result.probing = probe_fingers(sim, scenario.part, plan, seen, params, X_PT,
+                                                                  depth_offset=offset)
     if len(probed) < len(plan.fingers):
         result.message = f"finger {result.probes[len(probed)].finger}'s probe found no surface within " \
                          f"{params.probe_depth * 1e3:.0f} mm"

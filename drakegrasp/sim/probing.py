@@ -82,12 +82,16 @@ def can_probe_together(fingers, start_T: dict, tip_radius: float, clearance: flo
 
 
 def probe_fingers(sim, part: str, plan, seen, params, X_PT: np.ndarray, fingers=None,
-                  q_hand: Optional[np.ndarray] = None) -> tuple[list, list, np.ndarray, str]:
+                  q_hand: Optional[np.ndarray] = None,
+                  depth_offset: Optional[float] = None) -> tuple[list, list, np.ndarray, str]:
     """Probe every finger of ``plan`` (or the FingerPlans ``fingers``, at the plan's palm;
     together where :func:`can_probe_together`, else one at a time), the hand starting at
-    ``q_hand`` (its parked joint positions by default). Returns the probe records, the finger
-    plans with their probed heights (fewer than the plan's where a probe found nothing), the
-    hand's joint positions at the end, and how they probed (``TOGETHER`` or ``ONE_AT_A_TIME``)."""
+    ``q_hand`` (its parked joint positions by default). ``depth_offset`` (m) is how far the
+    depth image's heights are off, as earlier probes measured it (:func:`depth_offset`; None:
+    not yet measured, and the moves start ``first_probe_start_gap`` above the estimates).
+    Returns the probe records, the finger plans with their probed heights (fewer than the
+    plan's where a probe found nothing), the hand's joint positions at the end, and how they
+    probed (``TOGETHER`` or ``ONE_AT_A_TIME``)."""
     q_hand = (sim.cell.q_hand if q_hand is None else q_hand).copy()
     X_TH = plan.palm.X_TH
     fingers = plan.fingers if fingers is None else fingers
@@ -96,7 +100,7 @@ def probe_fingers(sim, part: str, plan, seen, params, X_PT: np.ndarray, fingers=
     records, probed = [], []
     if params.probe_together and can_probe_together(fingers, start_T, seen.tip.radius, params.fingertip_clearance):
         _over_probe_points(sim, fingers, q_hand, X_TH)
-        records = _guarded(sim, fingers, q_hand, X_PT, part, params)
+        records = _guarded(sim, fingers, q_hand, X_PT, part, params, depth_offset)
         for f, r in zip(fingers, records):
             if r.probed_height is None:
                 break
@@ -106,7 +110,7 @@ def probe_fingers(sim, part: str, plan, seen, params, X_PT: np.ndarray, fingers=
         return records, probed, q_hand, TOGETHER
     for f in fingers:
         _over_probe_points(sim, [f], q_hand, X_TH)
-        records += _guarded(sim, [f], q_hand, X_PT, part, params)
+        records += _guarded(sim, [f], q_hand, X_PT, part, params, depth_offset)
         if records[-1].probed_height is None:
             break
         probed.append(with_height(f, records[-1]))
@@ -135,19 +139,30 @@ def _over_probe_points(sim, fingers, q_hand: np.ndarray, X_TH) -> None:
     q_hand[:] = above
 
 
-def _guarded(sim, fingers, q_hand: np.ndarray, X_PT: np.ndarray, part: str, params) -> list:
-    """Quickly down to ``probe_start_gap`` above each finger's estimated top, then one guarded move
-    of all ``fingers`` at ``probe_speed``: each stops when its servo's force estimate passes
-    ``probe_force``, the others go on, until every finger has stopped or gone ``probe_depth``
-    below its estimate. ``q_hand`` is updated in place to the hand's command at the end."""
+def depth_offset(records, fingers) -> Optional[float]:
+    """How far (m) the probed heights lie above the depth image's estimates: the median over the
+    probes that found the top (None if none did)."""
+    found = [r.probed_height - f.height_estimate for r, f in zip(records, fingers) if r.probed_height is not None]
+    return float(np.median(found)) if found else None
+
+
+def _guarded(sim, fingers, q_hand: np.ndarray, X_PT: np.ndarray, part: str, params,
+             offset: Optional[float] = None) -> list:
+    """Quickly down to ``probe_start_gap`` above each finger's estimated top corrected by the
+    depth image's measured ``offset`` (``first_probe_start_gap`` above the estimate while it is
+    not known), then one guarded move of all ``fingers`` at ``probe_speed``: each stops when its
+    servo's force estimate passes ``probe_force``, the others go on, until every finger has
+    stopped or gone ``probe_depth`` below its estimate. ``q_hand`` is updated in place to the
+    hand's command at the end."""
     watch = sim.watch
     rows = {f.finger: 3 * (f.finger - 1) + 2 for f in fingers}
+    gap = params.first_probe_start_gap if offset is None else params.probe_start_gap
     lower, bottom = q_hand.copy(), q_hand.copy()
     for f in fingers:
         z = rows[f.finger]
-        start_z = q_hand[z] - (f.probe[2] - f.height_estimate - params.probe_start_gap)
+        start_z = q_hand[z] - (f.probe[2] - f.height_estimate - (offset or 0.0) - gap)
         lower[z] = min(q_hand[z], start_z)
-        bottom[z] = start_z - params.probe_start_gap - params.probe_depth
+        bottom[z] = start_z - gap - params.probe_depth
     if np.any(lower != q_hand):
         sim.move_hand(smooth_move(sim.now(), duration(lower - q_hand, FINGER_SPEED), q_hand, lower))
     start = sim.now()

@@ -21,7 +21,8 @@ import numpy as np
 from drakegrasp.execution.touch import Localisation, localisation_of
 from drakegrasp.sim.commands import linear_move, smooth_move
 from drakegrasp.sim.monitor import DOWN
-from drakegrasp.sim.probing import FINGER_SPEED, duration, hand_target, held_where_stopped, probe_fingers
+from drakegrasp.sim.probing import (FINGER_SPEED, depth_offset, duration, hand_target, held_where_stopped,
+                                    probe_fingers)
 
 #: How far (m) a finger backs off along the edge's normal after its touch, before it rises.
 BACK_OFF = 2e-3
@@ -38,11 +39,13 @@ class TouchRecord:
     seconds: float = 0.0
     part_shift: float = 0.0
     part_turn: float = 0.0
+    depth_offset: Optional[float] = None
+    """How far (m) the first touches' probes found the depth image's heights off (None: not measured)."""
 
     def to_dict(self) -> dict:
         return {"localisation": None if self.localisation is None else self.localisation.to_dict(),
                 "probes": [p.to_dict() for p in self.probes], "seconds": self.seconds,
-                "part_shift": self.part_shift, "part_turn": self.part_turn}
+                "part_shift": self.part_shift, "part_turn": self.part_turn, "depth_offset": self.depth_offset}
 
 
 def touch_part(sim, part: str, plan, seen, params, X_PT: np.ndarray, material_T) -> TouchRecord:
@@ -57,8 +60,11 @@ def touch_part(sim, part: str, plan, seen, params, X_PT: np.ndarray, material_T)
     X_WP_before = _part_pose(sim)
     for round_ in touches.rounds:
         fingers = [touches.fingers[k] for k in round_]
-        probes, probed, q_hand, _ = probe_fingers(sim, part, plan, seen, params, X_PT, fingers, q_hand)
+        probes, probed, q_hand, _ = probe_fingers(sim, part, plan, seen, params, X_PT, fingers, q_hand,
+                                                  record.depth_offset)
         record.probes += probes
+        if record.depth_offset is None:
+            record.depth_offset = depth_offset(probes, fingers)
         if len(probed) < len(fingers):
             break
         lowered = _lowered_beside(sim, probed, q_hand, X_TH, params)

@@ -77,3 +77,24 @@ def test_the_cell_touches_the_edge_and_finds_the_camera_pose_error(touched_execu
     assert not result.touches_before_grasp
     row = result.to_dict()["touching"]
     assert row["correction_applied"] == "yes" and len(row["localisation"]["travels"]) == 4
+
+
+def test_a_camera_believed_too_low_does_not_make_the_first_probes_strike_the_part():
+    """Every depth height 9 mm under the part's top: the first probes start far enough above the
+    estimates, and the later ones from the offset those found."""
+    from dataclasses import replace
+
+    from drakegrasp.cell.scenario import Scenario
+    from drakegrasp.sim.execute import execute
+
+    def perceive(view):
+        X_TC = view.image.X_TC.copy()
+        X_TC[2, 3] -= 9e-3
+        return replace(view, image=replace(view.image, X_TC=X_TC))
+
+    result = execute(Scenario(part="part1", seed=70708), perceive=perceive)
+    touching = result.touching
+    assert touching.depth_offset == pytest.approx(9e-3, abs=3e-4)
+    probes = touching.probes + result.probes
+    assert all(abs(p.probed_height - p.true_height) < 1e-4 and p.max_force < 20.0 for p in probes)
+    assert result.lifted, result.message

@@ -24,9 +24,8 @@ import shapely
 from drakegrasp.execution.conflicts import fingertip_conflicts
 from drakegrasp.execution.palm import finger_z_range, to_palm
 from drakegrasp.execution.params import ExecutionParams, Fingertip, PartFacts
-from drakegrasp.execution.positions import FingerPlan, MaterialQueries, finger_plan
-from drakegrasp.execution.touch import (Localisation, corrected_geometry, corrected_points, corrected_vectors,
-                                        touch_sites)
+from drakegrasp.execution.positions import POSITION_NAMES, FingerPlan, MaterialQueries, finger_plan
+from drakegrasp.execution.touch import Localisation, corrected_points, corrected_vectors, touch_sites
 from drakegrasp.hardware import hand
 
 
@@ -189,29 +188,24 @@ def _in_reach(plan: FingerPlan, X_TH: np.ndarray, margin: float) -> bool:
                 and np.all(p_H[:, 2] <= highest - margin + REACH_TOLERANCE))
 
 
-def corrected_plan(fingers: list[FingerPlan], localisation: Localisation, material_T, part: PartFacts,
-                   tip: Fingertip, height_at: Callable[[np.ndarray], float], X_TH: np.ndarray,
+def corrected_plan(fingers: list[FingerPlan], localisation: Localisation, X_TH: np.ndarray, tip: Fingertip,
                    params: ExecutionParams) -> tuple[Optional[list[FingerPlan]], str]:
-    """The grasp's finger plans carried by the localisation's correction: each finger's contact
-    and normal corrected and its six positions planned again on the corrected outline and
-    heights (the camera's depth read where the correction puts each point), the palm and the
-    fingers as they are; (None, why) where a finger's plan, the fingers' reach or the gaps
-    between fingertips do not allow it."""
+    """The grasp's finger plans carried by the localisation's correction: every position's xy,
+    the contact and the normal moved as the correction moves the part (the heights as they
+    are: the depth image is off as its outline is, so each point's estimate moves with it, and
+    the probes measure them), the palm and the fingers as they are; (None, why) where the
+    fingers' reach or the gaps between fingertips do not allow it. Planning the positions again
+    on the corrected outline would be the same up to the scale's effect on the clearances, and
+    can refuse a Drop point that the planned grasp had (a hole barely wider than the tip,
+    0.3 % smaller)."""
     c = localisation.correction
-    inverse = np.linalg.inv(c.matrix())
-    moved_material = corrected_geometry(material_T, c)
-    queries = MaterialQueries(moved_material, tip.radius + params.probe_margin)
-
-    def moved_height(p):
-        return height_at(inverse[:2, :2] @ np.asarray(p, float)[:2] + inverse[:2, 2])
-
-    contacts = corrected_points([f.contact_T for f in fingers], c)
-    normals = corrected_vectors([f.normal_T for f in fingers], c)
     plans = []
-    for f, contact, normal in zip(fingers, contacts, normals):
-        plan, why = finger_plan(f.finger, contact, normal, queries, part, tip, len(fingers), params, moved_height)
-        if plan is None:
-            return None, why
+    for f in fingers:
+        moved = {name: (*corrected_points([getattr(f, name)[:2]], c)[0], getattr(f, name)[2])
+                 for name in POSITION_NAMES}
+        plan = replace(f, contact_T=tuple(corrected_points([f.contact_T], c)[0]),
+                       normal_T=tuple(corrected_vectors([f.normal_T], c)[0]),
+                       **{name: tuple(float(v) for v in p) for name, p in moved.items()})
         if not _in_reach(plan, X_TH, params.joint_margin):
             return None, f"finger {f.finger}'s corrected positions lie outside its reach"
         plans.append(plan)

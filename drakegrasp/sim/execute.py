@@ -357,8 +357,7 @@ def _touch_and_correct(sim: _Simulation, part: str, plan: ExecutionPlan, seen: _
     if localisation.correction is None:
         result.correction_applied = f"no correction: {localisation.reason}"
         return
-    fingers, why = corrected_plan(plan.fingers, localisation, material_T, seen.facts, seen.tip, seen.height_at,
-                                  plan.palm.X_TH, params)
+    fingers, why = corrected_plan(plan.fingers, localisation, plan.palm.X_TH, seen.tip, params)
     if fingers is None:
         result.correction_applied = f"not applied: {why}"
         return

@@ -176,21 +176,26 @@ def test_every_site_is_touched_once_by_a_finger_in_reach_with_the_fingers_kept_a
 
 
 def test_the_corrected_grasp_is_the_planned_one_carried_by_the_correction(executable):
-    from test_execution import facts_for, tip_for
+    from test_execution import tip_for
 
     from drakegrasp.execution.touch_plan import corrected_plan
 
     name, plan, part_material, height_at = executable
     c = touch.Correction(1.2e-3, -0.8e-3, 0.004, 0.002, tuple(np.asarray(part_material.centroid.coords[0])), 4, 0.0)
     localisation = touch.Localisation([], [], 1.0, "shift, turn and scale", c)
-    fingers, why = corrected_plan(plan.fingers, localisation, part_material, facts_for(name), tip_for(name),
-                                  height_at, plan.palm.X_TH, PARAMS)
+    fingers, why = corrected_plan(plan.fingers, localisation, plan.palm.X_TH, tip_for(name), PARAMS)
     assert fingers is not None, why
     assert [f.finger for f in fingers] == [f.finger for f in plan.fingers]
     for before, after in zip(plan.fingers, fingers):
         assert np.allclose(after.contact_T, touch.corrected_points([before.contact_T], c)[0], atol=1e-12)
         assert np.allclose(after.normal_T, touch.corrected_vectors([before.normal_T], c)[0], atol=1e-12)
-        assert after.height_estimate == pytest.approx(before.height_estimate, abs=1e-9)  # read where it moved
+        for name in ("probe", "drop", "approach", "grasp"):
+            assert np.allclose(getattr(after, name)[:2], touch.corrected_points([getattr(before, name)[:2]], c)[0])
+            assert getattr(after, name)[2] == getattr(before, name)[2]
+        assert after.height_estimate == before.height_estimate and after.push == before.push
+    far = touch.Correction(0.2, 0.0, 0.0, 0.0, c.centre, 4, 0.0)  # 200 mm: out of the fingers' reach
+    assert corrected_plan(plan.fingers, touch.Localisation([], [], 1.0, "shift", far), plan.palm.X_TH,
+                          tip_for(name), PARAMS)[0] is None
 
 
 def test_without_touch_localisation_the_plan_has_no_touches():

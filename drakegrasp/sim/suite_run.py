@@ -230,7 +230,7 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     from drakegrasp.execution.facts import fingertip_of
     from drakegrasp.execution.params import ExecutionParams
     from drakegrasp.execution.positions import MaterialQueries, drop_point
-    from drakegrasp.execution.touch import corrected_geometry, corrected_points, corrected_vectors
+    from drakegrasp.execution.touch import corrected_points, corrected_vectors
     from drakegrasp.execution.touch_plan import too_light_to_touch
     from drakegrasp.verification.closing import close_on_part, lowered_onto_part
     from drakegrasp.verification.verdict import MOBILE, GraspGeometry
@@ -270,20 +270,20 @@ def _part_run(spec, rng, row: dict, media=None) -> None:
     tip = fingertip_of(station.cell.fingertip)
     seen_material = shapely.affinity.affine_transform(model.material, [*A[0], *A[1], *(A @ shift + t)])
     execution = ExecutionParams(localise_by_touch=spec.settings.get("touch", True))
+    queries = MaterialQueries(seen_material, tip.radius)
+    drops = [drop_point(queries, c, n, tip, execution) for c, n in zip(contacts, normals)]
     body = part_body(example=example)
     light = too_light_to_touch(body.mass_properties.mass, execution)
     if execution.localise_by_touch and light:
         row["touch"] = {"reason": light}
-    elif execution.localise_by_touch:  # the fingers touch the true part's edge; the grasp follows
+    elif execution.localise_by_touch:  # the fingers touch the true part's edge; the grasp is carried
         localised = _touched(seen_material, truth.material, params.finger_radius, execution, rng)
         row["touch"] = localised.to_dict()
-        if localised.correction is not None:
+        if localised.correction is not None:  # as the cell carries it: every position moved with the part
             c = localised.correction
             contacts, normals = corrected_points(contacts, c), corrected_vectors(normals, c)
-            seen_material = corrected_geometry(seen_material, c)
+            drops = [None if d is None else corrected_points([d], c)[0] for d in drops]
             believed = GraspGeometry.of(contacts, contacts + params.finger_radius * normals, normals)
-    queries = MaterialQueries(seen_material, tip.radius)
-    drops = [drop_point(queries, c, n, tip, execution) for c, n in zip(contacts, normals)]
     on_part = lowered_onto_part(truth.material, drops, tip.radius)
     row["fingers_lowered_onto_part"] = list(on_part)
     closed, touched = close_on_part(truth.material, believed, params.finger_radius, starts=drops)

@@ -56,6 +56,7 @@ def touch_part(sim, part: str, plan, seen, params, X_PT: np.ndarray, material_T)
     start_time = sim.now()
     record = TouchRecord()
     travels: list[Optional[float]] = [None] * len(touches.sites)
+    why = ""
     q_hand = sim.cell.q_hand.copy()
     X_WP_before = _part_pose(sim)
     for round_ in touches.rounds:
@@ -66,6 +67,9 @@ def touch_part(sim, part: str, plan, seen, params, X_PT: np.ndarray, material_T)
         if record.depth_offset is None:
             record.depth_offset = depth_offset(probes, fingers)
         if len(probed) < len(fingers):
+            unprobed = round_[len(probed)]
+            why = f"touch {unprobed + 1}'s probe found no surface within {params.probe_depth * 1e3:.0f} mm"
+            q_hand = _straight_up(sim, fingers, X_TH)
             break
         lowered = _lowered_beside(sim, probed, q_hand, X_TH, params)
         across = [f for f in probed if f.finger not in lowered]
@@ -76,7 +80,7 @@ def touch_part(sim, part: str, plan, seen, params, X_PT: np.ndarray, material_T)
             elif f.finger in stops:
                 start = np.asarray(touches.sites[k].start)
                 travels[k] = float(np.dot(start - stops[f.finger], touches.sites[k].normal))
-        q_hand = _back_up(sim, probed, q_hand, X_TH, params)
+        q_hand = _back_up(sim, probed, q_hand, X_TH, params, lowered)
     _to_parked(sim, q_hand, touches.return_order)
     X_WP_after = _part_pose(sim)
     record.part_shift = float(np.linalg.norm(X_WP_after[:2, 3] - X_WP_before[:2, 3]))
@@ -85,6 +89,8 @@ def touch_part(sim, part: str, plan, seen, params, X_PT: np.ndarray, material_T)
     radius = seen.tip.contact_radius(seen.facts)
     record.localisation = localisation_of(material_T, radius, touches.sites, touches.singular, touches.model,
                                           travels, params)
+    if why:  # a touch never made is not one that met nothing
+        record.localisation.reason = "; ".join(r for r in (why, record.localisation.reason) if r)
     record.seconds = sim.now() - start_time
     return record
 
@@ -177,10 +183,12 @@ def _fingertip_xy(sim, finger: int) -> np.ndarray:
     return np.asarray(cell.plant.CalcRelativeTransform(plant_context, cell.table_frame, tip_frame).translation()[:2])
 
 
-def _back_up(sim, fingers, q_hand: np.ndarray, X_TH, params) -> np.ndarray:
+def _back_up(sim, fingers, q_hand: np.ndarray, X_TH, params, lowered: set) -> np.ndarray:
     """The touching fingers back off ``BACK_OFF`` along their normals, then up to the safe height
     over their starts, each move at rest at its ends (a spline through both would dip the
-    fingertips while the edge still sits in their grooves): the hand's joint positions there."""
+    fingertips while the edge still sits in their grooves); a finger that was lowered onto the
+    part (``lowered``) or stands where it was probed goes straight up first. The hand's joint
+    positions at the end."""
     off, up = q_hand.copy(), q_hand.copy()
     for f in fingers:
         rows = slice(3 * (f.finger - 1), 3 * f.finger)
@@ -188,12 +196,26 @@ def _back_up(sim, fingers, q_hand: np.ndarray, X_TH, params) -> np.ndarray:
         here = q_hand[rows]
         towards = start[:2] - here[:2]
         gap = np.linalg.norm(towards)
-        off[rows] = [*(here[:2] + (towards * min(1.0, BACK_OFF / gap) if gap > 0 else 0.0)), here[2]]
+        if f.finger in lowered:
+            off[rows] = [here[0], here[1], start[2]]
+        else:
+            off[rows] = [*(here[:2] + (towards * min(1.0, BACK_OFF / gap) if gap > 0 else 0.0)), here[2]]
         up[rows] = start
     sim.watch.allowed_touch = {f.finger for f in fingers}
     sim.move_hand(smooth_move(sim.now(), duration(off - q_hand, FINGER_SPEED), q_hand.copy(), off))
     sim.watch.allowed_touch = set()
     sim.move_hand(smooth_move(sim.now(), duration(up - off, FINGER_SPEED), off, up))
+    return up
+
+
+def _straight_up(sim, fingers, X_TH) -> np.ndarray:
+    """The fingers straight up, where they are, to the safe height: the hand's joint positions there."""
+    here = sim.source.hand_at(sim.now())
+    up = here.copy()
+    for f in fingers:
+        z = 3 * (f.finger - 1) + 2
+        up[z] = max(here[z], hand_target(f, "probe", X_TH)[2])
+    sim.move_hand(smooth_move(sim.now(), duration(up - here, FINGER_SPEED), here, up))
     return up
 
 

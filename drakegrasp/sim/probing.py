@@ -170,14 +170,11 @@ def _guarded(sim, fingers, q_hand: np.ndarray, X_PT: np.ndarray, part: str, para
     sim.source.set_hand(linear_move(start, end - start, lower, bottom))
     watch.start_guarded({f.finger for f in fingers}, start + params.probe_blanking)
     under = {f.finger: _top_under_probe(f, X_PT, part) for f in fingers}  # (p_P, true top z)
-    found = {}
-    times, knots = [start], [lower]
-    while watch.guarded and sim.now() < end:
-        sim.simulator.AdvanceTo(end)
-        for finger in watch.take_stopped():
-            found[finger] = (sim.now() - start, _fingertip_height(sim, finger), _surface_height(sim, *under[finger]))
-        if watch.guarded and sim.now() < end:
-            sim.source.set_hand(held_where_stopped(sim, times, knots, end, bottom, [rows[f] for f in found]))
+
+    def read(sim, finger):
+        return sim.now() - start, _fingertip_height(sim, finger), _surface_height(sim, *under[finger])
+
+    found = run_guarded(sim, start, end, lower, bottom, {f.finger: read for f in fingers})
     forces = watch.stop_guarded()
     q_hand[:] = sim.source.hand_at(sim.now())
     records = []
@@ -185,6 +182,25 @@ def _guarded(sim, fingers, q_hand: np.ndarray, X_PT: np.ndarray, part: str, para
         seconds, z, surface = found.get(f.finger) or (sim.now() - start, None, _surface_height(sim, *under[f.finger]))
         records.append(ProbeRecord(f.finger, z, under[f.finger][1], forces.get(f.finger, 0.0), seconds, surface))
     return records
+
+
+def run_guarded(sim, start: float, end: float, q_start: np.ndarray, q_end: np.ndarray, reads: dict) -> dict:
+    """Simulate a guarded move (already commanded from ``q_start`` at ``start`` to ``q_end`` at
+    ``end``, the monitor watching it) until every finger has stopped or the move has ended, each
+    stopped finger's three axes held where they were commanded. Per stopped finger,
+    ``reads[finger](sim, finger)`` at its stop (True where its read is None)."""
+    watch = sim.watch
+    found = {}
+    times, knots = [start], [q_start]
+    while watch.guarded and sim.now() < end:
+        sim.simulator.AdvanceTo(end)
+        for finger in watch.take_stopped():
+            read = reads[finger]
+            found[finger] = True if read is None else read(sim, finger)
+        if watch.guarded and sim.now() < end:
+            rows = [3 * (f - 1) + i for f in found for i in range(3)]
+            sim.source.set_hand(held_where_stopped(sim, times, knots, end, q_end, rows))
+    return found
 
 
 def held_where_stopped(sim, times: list, knots: list, end: float, bottom: np.ndarray, held_rows: list):

@@ -21,8 +21,7 @@ import numpy as np
 from drakegrasp.execution.touch import Localisation, localisation_of
 from drakegrasp.sim.commands import linear_move, smooth_move
 from drakegrasp.sim.monitor import DOWN
-from drakegrasp.sim.probing import (FINGER_SPEED, depth_offset, duration, hand_target, held_where_stopped,
-                                    probe_fingers)
+from drakegrasp.sim.probing import FINGER_SPEED, depth_offset, duration, hand_target, probe_fingers, run_guarded
 
 #: How far (m) a finger backs off along the edge's normal after its touch, before it rises.
 BACK_OFF = 2e-3
@@ -117,7 +116,7 @@ def _lowered_beside(sim, fingers, q_hand: np.ndarray, X_TH, params) -> set[int]:
     sim.source.set_hand(linear_move(start, end - start, above, below))
     watch.start_guarded({f.finger for f in fingers}, start + params.probe_blanking,
                         {f.finger: DOWN for f in fingers})
-    stopped = set(_run_guarded(sim, start, end, above, below, {f.finger: None for f in fingers}))
+    stopped = set(run_guarded(sim, start, end, above, below, {f.finger: None for f in fingers}))
     watch.stop_guarded()
     here = sim.source.hand_at(sim.now())
     for f in stopped:
@@ -146,29 +145,10 @@ def _guarded_across(sim, fingers, q_hand: np.ndarray, X_TH, params) -> dict[int,
     end = start + max(lengths) / params.touch_speed
     sim.source.set_hand(linear_move(start, end - start, q_hand.copy(), ends))
     watch.start_guarded({f.finger for f in fingers}, start + params.probe_blanking, directions, params.touch_force)
-    stops = _run_guarded(sim, start, end, q_hand.copy(), ends, {f.finger: _fingertip_xy for f in fingers})
+    stops = run_guarded(sim, start, end, q_hand.copy(), ends, {f.finger: _fingertip_xy for f in fingers})
     watch.stop_guarded()
     q_hand[:] = sim.source.hand_at(sim.now())
     return stops
-
-
-def _run_guarded(sim, start: float, end: float, q_start: np.ndarray, q_end: np.ndarray, reads: dict) -> dict:
-    """Simulate a guarded move (already commanded from ``q_start`` at ``start`` to ``q_end`` at
-    ``end``) until every finger has stopped or the move has ended, each stopped finger's three
-    axes held where they were commanded. Per stopped finger, ``reads[finger](sim, finger)`` at
-    its stop (or True where it reads nothing)."""
-    watch = sim.watch
-    found = {}
-    times, knots = [start], [q_start]
-    while watch.guarded and sim.now() < end:
-        sim.simulator.AdvanceTo(end)
-        for finger in watch.take_stopped():
-            read = reads[finger]
-            found[finger] = True if read is None else read(sim, finger)
-        if watch.guarded and sim.now() < end:
-            rows = [3 * (f - 1) + i for f in found for i in range(3)]
-            sim.source.set_hand(held_where_stopped(sim, times, knots, end, q_end, rows))
-    return found
 
 
 def _part_pose(sim) -> np.ndarray:

@@ -130,6 +130,11 @@ def place_palm(points_T: list[np.ndarray], z_needed: tuple[float, float], part_t
     return None, f"the arm reaches none of the palm placements that fit the fingers ({why})"
 
 
+def parked_T(X_TH: np.ndarray) -> dict[int, np.ndarray]:
+    """Each finger's parked corner (xy, m, in T) with the palm at X_TH."""
+    return {f: X_TH[:2, :2] @ np.asarray(home[:2]) + X_TH[:2, 3] for f, home in enumerate(hand.PARKED_XY, start=1)}
+
+
 def to_palm(p_T, X_TH: np.ndarray) -> np.ndarray:
     """Points (N x 3 or 3, m) in T as points in H."""
     p = np.atleast_2d(np.asarray(p_T, float))

@@ -15,9 +15,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from drakegrasp.execution.palm import PalmPlacement, finger_joint_positions, place_palm, to_palm
+from drakegrasp.execution.palm import PalmPlacement, finger_joint_positions, parked_T, place_palm, to_palm
 from drakegrasp.execution.params import ExecutionParams, Fingertip, PartFacts
-from drakegrasp.hardware import hand
 from drakegrasp.execution.positions import POSITION_NAMES, FingerPlan, MaterialQueries, finger_plan, grip_friction
 from drakegrasp.execution.conflicts import fingertip_conflicts
 from drakegrasp.execution.touch_plan import TouchPlan, assign_touches, plan_touches
@@ -105,9 +104,7 @@ def plan_grasp_execution(contacts_T, normals_T, queries: MaterialQueries, part: 
     if palm is None:
         return None, [], why, None
     plans = sorted((_renumbered(p, palm.fingers[k]) for k, p in enumerate(plans)), key=lambda p: p.finger)
-    parked_T = {f: palm.X_TH[:2, :2] @ np.asarray(home[:2]) + palm.X_TH[:2, 3]
-                for f, home in enumerate(hand.PARKED_XY, start=1)}
-    conflict = fingertip_conflicts(plans, parked_T, tip, params)
+    conflict = fingertip_conflicts(plans, parked_T(palm.X_TH), tip, params)
     if conflict:
         return None, [], conflict, None
     return palm, plans, "", touches

@@ -22,7 +22,7 @@ import numpy as np
 import shapely
 
 from drakegrasp.execution.conflicts import fingertip_conflicts
-from drakegrasp.execution.palm import finger_z_range, to_palm
+from drakegrasp.execution.palm import finger_z_range, parked_T, to_palm
 from drakegrasp.execution.params import ExecutionParams, Fingertip, PartFacts
 from drakegrasp.execution.positions import POSITION_NAMES, FingerPlan, MaterialQueries, finger_plan
 from drakegrasp.execution.touch import Localisation, corrected_points, corrected_vectors, touch_sites
@@ -116,7 +116,7 @@ def assign_touches(touches: TouchPlan, X_TH: np.ndarray, tip: Fingertip, params:
     touch's paths from every other finger's waiting point) and every position within the
     fingers' reach; the reason where there is none."""
     n = len(hand.FINGER_HOMES)
-    parked = {f: X_TH[:2, :2] @ np.asarray(home) + X_TH[:2, 3] for f, home in enumerate(hand.PARKED_XY, start=1)}
+    parked = parked_T(X_TH)
     if not all(_in_reach(f, X_TH, params.joint_margin) for f in touches.fingers):
         return replace(touches, reason="a touch lies outside the fingers' reach")
     gap = 2.0 * tip.radius + params.fingertip_clearance
@@ -209,6 +209,6 @@ def corrected_plan(fingers: list[FingerPlan], localisation: Localisation, X_TH: 
         if not _in_reach(plan, X_TH, params.joint_margin):
             return None, f"finger {f.finger}'s corrected positions lie outside its reach"
         plans.append(plan)
-    parked = {f: X_TH[:2, :2] @ np.asarray(home) + X_TH[:2, 3] for f, home in enumerate(hand.PARKED_XY, start=1)}
+    parked = parked_T(X_TH)
     conflict = fingertip_conflicts(plans, parked, tip, params)
     return (None, conflict) if conflict else (plans, "")

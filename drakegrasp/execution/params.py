@@ -111,16 +111,26 @@ class ExecutionParams:
     ``probe_start_gap`` above the edge's probed height: a finger that meets the part there was
     lowered onto it (its touch has failed) and stops at ``probe_force``."""
     touch_speed: float = 0.01
-    """Speed (m/s) of a touching finger's guarded move across, onto the edge."""
+    """Top speed (m/s) of a touching finger's guarded move across, onto the edge (a lighter
+    touch goes slower: ``touch_overshoot``)."""
     touch_force: float = 0.3
-    """Force (N) of the servo's estimate that ends a touch's move across: a light push, so that
-    the part resting on the table is not pushed away by the touch."""
+    """Largest force (N) of the servo's estimate that ends a touch's move across: a light push,
+    so that the part resting on the table is not pushed away by the touch. A part lighter than
+    ``touch_force / (touch_weight_share g)`` (153 g) is touched at ``touch_weight_share`` of its
+    weight."""
     touch_weight_share: float = 0.2
-    """A part is touched only if ``touch_force`` is at most this share of its weight: half what a
-    table friction of 0.4 (the cell's) holds, so that a touch does not push the part away. A
-    lighter part (square-2's 4.5 g) is not touched: pushed at 0.3 N it slides before the servo
-    feels the touch, and a lower threshold is below the force estimate's noise (at 4.5 mN every
-    touch stopped the moment it began)."""
+    """Largest share of the part's weight that a touch pushes with: half what a table friction of
+    0.4 (the cell's) holds, so that a touch does not push the part away. At 0.3 N, 4.5 g square-2
+    slid 6.6 mm and turned 0.08 rad before the servo felt the touch."""
+    touch_least_force: float = 2e-3
+    """Least touch force (N): a part whose ``touch_weight_share`` of its weight is less (1 g) is
+    not touched. The servo's force estimate, with the axes' damping fed forward, stays within
+    0.1 mN of nil in a free move across."""
+    touch_overshoot: float = 3.0
+    """How far (N per m/s of the touch's speed) the force on the edge passes the touch's
+    threshold before the finger stops (25 to 42 mN at 10 mm/s in the cell): a touch goes no
+    faster than its force over this, so that it never pushes more than twice its force (square-2:
+    8.8 mN at 2.9 mm/s)."""
     touch_site_spacing: float = 2e-3
     """Spacing (m) of the candidate touch sites along the outer edge."""
     touch_min_singular: float = 0.3
@@ -140,7 +150,8 @@ class ExecutionParams:
             if value < 0 or (value == 0 and name in ("servo_stiffness", "probe_speed", "yaw_steps",
                                                       "probe_force", "grip_safety", "min_grip_friction",
                                                       "touch_standoff", "touch_site_spacing",
-                                                      "touch_lowering_speed", "touch_speed", "touch_force")):
+                                                      "touch_lowering_speed", "touch_speed", "touch_force",
+                                                      "touch_least_force", "touch_overshoot")):
                 raise InvalidParameterError(f"execution parameter {name} must be positive, got {value!r}")
         if not isinstance(self.touch_count, int) or self.touch_count < 3:
             raise InvalidParameterError(f"execution parameter touch_count must be a whole number of at least 3, "

@@ -51,6 +51,10 @@ class TouchPlan:
     return_order: list[list[int]] = field(default_factory=list)
     """The fingers' way back to their parked corners after the touches: groups of fingers that
     move together, in order."""
+    force: float = 0.0
+    """Force (N) of the servo's estimate that ends each touch (:func:`touch_force_for`)."""
+    speed: float = 0.0
+    """Speed (m/s) of each touch's move across (:func:`touch_speed_for`)."""
 
     @property
     def planned(self) -> bool:
@@ -69,16 +73,30 @@ class TouchPlan:
     def to_dict(self) -> dict:
         return {"sites": [s.to_dict() for s in self.sites], "singular": self.singular, "model": self.model,
                 "rounds": [[k + 1 for k in r] for r in self.rounds],
-                "fingers": [f.finger for f in self.fingers] if self.rounds else [], "reason": self.reason}
+                "fingers": [f.finger for f in self.fingers] if self.rounds else [], "reason": self.reason,
+                "force": self.force, "speed": self.speed}
+
+
+def touch_force_for(mass: float, params: ExecutionParams) -> float:
+    """The force (N) that ends a touch of a part of ``mass`` (kg): ``touch_force``, or
+    ``touch_weight_share`` of its weight where that is less."""
+    return min(params.touch_force, params.touch_weight_share * mass * GRAVITY)
+
+
+def touch_speed_for(force: float, params: ExecutionParams) -> float:
+    """The speed (m/s) of a touch that stops at ``force`` (N): ``touch_speed``, or
+    ``force / touch_overshoot`` where that is less."""
+    return min(params.touch_speed, force / params.touch_overshoot)
 
 
 def too_light_to_touch(mass: float, params: ExecutionParams) -> str:
-    """Why a part of ``mass`` (kg) is not touched (``touch_weight_share``), or ""."""
-    if params.touch_force <= params.touch_weight_share * mass * GRAVITY:
+    """Why a part of ``mass`` (kg) is not touched (``touch_least_force``), or ""."""
+    if touch_force_for(mass, params) >= params.touch_least_force:
         return ""
-    least = params.touch_force / (params.touch_weight_share * GRAVITY)
-    return (f"the part weighs {mass * 1e3:.3g} g: a touch of {params.touch_force:g} N would push it "
-            f"(touches need {least * 1e3:.0f} g or more)")
+    least = params.touch_least_force / (params.touch_weight_share * GRAVITY)
+    return (f"the part weighs {mass * 1e3:.3g} g: a touch at {params.touch_weight_share:g} of its weight "
+            f"would be under the least touch force of {params.touch_least_force * 1e3:g} mN "
+            f"(touches need {least * 1e3:.2g} g or more)")
 
 
 def plan_touches(material_T, part: PartFacts, tip: Fingertip, height_at: Callable[[np.ndarray], float],
@@ -105,7 +123,8 @@ def plan_touches(material_T, part: PartFacts, tip: Fingertip, height_at: Callabl
         z = plan.approach[2]
         plans.append(replace(plan, drop=(*map(float, start), plan.drop[2]), approach=(*map(float, start), z),
                              grasp=(*map(float, end), z), push=0.0, grasp_force=0.0))
-    return TouchPlan(sites, singular, model, plans)
+    force = touch_force_for(part.mass, params)
+    return TouchPlan(sites, singular, model, plans, force=force, speed=touch_speed_for(force, params))
 
 
 def assign_touches(touches: TouchPlan, X_TH: np.ndarray, tip: Fingertip, params: ExecutionParams) -> TouchPlan:

@@ -55,6 +55,9 @@ class ExecutionMonitor:
         self.lift_record: Optional[dict] = None
         servo = cell.scenario.finger_servo
         self.gains = (servo.p, servo.d)
+        self.damping = np.array([plant.GetJointByName(f"finger{i}_{axis}", cell.hand).default_damping()
+                                 for i in range(1, 4) for axis in "xyz"])
+        """Each finger axis's viscous damping (N s/m, the model's), which the servo feeds forward."""
         self.time_step = plant.time_step()
         self.probe_force = probe_force
         self.stop_force = probe_force
@@ -63,7 +66,9 @@ class ExecutionMonitor:
     def guard_force(self, context, finger: int) -> float:
         """The servo's force estimate (N) against finger's guarded move, positive when the move is
         resisted: its PD law on the following error along the move's direction (down, unless
-        :meth:`start_guarded` was given another). With the commanded velocity fed forward and
+        :meth:`start_guarded` was given another), less the axes' own damping at the commanded
+        velocity (which the servo knows; uncompensated it reads 10 mN at 10 mm/s, and a touch light
+        enough for a 4.5 g part would stop at once). With the commanded velocity fed forward and
         gravity compensated it is nil in a free move at constant speed; a touch stops the finger,
         and the damping term rises at once (the paper's "the finger stops moving", as a force).
         The state at t answers the command the plant's last discrete step read, at t minus one
@@ -72,7 +77,7 @@ class ExecutionMonitor:
         rows = slice(3 * (finger - 1), 3 * finger)
         t = context.get_time() - self.time_step
         q_cmd, v_cmd = self.source.hand_at(t)[rows], self.source.hand_at(t, 1)[rows]
-        push = self.gains[0] * (q_cmd - x[rows]) + self.gains[1] * (v_cmd - x[9:][rows])
+        push = self.gains[0] * (q_cmd - x[rows]) + self.gains[1] * (v_cmd - x[9:][rows]) - self.damping[rows] * v_cmd
         return float(np.dot(push, self.directions.get(finger, DOWN)))
 
     def __call__(self, context):

@@ -5,7 +5,8 @@ round by round: the round's fingers probe the edge's height next to their sites 
 fingers probe theirs, :func:`drakegrasp.sim.probing.probe_fingers`), go to their touches' starts,
 are lowered beside the edge in a guarded move (one that meets the part there was lowered onto it,
 and stops), and then move across, along the edge's inward normal, in one guarded move that stops
-each finger when its servo's force estimate against the move passes ``touch_force``. The travel of
+each finger when its servo's force estimate against the move passes the touches' force (a light
+part's is a share of its weight, and its touches slower: ``TouchPlan.force``, ``speed``). The travel of
 each fingertip's centre from its start to where it stopped is the touch's measurement. Then the
 fingers back off, rise, and go back to their parked corners, and the correction is estimated from
 the travels (:func:`drakegrasp.execution.touch.localisation_of`).
@@ -72,7 +73,7 @@ def touch_part(sim, part: str, plan, seen, params, X_PT: np.ndarray, material_T)
             break
         lowered = _lowered_beside(sim, probed, q_hand, X_TH, params)
         across = [f for f in probed if f.finger not in lowered]
-        stops = _guarded_across(sim, across, q_hand, X_TH, params) if across else {}
+        stops = _guarded_across(sim, across, q_hand, touches, X_TH, params) if across else {}
         for k, f in zip(round_, probed):
             if f.finger in lowered:
                 travels[k] = 0.0
@@ -127,10 +128,10 @@ def _lowered_beside(sim, fingers, q_hand: np.ndarray, X_TH, params) -> set[int]:
     return stopped
 
 
-def _guarded_across(sim, fingers, q_hand: np.ndarray, X_TH, params) -> dict[int, np.ndarray]:
+def _guarded_across(sim, fingers, q_hand: np.ndarray, touches, X_TH, params) -> dict[int, np.ndarray]:
     """One guarded move of ``fingers`` from their touch starts along their sites' inward normals
-    at ``touch_speed``, each stopping when its force estimate against the move passes
-    ``touch_force``: per finger that stopped, its fingertip's xy (m, in T) there. ``q_hand`` is
+    at the touches' speed, each stopping when its force estimate against the move passes the
+    touches' force (``TouchPlan.speed``, ``force``): per finger that stopped, its fingertip's xy (m, in T) there. ``q_hand`` is
     updated in place."""
     watch = sim.watch
     ends = q_hand.copy()
@@ -142,9 +143,9 @@ def _guarded_across(sim, fingers, q_hand: np.ndarray, X_TH, params) -> dict[int,
         lengths.append(float(np.linalg.norm(d)))
         directions[f.finger] = d / lengths[-1]
     start = sim.now()
-    end = start + max(lengths) / params.touch_speed
+    end = start + max(lengths) / touches.speed
     sim.source.set_hand(linear_move(start, end - start, q_hand.copy(), ends))
-    watch.start_guarded({f.finger for f in fingers}, start + params.probe_blanking, directions, params.touch_force)
+    watch.start_guarded({f.finger for f in fingers}, start + params.probe_blanking, directions, touches.force)
     stops = run_guarded(sim, start, end, q_hand.copy(), ends, {f.finger: _fingertip_xy for f in fingers})
     watch.stop_guarded()
     q_hand[:] = sim.source.hand_at(sim.now())

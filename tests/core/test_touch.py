@@ -266,15 +266,28 @@ def test_a_suite_takes_touch_as_a_switch_and_names_a_bad_value(tmp_path):
         load_suite(str(path))
 
 
-def test_a_part_too_light_to_touch_is_not_touched_and_says_why():
-    from drakegrasp.execution.touch_plan import plan_touches, too_light_to_touch
+def test_a_light_part_is_touched_more_lightly_and_slowly_and_one_too_light_is_not_touched():
+    from drakegrasp.execution.touch_plan import GRAVITY, plan_touches, too_light_to_touch, touch_force_for, \
+        touch_speed_for
 
-    assert too_light_to_touch(0.6, PARAMS) == ""
-    why = too_light_to_touch(0.0045, PARAMS)
-    assert why == "the part weighs 4.5 g: a touch of 0.3 N would push it (touches need 153 g or more)"
+    # a heavy part is touched at touch_force and touch_speed; square-2's 4.5 g at a fifth of its weight,
+    # at the speed whose overshoot is that force again
+    assert too_light_to_touch(0.6, PARAMS) == "" and touch_force_for(0.6, PARAMS) == PARAMS.touch_force
+    assert touch_speed_for(PARAMS.touch_force, PARAMS) == PARAMS.touch_speed
+    light = touch_force_for(0.0045, PARAMS)
+    assert light == pytest.approx(0.2 * 0.0045 * GRAVITY) and too_light_to_touch(0.0045, PARAMS) == ""
+    assert touch_speed_for(light, PARAMS) == pytest.approx(light / PARAMS.touch_overshoot)
+    assert touch_speed_for(light, PARAMS) < PARAMS.touch_speed
+    why = too_light_to_touch(0.0005, PARAMS)
+    assert why == ("the part weighs 0.5 g: a touch at 0.2 of its weight would be under the least touch force "
+                   "of 2 mN (touches need 1 g or more)")
     from test_execution import facts_for, planned, tip_for
 
     _, part_material, height_at = planned("square-1")
-    facts = replace(facts_for("square-1"), mass=0.0045)
-    touches = plan_touches(part_material, facts, tip_for("square-1"), height_at, PARAMS)
+    touches = plan_touches(part_material, replace(facts_for("square-1"), mass=0.0045), tip_for("square-1"),
+                           height_at, PARAMS)
+    assert touches.fingers and not touches.reason, touches.reason
+    assert touches.force == pytest.approx(light) and touches.speed == pytest.approx(light / 3.0)
+    touches = plan_touches(part_material, replace(facts_for("square-1"), mass=0.0005), tip_for("square-1"),
+                           height_at, PARAMS)
     assert not touches.planned and touches.reason == why

@@ -34,23 +34,28 @@ def test_a_camera_run_that_fails_without_the_touches_holds_with_them(seed):
     assert not any(with_touch["fingers_lowered_onto_part"])
 
 
-@pytest.fixture(scope="module")
-def touched_execution():
-    """part2 at a pose no other test uses, planned on an image whose camera is believed 1.5 mm and
-    -1 mm off in x and y and turned by 6 mrad."""
+#: Executions at poses no other test uses, planned on an image whose camera is believed off by
+#: (x, y, yaw): part2 (touched at 0.3 N) and square-2, 4.5 g, touched at a fifth of its weight (8.8 mN).
+TOUCHED = {"part2": (70707, 1.5e-3, -1e-3, 0.006), "square-2": (80808, -1.2e-3, 0.9e-3, -0.005)}
+
+
+@pytest.fixture(scope="module", params=sorted(TOUCHED))
+def touched_execution(request):
     from dataclasses import replace
 
     from drakegrasp.cell.scenario import Scenario
     from drakegrasp.sim.execute import execute
 
+    seed, dx, dy, yaw = TOUCHED[request.param]
+
     def perceive(view):
         X_TC = view.image.X_TC.copy()
-        c, s = np.cos(0.006), np.sin(0.006)
+        c, s = np.cos(yaw), np.sin(yaw)
         X_TC[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ X_TC[:3, :3]
-        X_TC[:2, 3] += (1.5e-3, -1e-3)
+        X_TC[:2, 3] += (dx, dy)
         return replace(view, image=replace(view.image, X_TC=X_TC))
 
-    scenario = Scenario(part="part2", seed=70707)
+    scenario = Scenario(part=request.param, seed=seed)
     return scenario, execute(scenario, perceive=perceive)
 
 
@@ -64,7 +69,7 @@ def test_the_cell_touches_the_edge_and_finds_the_camera_pose_error(touched_execu
     assert result.correction_applied == "yes" and result.lifted, result.message
     assert touching.part_shift < 2e-5 and touching.part_turn < 2e-4  # the light touches left it where it lay
     X = make_station(scenario).cell.X_TP.GetAsMatrix4()
-    true_T = shapely.affinity.affine_transform(get_example("part2").shape.polygon(1e-4),
+    true_T = shapely.affinity.affine_transform(get_example(scenario.part).shape.polygon(1e-4),
                                                [X[0, 0], X[0, 1], X[1, 0], X[1, 1], X[0, 3], X[1, 3]])
     believed = result.camera_plan.material_T()
 
@@ -77,6 +82,8 @@ def test_the_cell_touches_the_edge_and_finds_the_camera_pose_error(touched_execu
     assert not result.touches_before_grasp
     row = result.to_dict()["touching"]
     assert row["correction_applied"] == "yes" and len(row["localisation"]["travels"]) == 4
+    weight = make_station(scenario).cell.part_body.default_mass() * 9.81
+    assert result.plan.touches.force == pytest.approx(min(0.3, 0.2 * weight))
 
 
 def test_a_camera_believed_too_low_does_not_make_the_first_probes_strike_the_part():

@@ -8,11 +8,14 @@ from drakegrasp.catalog.bodies import COLLISION_CHORD_ERROR_FRACTION
 from drakegrasp.hardware.package import PART_BODY, PART_FOOT_COLLISION, PART_MESH_COLLISION, part_collision_path, \
     part_foot_path, part_mesh_path, url
 
-#: The foot: the part's resting footprint (the outside of its lowest prisms, holes left out),
-#: simplified to this tolerance (m) and FOOT_HEIGHT (m) high. It alone touches the table, so
-#: that a part's contact with the table costs tens of contact polygons, not thousands (a 40 mm
-#: solid part rests on its whole finely meshed bottom); the full mesh meets the fingertips.
-FOOT_SIMPLIFY_TOLERANCE = 0.5e-3
+#: The foot: the convex hull of each piece of the part's resting footprint (its lowest prisms),
+#: simplified to this tolerance (m), FOOT_HEIGHT (m) high. It alone touches the table, so that a
+#: part's contact with the table costs tens of contact polygons, not hundreds: part3's footprint
+#: itself, bays and all (simplified to 0.5 mm), gave 289 polygons at rest, and a free finger move
+#: over the resting part took four times the wall time it takes on its hull's 67. The table only
+#: bears the part, and a hull bears it as its footprint does (the fingertips meet the full mesh,
+#: never the foot).
+FOOT_SIMPLIFY_TOLERANCE = 2e-3
 FOOT_HEIGHT = 1e-3
 from drakegrasp.hardware.table import PART_FRICTION, PART_RGBA
 
@@ -40,7 +43,7 @@ def foot_mesh(name: str) -> mesh.TriangleMesh:
     prisms, _ = part_prisms(name)
     resting = shapely.union_all([p.footprint for p in prisms if abs(p.z_bottom) < 1e-12])
     pieces = list(getattr(resting, "geoms", [resting]))
-    outlines = [shapely.Polygon(piece.exterior).simplify(FOOT_SIMPLIFY_TOLERANCE) for piece in pieces]
+    outlines = [piece.convex_hull.simplify(FOOT_SIMPLIFY_TOLERANCE) for piece in pieces]
     return mesh.merge(mesh.extrude(outline, 0.0, FOOT_HEIGHT) for outline in outlines if outline.area > 0)
 
 

@@ -27,6 +27,7 @@ import time
 import traceback
 from dataclasses import replace
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -207,11 +208,25 @@ def _full_run(spec, rng, row: dict, media=None) -> None:
     plan = execution.plan
     row["execution"] = {"executable": plan.executable, "grasp_rank": plan.grasp_rank, "reason": plan.reason,
                         "probe_errors": [p.to_dict()["error"] for p in execution.probes],
-                        "message": execution.message}
+                        "message": execution.message, "touch": _touch_summary(execution)}
     if camera_plan.camera.best is not None:
         row["simulation"] = checked.verdict.to_dict()
     if meshcat is not None:
         media["recording.html"] = meshcat.StaticHtml()
+
+
+def _touch_summary(execution) -> Optional[dict]:
+    """What the touches of an executed run did, for its row: whether the grasp was carried by
+    their correction ("yes", or why not), the correction, and how far they moved the part (m, rad;
+    from the simulated part's pose); why there were none where the plan has none, and None where
+    the touches were switched off."""
+    touching = execution.touching
+    if touching is None:
+        touches = execution.plan.touches
+        return None if touches is None else {"correction_applied": f"no touches: {touches.reason}"}
+    localisation = touching.localisation.to_dict() if touching.localisation is not None else {}
+    return {"correction_applied": execution.correction_applied, "correction": localisation.get("correction"),
+            "part_shift": touching.part_shift, "part_turn": touching.part_turn}
 
 
 def _part_run(spec, rng, row: dict, media=None) -> None:

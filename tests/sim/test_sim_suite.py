@@ -216,6 +216,8 @@ def test_a_full_run_executes_the_grasp_in_the_cell(tmp_path):
     row = run_one(spec)
     assert row["error"] is None, row
     assert row["execution"]["executable"] and row["camera_errors"]["x_error"] != 0.0
+    touch = row["execution"]["touch"]  # 4.5 g, touched at a fifth of its weight, and not pushed away
+    assert touch["correction_applied"] == "yes" and touch["part_shift"] < 2e-5, touch
     sim = row["simulation"]
     assert sim["verdict"] == "immobilized" and sim["lift"]["lifted"] is True, sim.get("reasons")
     assert {d["kind"] for d in sim["phases"]} == {"force", "torque", "vertical force", "tilt", "shake"}

@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import functools
 
-import numpy as np
-
 from drakegrasp.catalog.bodies import COLLISION_CHORD_ERROR_FRACTION, part_prisms
 from drakegrasp.geometry import mesh
 
@@ -31,64 +29,14 @@ from drakegrasp.geometry import mesh
 CONTACT_MESH_CELL = 0.01
 #: Name of the contact mesh's collision geometry on the part's body.
 FINGERTIP_CONTACT_GEOMETRY = "fingertip_contact"
-#: Pieces of a grid cell's footprint smaller than this area (m^2) are slivers of the polygon
-#: operations, not material.
-MIN_PIECE_AREA = 1e-12
-
-
-def _gridded_faces(footprint, z_bottom: float, z_top: float, cell: float) -> list[mesh.TriangleMesh]:
-    """The top (up) and bottom (down) faces of a prism, triangulated per grid cell."""
-    import shapely
-
-    x0, y0, x1, y1 = footprint.bounds
-    xs = np.arange(x0, x1, cell)
-    ys = np.arange(y0, y1, cell)
-    boxes = [shapely.box(x, y, x + cell, y + cell) for x in xs for y in ys]
-    faces = []
-    for piece in shapely.intersection(footprint, np.array(boxes, dtype=object)):
-        for polygon in getattr(piece, "geoms", [piece]):
-            if polygon.geom_type != "Polygon" or polygon.area <= MIN_PIECE_AREA:
-                continue
-            v2, triangles, _ = mesh.triangulate_footprint(polygon)
-            n = len(v2)
-            vertices = np.concatenate([np.column_stack([v2, np.full(n, z_bottom)]),
-                                       np.column_stack([v2, np.full(n, z_top)])])
-            faces.append(mesh.TriangleMesh(vertices, np.concatenate([triangles + n, triangles[:, ::-1]])))
-    return faces
-
-
-def _side_walls(footprint, z_bottom: float, z_top: float) -> mesh.TriangleMesh:
-    """The vertical walls of a prism, one quad (two triangles) per segment of its rings."""
-    from shapely.geometry.polygon import orient
-
-    polygon = orient(footprint, sign=1.0)
-    vertices, triangles, offset = [], [], 0
-    for ring in [polygon.exterior, *polygon.interiors]:
-        pts = np.asarray(ring.coords, float)[:-1]
-        n = len(pts)
-        vertices += [np.column_stack([pts, np.full(n, z_bottom)]), np.column_stack([pts, np.full(n, z_top)])]
-        a = offset + np.arange(n)
-        b = offset + (np.arange(n) + 1) % n
-        # Material lies to the left of each ring (exterior counter-clockwise, holes clockwise):
-        # the walls face to the right.
-        triangles += [np.column_stack([a, b, b + n]), np.column_stack([a, b + n, a + n])]
-        offset += 2 * n
-    return mesh.TriangleMesh(np.concatenate(vertices), np.concatenate(triangles).astype(np.int64))
 
 
 @functools.lru_cache(maxsize=None)
 def fingertip_contact_mesh(name: str, cell: float = CONTACT_MESH_CELL) -> mesh.TriangleMesh:
     """The surface of catalog shape ``name``'s collision body (m, in P) with no triangle wider
     than ``cell`` (m) along x or y (see the module docstring); computed once per shape and cell."""
-    import shapely
-
     prisms, _ = part_prisms(name, COLLISION_CHORD_ERROR_FRACTION)
-    pieces = []
-    for prism in prisms:
-        footprint = shapely.segmentize(prism.footprint, cell)
-        pieces += _gridded_faces(footprint, prism.z_bottom, prism.z_top, cell)
-        pieces.append(_side_walls(footprint, prism.z_bottom, prism.z_top))
-    return mesh.merge(pieces)
+    return mesh.merge(mesh.gridded_prism(prism.footprint, prism.z_bottom, prism.z_top, cell) for prism in prisms)
 
 
 def drake_mesh(name: str, cell: float = CONTACT_MESH_CELL):

@@ -91,6 +91,61 @@ def merge(meshes: Iterable[TriangleMesh]) -> TriangleMesh:
     return TriangleMesh(np.concatenate(vertices), np.concatenate(triangles))
 
 
+#: Pieces of a grid cell's footprint smaller than this area (m^2) are slivers of the polygon
+#: operations, not material.
+MIN_PIECE_AREA = 1e-12
+
+
+def gridded_faces(footprint, z_bottom: float, z_top: float, cell: float) -> list[TriangleMesh]:
+    """The top (up) and bottom (down) faces of a prism, triangulated per grid cell."""
+    import shapely
+
+    x0, y0, x1, y1 = footprint.bounds
+    xs = np.arange(x0, x1, cell)
+    ys = np.arange(y0, y1, cell)
+    boxes = [shapely.box(x, y, x + cell, y + cell) for x in xs for y in ys]
+    faces = []
+    for piece in shapely.intersection(footprint, np.array(boxes, dtype=object)):
+        for polygon in getattr(piece, "geoms", [piece]):
+            if polygon.geom_type != "Polygon" or polygon.area <= MIN_PIECE_AREA:
+                continue
+            v2, triangles, _ = triangulate_footprint(polygon)
+            n = len(v2)
+            vertices = np.concatenate([np.column_stack([v2, np.full(n, z_bottom)]),
+                                       np.column_stack([v2, np.full(n, z_top)])])
+            faces.append(TriangleMesh(vertices, np.concatenate([triangles + n, triangles[:, ::-1]])))
+    return faces
+
+
+def side_walls(footprint, z_bottom: float, z_top: float) -> TriangleMesh:
+    """The vertical walls of a prism, one quad (two triangles) per segment of its rings."""
+    from shapely.geometry.polygon import orient
+
+    polygon = orient(footprint, sign=1.0)
+    vertices, triangles, offset = [], [], 0
+    for ring in [polygon.exterior, *polygon.interiors]:
+        pts = np.asarray(ring.coords, float)[:-1]
+        n = len(pts)
+        vertices += [np.column_stack([pts, np.full(n, z_bottom)]), np.column_stack([pts, np.full(n, z_top)])]
+        a = offset + np.arange(n)
+        b = offset + (np.arange(n) + 1) % n
+        # Material lies to the left of each ring (exterior counter-clockwise, holes clockwise):
+        # the walls face to the right.
+        triangles += [np.column_stack([a, b, b + n]), np.column_stack([a, b + n, a + n])]
+        offset += 2 * n
+    return TriangleMesh(np.concatenate(vertices), np.concatenate(triangles).astype(np.int64))
+
+
+def gridded_prism(footprint, z_bottom: float, z_top: float, cell: float) -> TriangleMesh:
+    """The closed surface of a prism (a shapely polygon between two heights, m) with no triangle
+    wider than ``cell`` (m) along x or y: the rings split into segments of at most ``cell``, the
+    top and bottom faces triangulated cell by cell of a ``cell`` x ``cell`` grid."""
+    import shapely
+
+    footprint = shapely.segmentize(footprint, cell)
+    return merge([*gridded_faces(footprint, z_bottom, z_top, cell), side_walls(footprint, z_bottom, z_top)])
+
+
 def prisms_mesh(prisms: Sequence, scale: float = 1.0) -> TriangleMesh:
     """The surface of a union of :class:`~drakegrasp.catalog.parts.Prism`, lengths multiplied by ``scale``."""
     mesh = merge(extrude(p.footprint, p.z_bottom, p.z_top) for p in prisms)

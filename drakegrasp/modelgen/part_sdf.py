@@ -9,13 +9,17 @@ from drakegrasp.hardware.package import PART_BODY, PART_FOOT_COLLISION, PART_MES
     part_foot_path, part_mesh_path, url
 
 #: The foot: the convex hull of each piece of the part's resting footprint (its lowest prisms),
-#: simplified to this tolerance (m), FOOT_HEIGHT (m) high. It alone touches the table, so that a
-#: part's contact with the table costs tens of contact polygons, not hundreds: part3's footprint
-#: itself, bays and all (simplified to 0.5 mm), gave 289 polygons at rest, and a free finger move
-#: over the resting part took four times the wall time it takes on its hull's 67. The table only
-#: bears the part, and a hull bears it as its footprint does (the fingertips meet the full mesh,
-#: never the foot).
+#: simplified to this tolerance (m), FOOT_HEIGHT (m) high, its faces triangulated on a grid of
+#: FOOT_GRID cells a side. It alone touches the table, so that a part's contact with the table
+#: costs tens of contact polygons, not hundreds: part3's footprint itself, bays and all
+#: (simplified to 0.5 mm), gave 289 polygons at rest, and a free finger move over the resting part
+#: took 1.09 s of wall time for 0.57 s simulated; on this foot, 100 polygons and 0.74 s. The grid
+#: spreads the polygons over the hull: on the hull's own two triangles, square-2 (4.5 g) turned
+#: 4.8 mrad and slid 0.12 mm under its 8.8 mN touches; on 2 and 3 cells a side, 0.15 and
+#: 0.004 mrad, 14 and 16 um. The table only bears the part, and a hull bears it as its footprint
+#: does (the fingertips meet the full mesh, never the foot).
 FOOT_SIMPLIFY_TOLERANCE = 2e-3
+FOOT_GRID = 3
 FOOT_HEIGHT = 1e-3
 from drakegrasp.hardware.table import PART_FRICTION, PART_RGBA
 
@@ -43,8 +47,14 @@ def foot_mesh(name: str) -> mesh.TriangleMesh:
     prisms, _ = part_prisms(name)
     resting = shapely.union_all([p.footprint for p in prisms if abs(p.z_bottom) < 1e-12])
     pieces = list(getattr(resting, "geoms", [resting]))
-    outlines = [piece.convex_hull.simplify(FOOT_SIMPLIFY_TOLERANCE) for piece in pieces]
-    return mesh.merge(mesh.extrude(outline, 0.0, FOOT_HEIGHT) for outline in outlines if outline.area > 0)
+    hulls = [piece.convex_hull.simplify(FOOT_SIMPLIFY_TOLERANCE) for piece in pieces]
+    return mesh.merge(mesh.gridded_prism(hull, 0.0, FOOT_HEIGHT, _grid_cell(hull)) for hull in hulls if hull.area > 0)
+
+
+def _grid_cell(polygon) -> float:
+    """The grid cell (m) of a foot: its larger extent over ``FOOT_GRID``."""
+    x0, y0, x1, y1 = polygon.bounds
+    return max(x1 - x0, y1 - y0) / FOOT_GRID
 
 
 def part_sdf(name: str, mass_properties: mesh.MassProperties | None = None) -> str:

@@ -161,8 +161,13 @@ def test_execute_with_verification_runs_the_first_executable_grasp_that_holds():
     assert [c["rank"] for c in loop["passed_over"]] == list(range(1, chosen["rank"]))
     assert all(c["verdict"] in ("not executable", "mobile") and c["reasons"] for c in loop["passed_over"])
     assert result.plan.grasp_rank == chosen["rank"] - 1
-    shift = result.camera_plan.X_T_camera_model[:2, 3]
-    executed = sorted(tuple(np.round(np.asarray(f.contact_T) - shift, 9)) for f in result.plan.fingers)
-    assert executed == sorted(tuple(np.round(c, 9)) for c in chosen["grasp"]["contacts"])
+    from drakegrasp.execution.touch import corrected_points
+
+    # the chosen grasp, carried by the touches' correction (square-2 is touched at a fifth of its weight)
+    chosen_T = np.asarray(chosen["grasp"]["contacts"]) + result.camera_plan.X_T_camera_model[:2, 3]
+    assert result.correction_applied == "yes", result.correction_applied
+    chosen_T = corrected_points(chosen_T, result.touching.localisation.correction)
+    executed = np.array(sorted(tuple(f.contact_T[:2]) for f in result.plan.fingers))
+    np.testing.assert_allclose(executed, np.array(sorted(map(tuple, chosen_T))), atol=1e-9)
     assert result.lifted, result.message
     assert json.loads(json.dumps(result.to_dict()))["verification"]["message"] == loop["message"]

@@ -11,15 +11,31 @@ import statistics
 
 
 #: The full check's configurations :func:`run_full_check_bench` sets side by side: as it was (the
-#: arm's transit simulated, the execution's full lift, the held phases in the cell at its 1 ms
-#: step, the fingertips on the model file's collision mesh, no margins, no touches) and as it is
+#: arm's transit simulated, the execution's full lift, the held phases in the cell at its former
+#: 1 ms step, the fingertips on the model file's collision mesh, no margins, no touches) and as it is
 #: (the defaults: the arm starting at the probing pose, the touches, the fingers probing
 #: together, a lift clear of the table, the hand's plant, the gridded contact mesh, the margins),
 #: and between them the defaults with the fingers probing one at a time, the execution's own
 #: 80 mm lift and hold and no touches (``full-lift``, the check before it probed together and
 #: lifted only clear of the table) and the defaults without the touches (``no-touch``: what the
-#: touches cost).
-FULL_CHECK_CONFIGS = ("cell", "full-lift", "no-touch", "hand")
+#: touches cost), and the defaults with the cell at its former step (``hand-1ms``: 1 ms and
+#: SAP's default near-rigid threshold, what the 2 ms step saves).
+FULL_CHECK_CONFIGS = ("cell", "full-lift", "no-touch", "hand-1ms", "hand")
+#: The cell's time step (s) and SAP near-rigid threshold before they became
+#: ``drakegrasp.cell.scenario.TIME_STEP`` and ``NEAR_RIGID_THRESHOLD``.
+FORMER_TIME_STEP, FORMER_NEAR_RIGID_THRESHOLD = 1e-3, 1.0
+
+
+def _at_former_step(scenario):
+    """``scenario`` with the cell's plant at its former time step and near-rigid threshold."""
+    from dataclasses import replace
+
+    from pydrake.multibody.plant import MultibodyPlantConfig
+
+    config = scenario.plant_config
+    return replace(scenario, plant_config=MultibodyPlantConfig(
+        time_step=FORMER_TIME_STEP, discrete_contact_approximation=config.discrete_contact_approximation,
+        contact_model=config.contact_model, sap_near_rigid_threshold=FORMER_NEAR_RIGID_THRESHOLD))
 
 
 def _full_check_config(name: str, scenario):
@@ -33,12 +49,14 @@ def _full_check_config(name: str, scenario):
     one_at_a_time = ExecutionParams(probe_together=False, localise_by_touch=False)
     execution_lift = {"lift_height": None, "lift_hold": None, "min_settle_time": 0.1}  # as before the 10 mm lift
     if name == "cell":
-        return (replace(scenario, fingertip_contact_cell=0.0),
+        return (replace(_at_former_step(scenario), fingertip_contact_cell=0.0),
                 FullCheckParams(held_model=HELD_IN_CELL, margins=False, **execution_lift), one_at_a_time, True)
     if name == "full-lift":
         return scenario, FullCheckParams(**execution_lift), one_at_a_time, None
     if name == "no-touch":
         return scenario, FullCheckParams(), ExecutionParams(localise_by_touch=False), None
+    if name == "hand-1ms":
+        return _at_former_step(scenario), FullCheckParams(), None, None
     return scenario, FullCheckParams(), None, None
 
 

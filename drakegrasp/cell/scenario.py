@@ -50,8 +50,15 @@ CAMERA_FAR = 5.0
 #: vision stage uses).
 SUPERSAMPLING = 3
 #: The plant's discrete time step (s); SAP with hydroelastic contact (compliant fingertips and table,
-#: rigid part meshes, so that no pair falls back to point contact).
-TIME_STEP = 1e-3
+#: rigid part meshes, so that no pair falls back to point contact). At 2 ms instead of 1 ms the cell
+#: simulates an execution in 4 to 6 s less wall time (part1 to part3, each with the same verdicts).
+TIME_STEP = 2e-3
+#: SAP's near-rigid threshold (Drake's ``sap_near_rigid_threshold``, beta in Castro et al. 2021):
+#: SAP caps a contact's stiffness so that it acts over at least about this many time steps. At
+#: Drake's default of 1 and a 2 ms step, the cap softened the part's rest on the compliant table:
+#: part1 sank up to 84 um under a probe, twice as far as at 1 ms, and a probe's height erred by
+#: up to 89 um. At 0.1 every probe of part1 to part3 and square-2 erred by at most 48 um, as at 1 ms.
+NEAR_RIGID_THRESHOLD = 0.1
 #: Half range of a random part position (fraction of the part's diagonal) and of its yaw (rad)
 #: when the pose is drawn from the seed.
 RANDOM_XY_FRACTION = 0.15
@@ -69,7 +76,7 @@ class PlanarPose:
 
 def default_plant_config() -> MultibodyPlantConfig:
     return MultibodyPlantConfig(time_step=TIME_STEP, discrete_contact_approximation="sap",
-                                contact_model="hydroelastic")
+                                contact_model="hydroelastic", sap_near_rigid_threshold=NEAR_RIGID_THRESHOLD)
 
 
 def default_palm_camera() -> CameraConfig:

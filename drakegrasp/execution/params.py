@@ -126,11 +126,12 @@ class ExecutionParams:
     """Least touch force (N): a part whose ``touch_weight_share`` of its weight is less (1 g) is
     not touched. The servo's force estimate, with the axes' damping fed forward, stays within
     0.1 mN of nil in a free move across."""
-    touch_overshoot: float = 3.0
-    """How far (N per m/s of the touch's speed) the force on the edge passes the touch's
-    threshold before the finger stops (25 to 42 mN at 10 mm/s in the cell): a touch goes no
-    faster than its force over this, so that it never pushes more than twice its force (square-2:
-    8.8 mN at 2.9 mm/s)."""
+    touch_overshoot: float = 10.0
+    """How far (N per m/s of the touch's speed) the force on the edge may pass the touch's
+    threshold before the finger stops: a touch goes no faster than its force over this. Measured
+    in the cell at its 2 ms step on square-2 (4.5 g) touched at 8.8 mN: at 3 mm/s the touches slid
+    it 37 um and turned it 0.47 mrad, at 1.5 mm/s 23 um and 0.13 mrad, at 0.9 mm/s (this value)
+    17 um and 0.03 mrad. A part of 153 g or more is touched at ``touch_speed``."""
     touch_site_spacing: float = 2e-3
     """Spacing (m) of the candidate touch sites along the outer edge."""
     touch_min_singular: float = 0.3

@@ -287,7 +287,7 @@ def test_a_light_part_is_touched_more_lightly_and_slowly_and_one_too_light_is_no
     touches = plan_touches(part_material, replace(facts_for("square-1"), mass=0.0045), tip_for("square-1"),
                            height_at, PARAMS)
     assert touches.fingers and not touches.reason, touches.reason
-    assert touches.force == pytest.approx(light) and touches.speed == pytest.approx(light / 3.0)
+    assert touches.force == pytest.approx(light) and touches.speed == pytest.approx(light / 10.0)
     touches = plan_touches(part_material, replace(facts_for("square-1"), mass=0.0005), tip_for("square-1"),
                            height_at, PARAMS)
     assert not touches.planned and touches.reason == why

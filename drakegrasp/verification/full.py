@@ -144,15 +144,15 @@ class FullCheckParams:
     held_time_step: float = 0.004
     """s: the time step of the hand's plant (``held_model: hand``) where the fingertips are
     frictionless (a sheet part in its grooves): the table is out of contact and the arm out of
-    the model, so it can be longer than the cell's 1 ms. Measured on the held grasp of part1
+    the model, so it can be longer than the cell's step. Measured on the held grasp of part1
     at the tests' pose (0.1 s settled, then m g pushed in x for 0.2 s and released), the cell
-    against the hand's plant at 1, 2 and 4 ms: push 51.2, 51.2, 51.1, 51.3 um, residual 30.8,
+    (at its former 1 ms step) against the hand's plant at 1, 2 and 4 ms: push 51.2, 51.2, 51.1, 51.3 um, residual 30.8,
     30.8, 30.9, 30.6 um, at 8.2, 8.3, 3.0 and 1.5 s of wall time per simulated second."""
     friction_held_time_step: float = 0.002
     """s: the hand plant's time step where the fingertips have friction (a solid part), whose
     creep under load grows with the step. Measured on part3's held grasp at its shipped
     scenario's pose, the nominal loads from one lifted state: the worst creep (under the tilt
-    about -x) 173 um in the cell, 172, 204 and 545 um in the hand's plant at 1, 2 and 4 ms (the
+    about -x) 173 um in the cell (at 1 ms), 172, 204 and 545 um in the hand's plant at 1, 2 and 4 ms (the
     last past the verdict's 0.5 mm: the verdict changed), its peak displacement 251, 249, 317
     and 898 um, at 28.5, 19.9, 11.5 and 6.5 s of wall time."""
     lift_height: Optional[float] = 0.01

@@ -53,12 +53,14 @@ SUPERSAMPLING = 3
 #: rigid part meshes, so that no pair falls back to point contact). At 2 ms instead of 1 ms the cell
 #: simulates an execution in 4 to 6 s less wall time (part1 to part3, each with the same verdicts).
 TIME_STEP = 2e-3
-#: SAP's near-rigid threshold (Drake's ``sap_near_rigid_threshold``, beta in Castro et al. 2021):
-#: SAP caps a contact's stiffness so that it acts over at least about this many time steps. At
-#: Drake's default of 1 and a 2 ms step, the cap softened the part's rest on the compliant table:
-#: part1 sank up to 84 um under a probe, twice as far as at 1 ms, and a probe's height erred by
-#: up to 89 um. At 0.1 every probe of part1 to part3 and square-2 erred by at most 48 um, as at 1 ms.
-NEAR_RIGID_THRESHOLD = 0.1
+#: SAP's near-rigid threshold (Drake's ``sap_near_rigid_threshold``, beta in Castro et al. 2021,
+#: whose default this is): SAP caps a contact's stiffness so that it acts over at least about this
+#: many time steps. At a 2 ms step the cap softens the part's rest on the compliant table: part1
+#: sank up to 84 um under a probe (42 um at 1 ms), so a probed height erred by up to 89 um (43 um),
+#: while the probe's reading of the pressed surface stayed within 24 um. At 0.3 and 0.1 the probes
+#: erred by at most 25 and 48 um, but square-2 (4.5 g) grasps under camera error that hold at
+#: 1 ms, and at 2 ms with 1, lost a finger's contact in the held check (one of two at each).
+NEAR_RIGID_THRESHOLD = 1.0
 #: Half range of a random part position (fraction of the part's diagonal) and of its yaw (rad)
 #: when the pose is drawn from the seed.
 RANDOM_XY_FRACTION = 0.15

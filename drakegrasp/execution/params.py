@@ -131,7 +131,9 @@ class ExecutionParams:
     threshold before the finger stops: a touch goes no faster than its force over this. Measured
     in the cell at its 2 ms step on square-2 (4.5 g) touched at 8.8 mN: at 3 mm/s the touches slid
     it 37 um and turned it 0.47 mrad, at 1.5 mm/s 23 um and 0.13 mrad, at 0.9 mm/s (this value)
-    17 um and 0.03 mrad. A part of 153 g or more is touched at ``touch_speed``."""
+    17 um and 0.03 mrad (with SAP's near-rigid threshold at 0.1; at the cell's own, six square-2
+    runs under camera error were moved 6 to 9 um). A part of 153 g or more is touched at
+    ``touch_speed``."""
     touch_site_spacing: float = 2e-3
     """Spacing (m) of the candidate touch sites along the outer edge."""
     touch_min_singular: float = 0.3

@@ -96,7 +96,7 @@ def merge(meshes: Iterable[TriangleMesh]) -> TriangleMesh:
 MIN_PIECE_AREA = 1e-12
 
 
-def gridded_faces(footprint, z_bottom: float, z_top: float, cell: float) -> list[TriangleMesh]:
+def _gridded_faces(footprint, z_bottom: float, z_top: float, cell: float) -> list[TriangleMesh]:
     """The top (up) and bottom (down) faces of a prism, triangulated per grid cell."""
     import shapely
 
@@ -117,7 +117,7 @@ def gridded_faces(footprint, z_bottom: float, z_top: float, cell: float) -> list
     return faces
 
 
-def side_walls(footprint, z_bottom: float, z_top: float) -> TriangleMesh:
+def _side_walls(footprint, z_bottom: float, z_top: float) -> TriangleMesh:
     """The vertical walls of a prism, one quad (two triangles) per segment of its rings."""
     from shapely.geometry.polygon import orient
 
@@ -143,7 +143,7 @@ def gridded_prism(footprint, z_bottom: float, z_top: float, cell: float) -> Tria
     import shapely
 
     footprint = shapely.segmentize(footprint, cell)
-    return merge([*gridded_faces(footprint, z_bottom, z_top, cell), side_walls(footprint, z_bottom, z_top)])
+    return merge([*_gridded_faces(footprint, z_bottom, z_top, cell), _side_walls(footprint, z_bottom, z_top)])
 
 
 def prisms_mesh(prisms: Sequence, scale: float = 1.0) -> TriangleMesh:

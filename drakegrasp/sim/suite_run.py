@@ -224,8 +224,9 @@ def _touch_summary(execution) -> Optional[dict]:
     if touching is None:
         touches = execution.plan.touches
         return None if touches is None else {"correction_applied": f"no touches: {touches.reason}"}
-    localisation = touching.localisation.to_dict() if touching.localisation is not None else {}
-    return {"correction_applied": execution.correction_applied, "correction": localisation.get("correction"),
+    correction = None if touching.localisation is None else touching.localisation.correction
+    return {"correction_applied": execution.correction_applied,
+            "correction": None if correction is None else correction.to_dict(),
             "part_shift": touching.part_shift, "part_turn": touching.part_turn}
 
 

@@ -68,7 +68,8 @@ def test_the_cell_touches_the_edge_and_finds_the_camera_pose_error(touched_execu
     touching = result.touching
     assert result.correction_applied == "yes" and result.lifted, result.message
     assert touching.part_shift < 2e-5 and touching.part_turn < 2e-4  # the light touches left it where it lay
-    X = make_station(scenario).cell.X_TP.GetAsMatrix4()
+    cell = make_station(scenario).cell
+    X = cell.X_TP.GetAsMatrix4()
     true_T = shapely.affinity.affine_transform(get_example(scenario.part).shape.polygon(1e-4),
                                                [X[0, 0], X[0, 1], X[1, 0], X[1, 1], X[0, 3], X[1, 3]])
     believed = result.camera_plan.material_T()
@@ -82,7 +83,7 @@ def test_the_cell_touches_the_edge_and_finds_the_camera_pose_error(touched_execu
     assert not result.touches_before_grasp
     row = result.to_dict()["touching"]
     assert row["correction_applied"] == "yes" and len(row["localisation"]["travels"]) == 4
-    weight = make_station(scenario).cell.part_body.default_mass() * 9.81
+    weight = cell.part_body.default_mass() * 9.81
     assert result.plan.touches.force == pytest.approx(min(0.3, 0.2 * weight))
 
 
